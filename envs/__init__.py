@@ -1,0 +1,1 @@
+"""Soccer that is not physics: field, referee, observations, rewards, statistics, worlds."""

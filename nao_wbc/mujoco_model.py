@@ -1,0 +1,197 @@
+"""Build the MuJoCo model of a NAO, and a floor scene of several, from the same table as the URDF.
+
+One robot is an MjSpec whose root body `torso` carries a free joint. Scenes attach copies under name
+prefixes ("r0/", "r1/", ...). Every geom of robot i collides with the floor, the ball and the other
+robots but not with robot i itself (a bit per robot in contype/conaffinity): legs that brush each other
+in a turn are the walk engine's business, not a contact to resolve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .nao_v5 import FOOT_CENTRE_X_M, FOOT_LENGTH_M, FOOT_WIDTH_M, SOLE_HEIGHT_M, RobotDescription, nao_v5
+
+TIMESTEP_S = 0.002  # physics step [s]; 5 per 100 Hz control tick
+FLOOR_BIT = 1  # contype bit of the floor and the ball; robots use bits 1..30
+MAX_ROBOTS = 30
+
+# The SPL ball: 100 mm diameter, 44 g (RoboCup SPL rules). Rolling friction decides how far a kick
+# carries (0.002 -> about 3.7 m from 2 m/s, 0.005 -> 1.7 m, see WBC notes).
+BALL_RADIUS_M = 0.05
+BALL_MASS_KG = 0.044
+BALL_FRICTION = (0.7, 0.005, 0.002)  # sliding, torsional, rolling
+
+
+@dataclass(frozen=True)
+class ActuatorSettings:
+    """Position servos standing in for NAO's joint controllers (values that walked, see WBC notes)."""
+
+    kp_nm_per_rad: float = 150.0
+    dampratio: float = 1.0
+    armature_kgm2: float = 0.005  # reflected rotor inertia; 0 made the walk fall
+    joint_damping_nms: float = 0.05
+    force_factor: float = 1.5  # force limit = factor x the table's nominal torque
+    foot_friction: float = 1.0
+
+
+def _add_shapes(body: mujoco.MjsBody, link, prefix_name: str) -> None:
+    for i, s in enumerate(link.shapes):
+        g = body.add_geom(name=f"{prefix_name}_geom{i}")
+        if s.kind == "box":
+            g.type = mujoco.mjtGeom.mjGEOM_BOX
+            g.size = np.array(s.size_m)
+            g.pos = np.array(s.pos_m)
+        elif s.kind == "sphere":
+            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            g.size = np.array([s.size_m[0], 0, 0])
+            g.pos = np.array(s.pos_m)
+        elif s.kind == "capsule":
+            g.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+            g.size = np.array([s.size_m[0], 0, 0])
+            g.fromto = np.array(s.fromto_m)
+        else:
+            raise ValueError(f"link {link.name}: unknown shape kind {s.kind!r} (box, capsule, sphere)")
+        g.mass = 0.0  # masses come from the table's inertials, not from geometry
+        g.density = 0.0
+
+
+def _add_inertial(body: mujoco.MjsBody, link) -> None:
+    body.mass = link.mass_kg
+    body.ipos = np.array(link.com_m)
+    body.inertia = np.array(link.inertia_kgm2())
+    body.iquat = np.array([1.0, 0, 0, 0])
+    body.explicitinertial = True
+
+
+def robot_spec(desc: RobotDescription | None = None, act: ActuatorSettings | None = None) -> mujoco.MjSpec:
+    """One NAO: bodies, joints, collision geoms, servos, the hip coupling and NAO's sensors."""
+    desc = desc or nao_v5()
+    act = act or ActuatorSettings()
+    spec = mujoco.MjSpec()
+    spec.modelname = "nao_v5"
+    spec.compiler.degree = False  # the table is in radians; MjSpec's default unit is degrees
+    root = spec.worldbody.add_body(name=desc.root)
+    root.add_freejoint(name="root")
+    _add_inertial(root, desc.link(desc.root))
+    _add_shapes(root, desc.link(desc.root), desc.root)
+    bodies = {desc.root: root}
+    for j in desc.joints:
+        body = bodies[j.parent].add_body(name=j.child, pos=np.array(j.origin_m))
+        bodies[j.child] = body
+        link = desc.link(j.child)
+        _add_inertial(body, link)
+        _add_shapes(body, link, link.name)
+        jt = body.add_joint(name=j.name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=np.array(j.axis))
+        jt.range = np.array([j.lower_rad, j.upper_rad])
+        jt.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        jt.armature = act.armature_kgm2
+        jt.damping = np.full(3, act.joint_damping_nms) if np.ndim(jt.damping) else act.joint_damping_nms
+    for f in desc.frames:
+        bodies[f.parent].add_site(name=f.name, pos=np.array(f.origin_m), size=np.array([0.005, 0, 0]))
+    _add_fsr_sites(spec, bodies, desc)
+    followers = {f for f, _, _ in desc.coupled_joints}
+    for j in desc.joints:
+        if j.name in followers:
+            continue
+        a = spec.add_actuator(name=j.name, target=j.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a.set_to_position(kp=act.kp_nm_per_rad, dampratio=act.dampratio)
+        a.ctrlrange = np.array([j.lower_rad, j.upper_rad])
+        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        a.forcerange = np.array([-1.0, 1.0]) * act.force_factor * j.effort_nm
+        a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    for follower, leader, ratio in desc.coupled_joints:
+        eq = spec.add_equality(name=f"{follower}_coupling", type=mujoco.mjtEq.mjEQ_JOINT)
+        eq.name1, eq.name2 = follower, leader
+        eq.data = np.zeros_like(eq.data)
+        eq.data[1] = ratio
+    _add_sensors(spec, desc)
+    for g in spec.geoms:
+        if g.type == mujoco.mjtGeom.mjGEOM_BOX and g.name.startswith(("LAnkleRoll", "RAnkleRoll")):
+            g.friction = np.array([act.foot_friction, 0.005, 0.0001])
+    return spec
+
+
+FSR_NAMES = ("FrontLeft", "FrontRight", "RearLeft", "RearRight")
+
+
+def _add_fsr_sites(spec, bodies, desc: RobotDescription) -> None:
+    """Four pressure zones under each sole, as NAO's four FSRs (a quarter of the sole each)."""
+    hx, hy = FOOT_LENGTH_M / 4, FOOT_WIDTH_M / 4
+    for side, ankle in (("L", "LAnkleRoll"), ("R", "RAnkleRoll")):
+        for name, (sx, sy) in zip(FSR_NAMES, ((1, 1), (1, -1), (-1, 1), (-1, -1)), strict=True):
+            pos = np.array([FOOT_CENTRE_X_M + sx * hx, sy * hy, -SOLE_HEIGHT_M])
+            bodies[ankle].add_site(name=f"{side}Fsr{name}", pos=pos, type=mujoco.mjtGeom.mjGEOM_BOX,
+                                   size=np.array([hx, hy, 0.012]))
+
+
+def _add_sensors(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
+    """NAO's sensors: IMU (gyro, accelerometer, on-board attitude), joint encoders, foot FSRs."""
+    for name, kind in (("imu_gyro", mujoco.mjtSensor.mjSENS_GYRO),
+                       ("imu_acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
+                       ("imu_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT)):
+        s = spec.add_sensor(name=name, type=kind, objname="imu", objtype=mujoco.mjtObj.mjOBJ_SITE)
+        s.objtype = mujoco.mjtObj.mjOBJ_SITE
+    for j in desc.joints:
+        spec.add_sensor(name=f"enc_{j.name}", type=mujoco.mjtSensor.mjSENS_JOINTPOS, objname=j.name,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT)
+    for side in "LR":
+        for name in FSR_NAMES:
+            spec.add_sensor(name=f"{side}Fsr{name}", type=mujoco.mjtSensor.mjSENS_TOUCH,
+                            objname=f"{side}Fsr{name}", objtype=mujoco.mjtObj.mjOBJ_SITE)
+
+
+def robot_prefix(i: int) -> str:
+    """Name prefix of robot i in a scene."""
+    return f"r{i}/"
+
+
+def _set_collision_bits(spec: mujoco.MjSpec, prefix: str, bit: int) -> None:
+    all_bits = (1 << (MAX_ROBOTS + 1)) - 1
+    for g in spec.geoms:
+        if g.name.startswith(prefix):
+            g.contype = 1 << bit
+            g.conaffinity = all_bits & ~(1 << bit)
+
+
+def floor_scene(n_robots: int, spacing_m: float = 1.5, ball: bool = False,
+                act: ActuatorSettings | None = None) -> mujoco.MjSpec:
+    """A flat floor with n NAOs in a row along y (facing +x), `spacing_m` apart, and optionally a ball.
+
+    The ball, if any, is attached in front of robot 0; callers move it with `place_ball`.
+    """
+    if not 1 <= n_robots <= MAX_ROBOTS:
+        raise ValueError(f"n_robots must be in 1..{MAX_ROBOTS}, got {n_robots}")
+    spec = mujoco.MjSpec()
+    spec.modelname = "nao_floor"
+    spec.compiler.degree = False
+    spec.option.timestep = TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    floor = spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                    size=np.array([0, 0, 0.05]))
+    floor.contype, floor.conaffinity = FLOOR_BIT, FLOOR_BIT
+    floor.friction = np.array([1.0, 0.005, 0.0001])
+    spec.worldbody.add_light(pos=np.array([0, 0, 4.0]), dir=np.array([0, 0, -1.0]))
+    for i in range(n_robots):
+        frame = spec.worldbody.add_frame(pos=np.array([0.0, (i - (n_robots - 1) / 2) * spacing_m, 0.0]))
+        frame.attach_body(robot_spec(act=act).body("torso"), robot_prefix(i), "")
+        _set_collision_bits(spec, robot_prefix(i), i + 1)
+    if ball:
+        add_ball(spec)
+    return spec
+
+
+def add_ball(spec: mujoco.MjSpec, pos_m=(0.2, 0.0)) -> None:
+    """The SPL ball as a free body; rolling friction needs condim 6."""
+    body = spec.worldbody.add_body(name="ball", pos=np.array([pos_m[0], pos_m[1], BALL_RADIUS_M]))
+    body.add_freejoint(name="ball")
+    g = body.add_geom(name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=np.array([BALL_RADIUS_M, 0, 0]))
+    g.mass = BALL_MASS_KG
+    g.condim = 6
+    g.friction = np.array(BALL_FRICTION)
+    g.contype, g.conaffinity = FLOOR_BIT, FLOOR_BIT  # robots have the floor bit in conaffinity
+    g.rgba = np.array([1.0, 1.0, 1.0, 1.0])

@@ -1,0 +1,280 @@
+"""The NAO V5 (H25) parameter table: the one home of every robot constant.
+
+Everything else (the URDF that Pinocchio/PlaCo load, the MuJoCo model, the controllers' foot sizes)
+is generated from this module. Units are SI: metres, radians, kilograms, newton-metres, rad/s.
+
+Sources (Aldebaran / SoftBank Robotics NAOqi 2.x documentation, "NAO H25 V5"):
+  [links]   family/nao_h25/links_h25.html    link offsets (HipOffsetZ 85 mm, ThighLength 100 mm, ...)
+  [joints]  family/nao_h25/joints_h25.html   joint axes, ranges [deg, converted to rad]
+  [motors]  family/robots/motors_robot.html  motor type per joint: nominal torque x reduction ratio
+            gives the effort [N m], no-load speed / reduction ratio gives the velocity limit [rad/s]
+  [masses]  family/robots/masses_robot.html  mass [kg] and centre of mass [m] of each solid,
+            in the local frame of the joint that moves it, zero posture (legs straight, arms forward)
+  [approx]  our approximation, stated where used: the inertia tensor of a uniform box of the
+            given size carrying the published mass. The V5 inertia matrices were not at hand when
+            this table was written; position-controlled walking is insensitive to them, and no test
+            depends on their values. Replace a row's box with the published matrix when transcribed.
+
+The hand's open/close joint is lumped into the wrist link (its fingers are not modelled), so the
+model has 24 actuated-looking joints, 23 motors: LHipYawPitch and RHipYawPitch are one motor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+Vec3 = tuple[float, float, float]
+
+TOTAL_MASS_KG = 5.305  # [masses] "Whole robot", V5
+FOOT_LENGTH_M = 0.16  # sole length [m], Aldebaran H25 dimensions (foot about 160 x 88 mm)
+FOOT_WIDTH_M = 0.088  # sole width [m]
+FOOT_CENTRE_X_M = 0.02  # sole centre ahead of the ankle axis [m]: toe 0.10 m, heel 0.06 m
+SOLE_HEIGHT_M = 0.04511  # ankle axis to sole [m], [links] FootHeight (V3.2 page; 45.19 on the V3.3 page)
+SOLE_PLATE_M = 0.02  # thickness of the collision box that stands for the sole [m]
+HIP_OFFSET_Y_M = 0.050  # [links] HipOffsetY
+HIP_OFFSET_Z_M = 0.085  # [links] HipOffsetZ
+THIGH_LENGTH_M = 0.100  # [links] ThighLength
+TIBIA_LENGTH_M = 0.1029  # [links] TibiaLength
+NECK_OFFSET_Z_M = 0.1265  # [links] NeckOffsetZ
+SHOULDER_OFFSET_Y_M = 0.098  # [links] ShoulderOffsetY
+SHOULDER_OFFSET_Z_M = 0.100  # [links] ShoulderOffsetZ
+UPPER_ARM_LENGTH_M = 0.105  # [links] UpperArmLength
+ELBOW_OFFSET_Y_M = 0.015  # [links] ElbowOffsetY
+LOWER_ARM_LENGTH_M = 0.05595  # [links] LowerArmLength
+IMU_POSITION_M = (-0.008, 0.006, 0.027)  # inertial unit in the torso frame [m], [links] "InertialSensor"
+
+# Motor types [motors]: (effort [N m], velocity limit [rad/s]) at the joint.
+MOTOR_1 = (3.023, 6.40239)  # legs' pitch joints (type 1, reduction ratio A)
+MOTOR_1B = (3.348, 4.16174)  # legs' roll and yaw-pitch joints (type 1, reduction ratio B)
+MOTOR_2_HEAD_YAW = (1.547, 8.26797)
+MOTOR_2_HEAD_PITCH = (1.532, 7.19407)
+MOTOR_2_SHOULDER_PITCH = (1.329, 8.26797)
+MOTOR_2_SHOULDER_ROLL = (1.7835, 7.19407)
+MOTOR_2_ELBOW_YAW = (1.547, 8.26797)
+MOTOR_2_ELBOW_ROLL = (1.532, 7.19407)
+MOTOR_3_WRIST = (0.4075, 24.6229)
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A collision primitive in its link's frame: a box (half sizes), capsule (from-to, radius) or sphere."""
+
+    kind: str  # "box" | "capsule" | "sphere"
+    size_m: tuple[float, ...]  # box: half sizes (x, y, z); capsule and sphere: (radius,)
+    pos_m: Vec3 = (0.0, 0.0, 0.0)  # box, sphere centre
+    fromto_m: tuple[float, ...] = ()  # capsule end points (x0, y0, z0, x1, y1, z1)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A rigid solid: mass [kg], centre of mass [m] and inertia in the frame of the joint that moves it."""
+
+    name: str
+    mass_kg: float
+    com_m: Vec3
+    inertia_box_m: Vec3  # [approx] full sizes of the uniform box whose inertia stands in
+    shapes: tuple[Shape, ...] = ()
+
+    def inertia_kgm2(self) -> tuple[float, float, float]:
+        """Principal moments (Ixx, Iyy, Izz) [kg m^2] about the centre of mass, axes of the link frame."""
+        x, y, z = self.inertia_box_m
+        m = self.mass_kg / 12.0
+        return (m * (y * y + z * z), m * (x * x + z * z), m * (x * x + y * y))
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A revolute joint: parent link, child link, origin in the parent's frame [m], axis, range [rad]."""
+
+    name: str
+    parent: str
+    child: str
+    origin_m: Vec3
+    axis: Vec3
+    lower_rad: float
+    upper_rad: float
+    effort_nm: float
+    velocity_radps: float
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A fixed frame on a link (sole, foot centre, IMU), offset in the link's frame [m]."""
+
+    name: str
+    parent: str
+    origin_m: Vec3
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """The whole robot: root link, links, joints, fixed frames and the hip coupling."""
+
+    root: str
+    links: tuple[Link, ...]
+    joints: tuple[Joint, ...]
+    frames: tuple[Frame, ...]
+    coupled_joints: tuple[tuple[str, str, float], ...] = field(default=())  # (follower, leader, ratio)
+
+    def link(self, name: str) -> Link:
+        return next(lk for lk in self.links if lk.name == name)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def motor_names(self) -> tuple[str, ...]:
+        """Joints with their own motor (the follower of a coupling has none)."""
+        followers = {f for f, _, _ in self.coupled_joints}
+        return tuple(n for n in self.joint_names if n not in followers)
+
+    def total_mass_kg(self) -> float:
+        return sum(lk.mass_kg for lk in self.links)
+
+
+def _deg(d: float) -> float:
+    return math.radians(d)
+
+
+_SQRT_HALF = math.sqrt(0.5)
+
+
+def _left_leg() -> tuple[list[Link], list[Joint], list[Frame]]:
+    """The left leg [links], [joints], [motors], [masses]; the right leg is its mirror image."""
+    sole_z = -SOLE_HEIGHT_M + SOLE_PLATE_M / 2
+    foot = Shape("box", (FOOT_LENGTH_M / 2, FOOT_WIDTH_M / 2, SOLE_PLATE_M / 2), (FOOT_CENTRE_X_M, 0.0, sole_z))
+    links = [
+        Link("LPelvis", 0.06981, (-0.00781, -0.01114, 0.02661), (0.05, 0.05, 0.05)),
+        Link("LHip", 0.14053, (-0.01549, 0.00029, -0.00515), (0.06, 0.05, 0.05)),
+        Link("LThigh", 0.38968, (0.00138, 0.00221, -0.05373), (0.07, 0.07, 0.10),
+             (Shape("capsule", (0.035,), fromto_m=(0.0, 0.0, -0.02, 0.0, 0.0, -0.08)),)),
+        Link("LTibia", 0.30142, (0.00453, 0.00225, -0.04936), (0.06, 0.06, 0.10),
+             (Shape("capsule", (0.03,), fromto_m=(0.0, 0.0, -0.02, 0.0, 0.0, -0.085)),)),
+        Link("LAnklePitch", 0.13416, (0.00045, 0.00029, 0.00685), (0.05, 0.05, 0.04)),
+        Link("LAnkleRoll", 0.17184, (0.02542, 0.0033, -0.03239), (0.16, 0.088, 0.04), (foot,)),
+    ]
+    ankle = "LAnkleRoll"
+    joints = [
+        Joint("LHipYawPitch", "torso", "LPelvis", (0.0, HIP_OFFSET_Y_M, -HIP_OFFSET_Z_M),
+              (0.0, _SQRT_HALF, -_SQRT_HALF), _deg(-65.62), _deg(42.44), *MOTOR_1B),
+        Joint("LHipRoll", "LPelvis", "LHip", (0, 0, 0), (1, 0, 0), _deg(-21.74), _deg(45.29), *MOTOR_1B),
+        Joint("LHipPitch", "LHip", "LThigh", (0, 0, 0), (0, 1, 0), _deg(-88.00), _deg(27.73), *MOTOR_1),
+        Joint("LKneePitch", "LThigh", "LTibia", (0, 0, -THIGH_LENGTH_M), (0, 1, 0),
+              _deg(-5.29), _deg(121.04), *MOTOR_1),
+        Joint("LAnklePitch", "LTibia", "LAnklePitch", (0, 0, -TIBIA_LENGTH_M), (0, 1, 0),
+              _deg(-68.15), _deg(52.86), *MOTOR_1),
+        Joint("LAnkleRoll", "LAnklePitch", ankle, (0, 0, 0), (1, 0, 0), _deg(-22.79), _deg(44.06), *MOTOR_1B),
+    ]
+    frames = [
+        Frame("l_sole", ankle, (0.0, 0.0, -SOLE_HEIGHT_M)),
+        # PlaCo plans the ZMP inside a foot-sized rectangle centred on this frame: the sole's centre.
+        Frame("left_foot", ankle, (FOOT_CENTRE_X_M, 0.0, -SOLE_HEIGHT_M)),
+    ]
+    return links, joints, frames
+
+
+def _left_arm() -> tuple[list[Link], list[Joint], list[Frame]]:
+    """The left arm [links], [joints], [motors], [masses]; the hand is lumped into the wrist link."""
+    links = [
+        Link("LShoulder", 0.09304, (-0.00165, -0.02663, 0.00014), (0.04, 0.05, 0.04)),
+        Link("LBicep", 0.15777, (0.02455, 0.00563, 0.0033), (0.10, 0.05, 0.05),
+             (Shape("capsule", (0.025,), fromto_m=(0.015, 0.0, 0.0, 0.09, 0.01, 0.0)),)),
+        Link("LElbow", 0.06483, (-0.02744, 0.0, -0.00014), (0.05, 0.04, 0.04)),
+        Link("LForeArm", 0.07761, (0.02556, 0.00281, 0.00076), (0.05, 0.04, 0.04),
+             (Shape("capsule", (0.024,), fromto_m=(0.0, 0.0, 0.0, 0.045, 0.0, 0.0)),)),
+        Link("LHand", 0.18533, (0.03434, -0.00088, 0.00308), (0.07, 0.04, 0.04),
+             (Shape("capsule", (0.022,), fromto_m=(0.0, 0.0, 0.0, 0.06, 0.0, 0.005)),)),
+    ]
+    joints = [
+        Joint("LShoulderPitch", "torso", "LShoulder", (0.0, SHOULDER_OFFSET_Y_M, SHOULDER_OFFSET_Z_M),
+              (0, 1, 0), _deg(-119.5), _deg(119.5), *MOTOR_2_SHOULDER_PITCH),
+        Joint("LShoulderRoll", "LShoulder", "LBicep", (0, 0, 0), (0, 0, 1), _deg(-18.0), _deg(76.0),
+              *MOTOR_2_SHOULDER_ROLL),
+        Joint("LElbowYaw", "LBicep", "LElbow", (UPPER_ARM_LENGTH_M, ELBOW_OFFSET_Y_M, 0.0), (1, 0, 0),
+              _deg(-119.5), _deg(119.5), *MOTOR_2_ELBOW_YAW),
+        Joint("LElbowRoll", "LElbow", "LForeArm", (0, 0, 0), (0, 0, 1), _deg(-88.5), _deg(-2.0),
+              *MOTOR_2_ELBOW_ROLL),
+        Joint("LWristYaw", "LForeArm", "LHand", (LOWER_ARM_LENGTH_M, 0.0, 0.0), (1, 0, 0),
+              _deg(-104.5), _deg(104.5), *MOTOR_3_WRIST),
+    ]
+    return links, joints, []
+
+
+def _mirror_name(name: str) -> str:
+    if name.startswith("L"):
+        return "R" + name[1:]
+    return {"l_sole": "r_sole", "left_foot": "right_foot"}.get(name, name)
+
+
+def _mirror_vec(v: Vec3) -> Vec3:
+    return (v[0], -v[1], v[2])
+
+
+def _mirror_axis(axis: Vec3) -> Vec3:
+    """Reflection y -> -y turns a rotation axis a into (-ax, ay, -az); NAO keeps x and z joints' axes
+    and flips their ranges instead, which is the same motion. Only the hip's oblique axis changes."""
+    if axis[0] == 0 and axis[1] != 0 and axis[2] != 0:
+        return (0.0, axis[1], -axis[2])
+    return axis
+
+
+def _mirror(links: list[Link], joints: list[Joint], frames: list[Frame]):
+    """The right side from the left: y offsets and CoMs negated, roll/yaw ranges swapped and negated."""
+    m_links = [Link(_mirror_name(lk.name), lk.mass_kg, _mirror_vec(lk.com_m), lk.inertia_box_m,
+                    tuple(_mirror_shape(s) for s in lk.shapes)) for lk in links]
+    m_joints = []
+    for j in joints:
+        # Pitch joints (and the oblique hip, whose axis keeps its y part) keep their range.
+        keeps_range = j.axis[1] != 0
+        lower, upper = (j.lower_rad, j.upper_rad) if keeps_range else (-j.upper_rad, -j.lower_rad)
+        m_joints.append(Joint(_mirror_name(j.name), _mirror_name(j.parent), _mirror_name(j.child),
+                              _mirror_vec(j.origin_m), _mirror_axis(j.axis), lower, upper,
+                              j.effort_nm, j.velocity_radps))
+    m_frames = [Frame(_mirror_name(f.name), _mirror_name(f.parent), _mirror_vec(f.origin_m)) for f in frames]
+    return m_links, m_joints, m_frames
+
+
+def _mirror_shape(s: Shape) -> Shape:
+    ft = s.fromto_m
+    if ft:
+        ft = (*_mirror_vec(ft[:3]), *_mirror_vec(ft[3:]))
+    return Shape(s.kind, s.size_m, _mirror_vec(s.pos_m), ft)
+
+
+# Published right-side ranges that are not the exact mirror of the left ones [joints] [rad].
+_RIGHT_RANGE_OVERRIDES = {
+    "RAnklePitch": (_deg(-67.97), _deg(53.40)),
+    "RAnkleRoll": (_deg(-44.06), _deg(22.80)),
+}
+
+
+def nao_v5() -> RobotDescription:
+    """The NAO V5 H25 description, assembled from the table above."""
+    torso = Link("torso", 1.0496, (-0.00413, 0.0, 0.04342), (0.09, 0.14, 0.18),
+                 (Shape("box", (0.045, 0.06, 0.08), (-0.01, 0.0, 0.03)),))
+    neck = Link("Neck", 0.07842, (-1e-05, 0.0, -0.02742), (0.03, 0.03, 0.05))
+    head = Link("Head", 0.60533, (-0.00112, 0.0, 0.05258), (0.12, 0.13, 0.12),
+                (Shape("sphere", (0.065,), (0.0, 0.0, 0.055)),))
+    links = [torso, neck, head]
+    joints = [
+        Joint("HeadYaw", "torso", "Neck", (0.0, 0.0, NECK_OFFSET_Z_M), (0, 0, 1), _deg(-119.5), _deg(119.5),
+              *MOTOR_2_HEAD_YAW),
+        Joint("HeadPitch", "Neck", "Head", (0, 0, 0), (0, 1, 0), _deg(-38.5), _deg(29.5), *MOTOR_2_HEAD_PITCH),
+    ]
+    frames = [Frame("trunk", "torso", (0.0, 0.0, 0.0)), Frame("imu", "torso", IMU_POSITION_M)]
+    for side in (_left_leg, _left_arm):
+        lk, jt, fr = side()
+        rlk, rjt, rfr = _mirror(lk, jt, fr)
+        rjt = [_with_range(j, *_RIGHT_RANGE_OVERRIDES[j.name]) if j.name in _RIGHT_RANGE_OVERRIDES else j
+               for j in rjt]
+        links += lk + rlk
+        joints += jt + rjt
+        frames += fr + rfr
+    return RobotDescription("torso", tuple(links), tuple(joints), tuple(frames),
+                            coupled_joints=(("RHipYawPitch", "LHipYawPitch", 1.0),))
+
+
+def _with_range(j: Joint, lower: float, upper: float) -> Joint:
+    return Joint(j.name, j.parent, j.child, j.origin_m, j.axis, lower, upper, j.effort_nm, j.velocity_radps)

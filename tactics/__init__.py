@@ -1,0 +1,1 @@
+"""Tactics: learned and scripted policies that pick a primitive per robot."""
