@@ -13,7 +13,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .nao_v5 import FOOT_CENTRE_X_M, FOOT_LENGTH_M, FOOT_WIDTH_M, SOLE_HEIGHT_M, RobotDescription, nao_v5
+from .nao_v5 import (
+    FOOT_CENTRE_X_M,
+    FOOT_LENGTH_M,
+    FOOT_WIDTH_M,
+    SOLE_HEIGHT_M,
+    RobotDescription,
+    nao_v5,
+    validate,
+)
 
 TIMESTEP_S = 0.002  # physics step [s]; 5 per 100 Hz control tick
 FLOOR_BIT = 1  # contype bit of the floor and the ball; robots use bits 1..30
@@ -69,7 +77,7 @@ def _add_inertial(body: mujoco.MjsBody, link) -> None:
 
 def robot_spec(desc: RobotDescription | None = None, act: ActuatorSettings | None = None) -> mujoco.MjSpec:
     """One NAO: bodies, joints, collision geoms, servos, the hip coupling and NAO's sensors."""
-    desc = desc or nao_v5()
+    desc = validate(desc) if desc is not None else nao_v5()
     act = act or ActuatorSettings()
     spec = mujoco.MjSpec()
     spec.modelname = "nao_v5"
@@ -108,6 +116,9 @@ def robot_spec(desc: RobotDescription | None = None, act: ActuatorSettings | Non
         eq.name1, eq.name2 = follower, leader
         eq.data = np.zeros_like(eq.data)
         eq.data[1] = ratio
+        # One motor on the real robot: as stiff as MuJoCo allows (its floor is 2 x timestep), or the
+        # two hips drift apart by ~7 mrad under the standing load.
+        eq.solref = np.array([2 * TIMESTEP_S, 1.0])
     _add_sensors(spec, desc)
     for g in spec.geoms:
         if g.type == mujoco.mjtGeom.mjGEOM_BOX and g.name.startswith(("LAnkleRoll", "RAnkleRoll")):
@@ -157,12 +168,10 @@ def _set_collision_bits(spec: mujoco.MjSpec, prefix: str, bit: int) -> None:
             g.conaffinity = all_bits & ~(1 << bit)
 
 
-def floor_scene(n_robots: int, spacing_m: float = 1.5, ball: bool = False,
+def floor_scene(n_robots: int, spacing_m: float = 1.5, balls: int = 0,
                 act: ActuatorSettings | None = None) -> mujoco.MjSpec:
-    """A flat floor with n NAOs in a row along y (facing +x), `spacing_m` apart, and optionally a ball.
-
-    The ball, if any, is attached in front of robot 0; callers move it with `place_ball`.
-    """
+    """A flat floor with n NAOs in a row along y (facing +x), `spacing_m` apart, and `balls` balls
+    named ball0, ball1, ... (callers place them through their free joints)."""
     if not 1 <= n_robots <= MAX_ROBOTS:
         raise ValueError(f"n_robots must be in 1..{MAX_ROBOTS}, got {n_robots}")
     spec = mujoco.MjSpec()
@@ -180,16 +189,16 @@ def floor_scene(n_robots: int, spacing_m: float = 1.5, ball: bool = False,
         frame = spec.worldbody.add_frame(pos=np.array([0.0, (i - (n_robots - 1) / 2) * spacing_m, 0.0]))
         frame.attach_body(robot_spec(act=act).body("torso"), robot_prefix(i), "")
         _set_collision_bits(spec, robot_prefix(i), i + 1)
-    if ball:
-        add_ball(spec)
+    for k in range(balls):
+        add_ball(spec, f"ball{k}", (-1.0 - 0.3 * k, 0.0))
     return spec
 
 
-def add_ball(spec: mujoco.MjSpec, pos_m=(0.2, 0.0)) -> None:
+def add_ball(spec: mujoco.MjSpec, name: str = "ball", pos_m=(0.2, 0.0)) -> None:
     """The SPL ball as a free body; rolling friction needs condim 6."""
-    body = spec.worldbody.add_body(name="ball", pos=np.array([pos_m[0], pos_m[1], BALL_RADIUS_M]))
-    body.add_freejoint(name="ball")
-    g = body.add_geom(name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=np.array([BALL_RADIUS_M, 0, 0]))
+    body = spec.worldbody.add_body(name=name, pos=np.array([pos_m[0], pos_m[1], BALL_RADIUS_M]))
+    body.add_freejoint(name=name)
+    g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=np.array([BALL_RADIUS_M, 0, 0]))
     g.mass = BALL_MASS_KG
     g.condim = 6
     g.friction = np.array(BALL_FRICTION)

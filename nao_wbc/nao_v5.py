@@ -272,8 +272,63 @@ def nao_v5() -> RobotDescription:
         links += lk + rlk
         joints += jt + rjt
         frames += fr + rfr
-    return RobotDescription("torso", tuple(links), tuple(joints), tuple(frames),
-                            coupled_joints=(("RHipYawPitch", "LHipYawPitch", 1.0),))
+    return validate(RobotDescription("torso", tuple(links), tuple(joints), tuple(frames),
+                                     coupled_joints=(("RHipYawPitch", "LHipYawPitch", 1.0),)))
+
+
+PLACO_FRAMES = ("trunk", "left_foot", "right_foot")  # frames placo.HumanoidRobot looks up by name
+
+
+class DescriptionError(ValueError):
+    """A parameter table that cannot describe a robot; the message names the offending entry."""
+
+
+def validate(desc: RobotDescription) -> RobotDescription:
+    """Check a description before anything is built from it; raise DescriptionError naming what is wrong."""
+    names = [lk.name for lk in desc.links]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise DescriptionError(f"duplicate link names: {sorted(dup)}")
+    if desc.root not in names:
+        raise DescriptionError(f"root link {desc.root!r} is not among the links")
+    for lk in desc.links:
+        if not (lk.mass_kg > 0 and math.isfinite(lk.mass_kg)):
+            raise DescriptionError(f"link {lk.name}: mass_kg must be a positive number, got {lk.mass_kg}")
+        if len(lk.com_m) != 3 or any(not math.isfinite(c) or abs(c) > 1.0 for c in lk.com_m):
+            raise DescriptionError(f"link {lk.name}: com_m must be 3 finite values within 1 m, got {lk.com_m}")
+        if any(not d > 0 for d in lk.inertia_box_m):
+            raise DescriptionError(f"link {lk.name}: inertia_box_m sizes must be positive, got {lk.inertia_box_m}")
+    children = set()
+    for j in desc.joints:
+        if j.parent not in names or j.child not in names:
+            missing = j.parent if j.parent not in names else j.child
+            raise DescriptionError(f"joint {j.name}: link {missing!r} is not in the table")
+        if j.child in children:
+            raise DescriptionError(f"joint {j.name}: link {j.child!r} already has a parent joint")
+        children.add(j.child)
+        norm = math.sqrt(sum(a * a for a in j.axis))
+        if abs(norm - 1.0) > 1e-3:
+            raise DescriptionError(f"joint {j.name}: axis must be a unit vector, got {j.axis} (norm {norm:.4f})")
+        if not j.lower_rad < j.upper_rad:
+            raise DescriptionError(f"joint {j.name}: lower_rad {j.lower_rad} must be below upper_rad {j.upper_rad}")
+        if not (j.effort_nm > 0 and j.velocity_radps > 0):
+            raise DescriptionError(f"joint {j.name}: effort_nm and velocity_radps must be positive")
+    if set(names) - children != {desc.root}:
+        raise DescriptionError(f"links not attached by any joint: {sorted(set(names) - children - {desc.root})}")
+    frame_names = {f.name for f in desc.frames}
+    for f in desc.frames:
+        if f.parent not in names:
+            raise DescriptionError(f"frame {f.name}: parent link {f.parent!r} is not in the table")
+    for needed in PLACO_FRAMES:
+        if needed not in frame_names and needed not in names:
+            raise DescriptionError(f"frame {needed!r} is missing: PlaCo's HumanoidRobot needs the frames "
+                                   f"{', '.join(PLACO_FRAMES)}")
+    joint_names = set(desc.joint_names)
+    for follower, leader, _ in desc.coupled_joints:
+        for n in (follower, leader):
+            if n not in joint_names:
+                raise DescriptionError(f"coupling {follower}={leader}: joint {n!r} is not in the table")
+    return desc
 
 
 def _with_range(j: Joint, lower: float, upper: float) -> Joint:

@@ -1,0 +1,109 @@
+"""One simulated NAO inside a MuJoCo scene: its sensors, its servos, its pose.
+
+The binding between a controller (which only sees `SensorReading`s) and the simulator. Indices are
+looked up once by the robot's name prefix, so a scene holds any number of robots.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .controller import SensorReading, WholeBodyController
+from .mujoco_model import FSR_NAMES, robot_prefix
+from .nao_v5 import RobotDescription, nao_v5
+
+
+def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
+    sid = model.sensor(name).id
+    adr, dim = model.sensor_adr[sid], model.sensor_dim[sid]
+    return slice(adr, adr + dim)
+
+
+class SimulatedNao:
+    """Robot `index` of a scene built by `mujoco_model.floor_scene` (or any scene with its prefix)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: int,
+                 desc: RobotDescription | None = None) -> None:
+        self.model, self.data, self.index = model, data, index
+        self.desc = desc or nao_v5()
+        p = self.prefix = robot_prefix(index)
+        self.torso_id = model.body(p + self.desc.root).id
+        root = model.joint(p + "root")
+        self.root_qpos = slice(model.jnt_qposadr[root.id], model.jnt_qposadr[root.id] + 7)
+        self.root_dof = slice(model.jnt_dofadr[root.id], model.jnt_dofadr[root.id] + 6)
+        self.joint_qpos = np.array([model.jnt_qposadr[model.joint(p + n).id] for n in self.desc.joint_names])
+        self.joint_dof = np.array([model.jnt_dofadr[model.joint(p + n).id] for n in self.desc.joint_names])
+        self.actuators = np.array([model.actuator(p + n).id for n in self.desc.motor_names])
+        self._quat = _sensor_slice(model, p + "imu_quat")
+        self._gyro = _sensor_slice(model, p + "imu_gyro")
+        self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
+        self.foot_geoms = {side: model.geom(f"{p}{side}AnkleRoll_geom0").id for side in "LR"}
+        first, count = model.body_geomadr, model.body_geomnum
+        self.geom_ids = {g for b in range(model.nbody) if _under(model, b, self.torso_id)
+                         for g in range(first[b], first[b] + count[b])}
+        self.subtree_mass_kg = float(model.body_subtreemass[self.torso_id])
+
+    # --------------------------------------------------------------- sensors and servos
+    def read_sensors(self) -> SensorReading:
+        s = self.data.sensordata
+        return SensorReading(
+            imu_quat=s[self._quat].copy(), gyro_radps=s[self._gyro].copy(),
+            left_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["L"])),
+            right_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["R"])),
+        )
+
+    def apply(self, targets: np.ndarray) -> None:
+        """Joint position targets [rad] in motor order, clipped to the servos' ranges."""
+        lo, hi = self.model.actuator_ctrlrange[self.actuators].T
+        self.data.ctrl[self.actuators] = np.clip(targets, lo, hi)
+
+    # --------------------------------------------------------------- pose
+    def torso_rotation(self) -> np.ndarray:
+        return self.data.xmat[self.torso_id].reshape(3, 3)
+
+    def tilt_rad(self) -> float:
+        """Angle between the torso's z axis and the vertical [rad]."""
+        return math.acos(max(-1.0, min(1.0, float(self.torso_rotation()[2, 2]))))
+
+    def torso_height_m(self) -> float:
+        return float(self.data.xpos[self.torso_id][2])
+
+    def yaw_rad(self) -> float:
+        R = self.torso_rotation()
+        return math.atan2(R[1, 0], R[0, 0])
+
+    def position_xy(self) -> np.ndarray:
+        return self.data.xpos[self.torso_id][:2].copy()
+
+    def com(self) -> np.ndarray:
+        return self.data.subtree_com[self.torso_id].copy()
+
+    def place_standing(self, controller: WholeBodyController, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Put the robot in the controller's current posture, soles on the floor, feet centred at (x, y).
+
+        The scene attaches robot i under a frame; qpos of a free joint is in world coordinates.
+        """
+        T_base = controller.base_pose_in_feet_frame()
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        T_world_feet = np.array([[c, -s, 0, x_m], [s, c, 0, y_m], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+        T = T_world_feet @ T_base
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, T[:3, :3].flatten())
+        d = self.data
+        d.qpos[self.root_qpos] = np.concatenate([T[:3, 3], q])
+        angles = controller.joint_angles()
+        d.qpos[self.joint_qpos] = [angles[n] for n in self.desc.joint_names]
+        d.qvel[self.root_dof] = 0.0
+        d.qvel[self.joint_dof] = 0.0
+        d.ctrl[self.actuators] = controller.joint_positions()
+
+
+def _under(model: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = model.body_parentid[body]
+    return False

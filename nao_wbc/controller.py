@@ -1,0 +1,438 @@
+"""One NAO's whole-body controller: a primitive command in, joint targets out at 100 Hz.
+
+PlaCo's walk pattern generator plans footsteps and a CoM trajectory (ZMP preview); its kinematics QP
+turns the plan into joint angles; `kick.KickMotion` drives the same QP for the kick. The loop is closed
+on the robot's own sensors:
+  - IMU: the torso's measured roll/pitch against the plan's, and the gyro rates, feed ankle and hip
+    offsets of the supporting leg(s) (a PD "ankle and hip strategy"), so a lean is pushed back
+    before it grows;
+  - foot pressure (FSR): the plan's clock waits, up to a bound, while the foot the plan is about to
+    stand on has not landed, so a late touchdown does not start a single support on a foot in the air.
+The controller never sees the simulator: it gets a `SensorReading`, as it would on a robot.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import placo
+
+from .kick import KickMotion, KickSettings
+from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
+from .primitives import Command, Primitive
+from .urdf import urdf_file
+
+CONTROL_DT_S = 0.01  # 100 Hz: PlaCo at 50 Hz fell, 200 Hz gains nothing (WBC notes)
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """PlaCo walk parameters (units in the comments) and our feedback gains."""
+
+    single_support_duration_s: float = 0.30
+    single_support_timesteps: int = 10
+    double_support_ratio: float = 0.0  # [-] of single support
+    startend_double_support_ratio: float = 1.5  # [-] of single support, at start and end of a walk
+    planned_timesteps: int = 48  # preview horizon [ticks of single_support_duration / timesteps]
+    com_height_m: float = 0.26
+    foot_height_m: float = 0.02  # swing foot apex
+    foot_rise_ratio: float = 0.2
+    trunk_pitch_rad: float = 0.0  # 0.1 fell
+    feet_spacing_m: float = 0.10  # must exceed foot_width_m by > 0.02 or the planner marks time
+    foot_length_m: float = FOOT_LENGTH_M
+    foot_width_m: float = 0.075  # ZMP support width [m] (the sole is 0.088; the rest is margin)
+    zmp_margin_m: float = 0.015
+    walk_speed_mps: float = 0.30  # WALK's default forward speed
+    max_step_dx_m: float = 0.10  # longest step; max speed = max_step_dx_m / single_support_duration_s
+    max_step_dy_m: float = 0.03
+    turn_step_rad: float = 0.30  # yaw per step for TURN_LEFT / TURN_RIGHT
+    max_step_dtheta_rad: float = 0.8
+    # The footstep planner shrinks any step whose foot would overlap the other one; turning in place
+    # rotates the heel into the support foot, and with no lateral room the turn was capped at
+    # 0.40 rad/s. This spreads the feet by dtheta_spacing x |dtheta| during turns.
+    dtheta_spacing_m_per_rad: float = 0.10
+    replan_period_s: float = 0.6  # replanning costs ~5 ms; the plan's horizon is 1.44 s
+    knee_min_rad: float = 0.2  # avoids the straight-knee singularity (WBC pitfall 3)
+    # Balance feedback: ankle/hip offset [rad] per rad of tilt error and per rad/s of gyro rate.
+    ankle_pitch_kp: float = 0.4
+    ankle_pitch_kd: float = 0.03
+    ankle_roll_kp: float = 0.3
+    ankle_roll_kd: float = 0.02
+    hip_roll_kp: float = 0.2
+    feedback_limit_rad: float = 0.12
+    touchdown_force_n: float = 5.0  # a foot carrying less than this has not landed
+    touchdown_wait_s: float = 0.06  # the plan's clock waits at most this long per step
+
+    @property
+    def max_speed_mps(self) -> float:
+        return self.max_step_dx_m / self.single_support_duration_s
+
+
+@dataclass
+class SensorReading:
+    """What the robot measures: torso attitude (w, x, y, z) and rates, and each foot's load."""
+
+    imu_quat: np.ndarray
+    gyro_radps: np.ndarray
+    left_foot_force_n: float
+    right_foot_force_n: float
+
+
+@dataclass
+class ControllerStats:
+    ticks: int = 0
+    solve_s: float = 0.0
+    replans: int = 0
+    kicks: int = 0
+    touchdown_waits: int = 0
+    last_tick_s: float = field(default=0.0)
+
+
+ARM_POSTURE = {  # arms down along the body, elbows slightly bent [rad]
+    "LShoulderPitch": 1.55, "RShoulderPitch": 1.55, "LShoulderRoll": 0.12, "RShoulderRoll": -0.12,
+    "LElbowYaw": -1.2, "RElbowYaw": 1.2, "LElbowRoll": -0.45, "RElbowRoll": 0.45,
+    "LWristYaw": 0.0, "RWristYaw": 0.0, "HeadYaw": 0.0, "HeadPitch": 0.0,
+}
+
+
+def _roll_pitch(R: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch [rad] of a rotation matrix (ZYX convention)."""
+    return math.atan2(R[2, 1], R[2, 2]), math.asin(-max(-1.0, min(1.0, R[2, 0])))
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+class WholeBodyController:
+    """Turns primitive commands into joint targets for one NAO. See the module docstring."""
+
+    def __init__(self, settings: WalkSettings | None = None, kick: KickSettings | None = None,
+                 desc: RobotDescription | None = None) -> None:
+        self.settings = s = settings or WalkSettings()
+        self.kick_settings = kick or KickSettings()
+        self.desc = validate(desc) if desc is not None else nao_v5()
+        self.motor_names = self.desc.motor_names
+        self.robot = placo.HumanoidRobot(str(urdf_file(self.desc)))
+        self.params = self._humanoid_parameters(s)
+        self.stats = ControllerStats()
+        self._build_solver()
+        self.reset()
+
+    # ----------------------------------------------------------------- set-up
+    @staticmethod
+    def _humanoid_parameters(s: WalkSettings) -> placo.HumanoidParameters:
+        p = placo.HumanoidParameters()
+        p.single_support_duration = s.single_support_duration_s
+        p.single_support_timesteps = s.single_support_timesteps
+        p.double_support_ratio = s.double_support_ratio
+        p.startend_double_support_ratio = s.startend_double_support_ratio
+        p.planned_timesteps = s.planned_timesteps
+        p.walk_com_height = s.com_height_m
+        p.walk_foot_height = s.foot_height_m
+        p.walk_foot_rise_ratio = s.foot_rise_ratio
+        p.walk_trunk_pitch = s.trunk_pitch_rad
+        p.feet_spacing = s.feet_spacing_m
+        p.foot_length = s.foot_length_m
+        p.foot_width = s.foot_width_m
+        p.zmp_margin = s.zmp_margin_m
+        p.walk_max_dx_forward = s.max_step_dx_m
+        p.walk_max_dx_backward = 0.04
+        p.walk_max_dy = s.max_step_dy_m
+        p.walk_max_dtheta = s.max_step_dtheta_rad
+        p.walk_dtheta_spacing = s.dtheta_spacing_m_per_rad
+        return p
+
+    def _build_solver(self) -> None:
+        solver = self.solver = placo.KinematicsSolver(self.robot)
+        solver.enable_velocity_limits(True)
+        solver.dt = CONTROL_DT_S
+        for follower, leader, ratio in self.desc.coupled_joints:
+            gear = solver.add_gear_task()
+            gear.set_gear(follower, leader, ratio)
+            gear.configure(f"{follower}_gear", "hard", 1.0)
+        tasks = self.tasks = placo.WalkTasks()
+        tasks.trunk_mode = False
+        tasks.initialize_tasks(solver, self.robot)
+        # With the hips coupled a full trunk orientation fights the coupling in turns (WBC pitfall 2).
+        tasks.trunk_orientation_task.configure("trunk_orientation", "soft", 1.0)
+        tasks.trunk_orientation_task.mask.set_axises("xy", "local")
+        posture = solver.add_joints_task()
+        posture.set_joints(ARM_POSTURE)
+        posture.configure("posture", "soft", 1.0)
+        self.walk = placo.WalkPatternGenerator(self.robot, self.params)
+        self.planner = placo.FootstepsPlannerRepetitive(self.params)
+
+    def reset(self) -> None:
+        """Stand still in the initial posture, feet at the origin of the controller's own frame."""
+        robot, s = self.robot, self.settings
+        robot.reset()
+        for side in "LR":
+            robot.set_joint(f"{side}KneePitch", 0.6)
+            robot.set_joint(f"{side}HipPitch", -0.3)
+            robot.set_joint(f"{side}AnklePitch", -0.3)
+        for name, value in ARM_POSTURE.items():
+            robot.set_joint(name, value)
+        robot.update_kinematics()
+        self.tasks.reach_initial_pose(np.eye(4), s.feet_spacing_m, s.com_height_m, s.trunk_pitch_rad)
+        for side in "LR":  # only once the posture is inside the new limits (WBC pitfall 3)
+            lower, upper = robot.get_joint_limits(f"{side}KneePitch")
+            robot.set_joint_limits(f"{side}KneePitch", max(lower, s.knee_min_rad), upper)
+        self.mode = "stand"
+        self.t = 0.0
+        self.trajectory = None
+        self.kick: KickMotion | None = None
+        self.kick_t = 0.0
+        self.command = Command(Primitive.STAY)
+        self._kick_request: Command | None = None
+        self._walk_config: tuple[float, float, float] | None = None
+        self._t_last_replan = 0.0
+        self._touchdown_wait = 0.0
+        self._stand_targets()
+        self._offsets = np.zeros(len(self.motor_names))
+        self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
+
+    # ----------------------------------------------------------------- commands
+    def set_command(self, command: Command | Primitive | str) -> None:
+        """Take a new command; it can arrive at any tick. A KICK while kicking is ignored (busy)."""
+        if not isinstance(command, Command):
+            command = Command(Primitive.parse(command))
+        if command.speed_mps is not None and not 0.0 < command.speed_mps <= self.settings.max_speed_mps + 1e-9:
+            raise ValueError(f"WALK speed_mps must be in (0, {self.settings.max_speed_mps:.2f}] m/s, "
+                             f"got {command.speed_mps}")
+        if command.primitive is Primitive.KICK:
+            if not self.busy:
+                self._kick_request = command
+        else:
+            self._kick_request = None
+        self.command = command
+
+    @property
+    def busy(self) -> bool:
+        """True while a kick is in progress: new commands wait until it ends."""
+        return self.mode == "kick"
+
+    def _walk_step(self, command: Command) -> tuple[float, float, float] | None:
+        """(dx [m], dy [m], dtheta [rad]) per step for a walking command, None for STAY/KICK."""
+        s = self.settings
+        if command.primitive is Primitive.WALK:
+            speed = command.speed_mps if command.speed_mps is not None else s.walk_speed_mps
+            return (speed * s.single_support_duration_s, 0.0, 0.0)
+        if command.primitive is Primitive.TURN_LEFT:
+            return (0.0, 0.0, s.turn_step_rad)
+        if command.primitive is Primitive.TURN_RIGHT:
+            return (0.0, 0.0, -s.turn_step_rad)
+        return None
+
+    # ----------------------------------------------------------------- the tick
+    def step(self, sensors: SensorReading) -> np.ndarray:
+        """One 100 Hz tick: joint position targets [rad] in `motor_names` order."""
+        t0 = time.perf_counter()
+        wanted = None if self._kick_request else self._walk_step(self.command)
+        if self.mode == "stand":
+            if self._kick_request is not None:
+                self._start_kick(self._kick_request)
+            elif wanted is not None:
+                self._start_walk(wanted)
+        if self.mode == "walk":
+            self._walk_tick(wanted, sensors)
+        elif self.mode == "kick":
+            self._kick_tick()
+        else:
+            self._solve()
+        self._offsets = self._balance_offsets(sensors)
+        targets = self.joint_positions() + self._offsets
+        self.stats.ticks += 1
+        self.stats.last_tick_s = time.perf_counter() - t0
+        self.stats.solve_s += self.stats.last_tick_s
+        return targets
+
+    def joint_positions(self) -> np.ndarray:
+        """The QP's current joint angles [rad] in `motor_names` order (no feedback offsets)."""
+        return np.array([self.robot.get_joint(n) for n in self.motor_names])
+
+    def _solve(self) -> None:
+        self.robot.update_kinematics()
+        self.solver.solve(True)
+
+    # ----------------------------------------------------------------- standing
+    def _stand_targets(self) -> None:
+        """Feet where they are, CoM above the middle of the soles, trunk upright facing the feet's yaw."""
+        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
+        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        com = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
+        com[2] = self.settings.com_height_m
+        yaw = _mean_yaw(T_left, T_right)
+        self.tasks.update_tasks(T_left, T_right, com, _rot_z(yaw))
+        self._T_left, self._T_right = T_left, T_right
+
+    # ----------------------------------------------------------------- walking
+    def _start_walk(self, step: tuple[float, float, float]) -> None:
+        self.planner.configure(*step, 12)
+        self._walk_config = step
+        flying = placo.HumanoidRobot_Side.right if step[2] < 0 else placo.HumanoidRobot_Side.left
+        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
+        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        footsteps = self.planner.plan(flying, T_left, T_right)
+        supports = placo.FootstepsPlanner.make_supports(footsteps, self.t, True, self.params.has_double_support(),
+                                                        True)
+        self.trajectory = self.walk.plan(supports, self.robot.com_world(), self.t)
+        self._t_last_replan = self.t
+        self.stats.replans += 1
+        self.mode = "walk"
+
+    def _walk_tick(self, wanted, sensors: SensorReading) -> None:
+        traj = self.trajectory
+        if wanted != self._walk_config and self._replan_to(wanted):
+            traj = self.trajectory
+        elif self._walk_config is not None and self.t - self._t_last_replan > self.settings.replan_period_s:
+            self._replan_to(self._walk_config)
+            traj = self.trajectory
+        self.tasks.update_tasks_from_trajectory(traj, self.t)
+        self._solve()
+        if not traj.support_is_both(self.t):
+            self.robot.update_support_side(str(traj.support_side(self.t)))
+            self.robot.ensure_on_floor()
+        if self._waiting_for_touchdown(traj, sensors):
+            return
+        self.t += CONTROL_DT_S
+        if self.t >= traj.t_end:
+            self.mode = "stand"
+            self.trajectory = None
+            self._walk_config = None
+            self._stand_targets()
+
+    def _replan_to(self, step: tuple[float, float, float] | None) -> bool:
+        """Replan the remaining footsteps for a new step (None: stop). False if not possible this tick."""
+        if not self.walk.can_replan_supports(self.trajectory, self.t):
+            return False
+        if step is None:
+            self.planner.configure(0.0, 0.0, 0.0, 0)
+        else:
+            self.planner.configure(*step, 12)
+        supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
+        self.trajectory = self.walk.replan(supports, self.trajectory, self.t)
+        self._walk_config = step
+        self._t_last_replan = self.t
+        self.stats.replans += 1
+        return True
+
+    def _waiting_for_touchdown(self, traj, sensors: SensorReading) -> bool:
+        """Hold the plan's clock while the next support foot is still in the air (bounded wait)."""
+        s = self.settings
+        t_next = self.t + CONTROL_DT_S
+        entering_single = traj.support_is_both(self.t) and not traj.support_is_both(t_next)
+        if not entering_single:
+            self._touchdown_wait = 0.0
+            return False
+        side = str(traj.support_side(t_next))
+        force = sensors.left_foot_force_n if side == "left" else sensors.right_foot_force_n
+        if force >= s.touchdown_force_n or self._touchdown_wait >= s.touchdown_wait_s:
+            self._touchdown_wait = 0.0
+            return False
+        self._touchdown_wait += CONTROL_DT_S
+        self.stats.touchdown_waits += 1
+        return True
+
+    # ----------------------------------------------------------------- kicking
+    def _start_kick(self, command: Command) -> None:
+        ball = command.ball_xy_m
+        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
+        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        kick_left = ball is None or ball[1] >= 0.0
+        T_kick, T_support = (T_left, T_right) if kick_left else (T_right, T_left)
+        aim = 0.0
+        if ball is not None:  # the ball's lateral offset from the kicking foot, in the robot's frame
+            mid = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
+            foot_y = (T_kick[:3, 3] - mid) @ T_support[:3, 1]
+            aim = ball[1] - foot_y
+        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, self.kick_settings)
+        self.kick_t = 0.0
+        self._kick_request = None
+        self.robot.update_support_side("right" if kick_left else "left")
+        self.mode = "kick"
+        self.stats.kicks += 1
+
+    def _kick_tick(self) -> None:
+        kick = self.kick
+        com, T_kick = kick.targets(self.kick_t)
+        T_left, T_right = (T_kick, kick.T_support) if kick.kick_left else (kick.T_support, T_kick)
+        self.tasks.update_tasks(T_left, T_right, com, _rot_z(_mean_yaw(kick.T_support, kick.T_support)))
+        self._solve()
+        self.robot.ensure_on_floor()
+        self.kick_t += CONTROL_DT_S
+        if self.kick_t > kick.duration_s:
+            self.mode = "stand"
+            self.kick = None
+            self._stand_targets()
+            if self.command.primitive is Primitive.KICK:
+                self.command = Command(Primitive.STAY)
+
+    # ----------------------------------------------------------------- balance
+    def support_sides(self) -> tuple[bool, bool]:
+        """(left, right): which feet the plan stands on now."""
+        if self.mode == "walk" and not self.trajectory.support_is_both(self.t):
+            left = str(self.trajectory.support_side(self.t)) == "left"
+            return left, not left
+        if self.mode == "kick" and self.kick.single_support(self.kick_t):
+            return (not self.kick.kick_left), self.kick.kick_left
+        return True, True
+
+    def _balance_offsets(self, sensors: SensorReading) -> np.ndarray:
+        """Ankle and hip offsets [rad] from the IMU: measured minus planned torso roll/pitch, and gyro."""
+        s = self.settings
+        roll_m, pitch_m = _roll_pitch(quat_to_matrix(sensors.imu_quat))
+        roll_p, pitch_p = _roll_pitch(self.robot.get_T_world_frame("trunk")[:3, :3])
+        e_roll, e_pitch = roll_m - roll_p, pitch_m - pitch_p
+        wx, wy = float(sensors.gyro_radps[0]), float(sensors.gyro_radps[1])
+        lim = s.feedback_limit_rad
+        d_ankle_pitch = float(np.clip(s.ankle_pitch_kp * e_pitch + s.ankle_pitch_kd * wy, -lim, lim))
+        d_ankle_roll = float(np.clip(s.ankle_roll_kp * e_roll + s.ankle_roll_kd * wx, -lim, lim))
+        d_hip_roll = float(np.clip(s.hip_roll_kp * e_roll, -lim, lim))
+        out = np.zeros(len(self.motor_names))
+        idx = self._motor_index
+        for side, on in zip("LR", self.support_sides(), strict=True):
+            if not on:
+                continue
+            out[idx[f"{side}AnklePitch"]] += d_ankle_pitch
+            out[idx[f"{side}AnkleRoll"]] += d_ankle_roll
+            out[idx[f"{side}HipRoll"]] += d_hip_roll
+        return out
+
+    # ----------------------------------------------------------------- geometry
+    def base_pose_in_feet_frame(self) -> np.ndarray:
+        """Torso pose relative to the frame between the soles (for placing the simulated robot)."""
+        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
+        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_mid = np.eye(4)
+        T_mid[:3, :3] = _rot_z(_mean_yaw(T_left, T_right))
+        T_mid[:3, 3] = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
+        T_mid[2, 3] = 0.0
+        return np.linalg.inv(T_mid) @ self.robot.get_T_world_fbase()
+
+    def joint_angles(self) -> dict[str, float]:
+        """Every joint's QP angle [rad], followers of couplings included."""
+        return {n: self.robot.get_joint(n) for n in self.desc.joint_names}
+
+
+def _yaw(T: np.ndarray) -> float:
+    return math.atan2(T[1, 0], T[0, 0])
+
+
+def _mean_yaw(T_a: np.ndarray, T_b: np.ndarray) -> float:
+    ya, yb = _yaw(T_a), _yaw(T_b)
+    return ya + 0.5 * math.atan2(math.sin(yb - ya), math.cos(yb - ya))
+
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+

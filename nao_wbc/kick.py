@@ -1,0 +1,98 @@
+"""The kick: a keyframed motion of the centre of mass and the kicking foot, tracked by PlaCo's QP.
+
+PlaCo has no kick (its C++ kick is commented out), so this is ours. The CoM moves over the support
+foot, the kicking foot winds back and up, swings through the ball, returns and is put down, then the
+CoM returns between the feet. Every keyframe is expressed in the support foot's frame at kick start,
+and consecutive keyframes are joined by minimum-jerk blends, so velocities are zero at each keyframe
+and the QP never sees a jump.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class KickSettings:
+    """Timing [s] and geometry [m] of the kick (WBC notes: a first probe of this shape stayed upright)."""
+
+    shift_s: float = 0.55  # CoM to the support foot
+    lift_s: float = 0.25  # kicking foot back and up
+    swing_s: float = 0.12  # through the ball
+    retract_s: float = 0.25  # back above its start
+    lower_s: float = 0.2  # down on the floor
+    unshift_s: float = 0.45  # CoM back between the feet
+    com_inset_m: float = 0.012  # CoM target this far from the support foot centre, toward the other foot
+    windup_x_m: float = -0.05
+    lift_z_m: float = 0.03
+    swing_x_m: float = 0.12
+    swing_z_m: float = 0.035
+    aim_limit_m: float = 0.025  # the foot aims sideways at the ball by at most this much
+
+    @property
+    def duration_s(self) -> float:
+        return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
+
+
+def _min_jerk(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+class KickMotion:
+    """Foot and CoM targets over time for one kick, in PlaCo's world frame.
+
+    T_support, T_kick: 4x4 poses of the two soles at kick start; com0: CoM [m] at start;
+    kick_left: which foot kicks; aim_y_m: lateral offset of the ball from the kicking foot [m].
+    """
+
+    def __init__(self, T_support: np.ndarray, T_kick: np.ndarray, com0: np.ndarray, kick_left: bool,
+                 aim_y_m: float = 0.0, settings: KickSettings | None = None) -> None:
+        s = self.settings = settings or KickSettings()
+        self.kick_left = kick_left
+        self.T_support = T_support.copy()
+        self.T_kick0 = T_kick.copy()
+        R = T_support[:3, :3]
+        inward = 1.0 if kick_left else -1.0  # the kicking foot's side, seen from the support foot
+        over_support = T_support[:3, 3] + R @ np.array([0.0, inward * s.com_inset_m, 0.0])
+        mid = 0.5 * (T_support[:3, 3] + T_kick[:3, 3])
+        z = com0[2]
+        aim = float(np.clip(aim_y_m, -s.aim_limit_m, s.aim_limit_m))
+        k0 = T_kick[:3, 3]
+        fwd = R[:, 0]
+        side = R[:, 1]
+        up = np.array([0.0, 0.0, 1.0])
+        # (time at which the keyframe is reached, CoM target, kicking-foot position)
+        t = np.cumsum([0.0, s.shift_s, s.lift_s, s.swing_s, s.retract_s, s.lower_s, s.unshift_s])
+        com_over = np.array([over_support[0], over_support[1], z])
+        com_mid = np.array([mid[0], mid[1], z])
+        self._times = t
+        self._com = [np.array([com0[0], com0[1], z]), com_over, com_over, com_over, com_over, com_over, com_mid]
+        self._foot = [k0, k0, k0 + s.windup_x_m * fwd + s.lift_z_m * up,
+                      k0 + s.swing_x_m * fwd + aim * side + s.swing_z_m * up,
+                      k0 + s.lift_z_m * up, k0, k0]
+
+    @property
+    def duration_s(self) -> float:
+        return float(self._times[-1])
+
+    def phase(self, t: float) -> str:
+        names = ("shift", "lift", "swing", "retract", "lower", "unshift")
+        i = int(np.searchsorted(self._times, t, side="right")) - 1
+        return names[min(max(i, 0), len(names) - 1)] if t < self.duration_s else "done"
+
+    def single_support(self, t: float) -> bool:
+        """True while the kicking foot is off the floor (lift to lower)."""
+        return self._times[1] <= t < self._times[5]
+
+    def targets(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(CoM target, kicking sole pose) at time t [s] since the kick started."""
+        t = min(max(t, 0.0), self.duration_s)
+        i = min(int(np.searchsorted(self._times, t, side="right")) - 1, len(self._times) - 2)
+        u = _min_jerk((t - self._times[i]) / (self._times[i + 1] - self._times[i]))
+        com = self._com[i] + u * (self._com[i + 1] - self._com[i])
+        T = self.T_kick0.copy()
+        T[:3, 3] = self._foot[i] + u * (self._foot[i + 1] - self._foot[i])
+        return com, T

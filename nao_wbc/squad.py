@@ -1,0 +1,100 @@
+"""Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls and the referee.
+
+A fallen robot (see `balance`) is counted, left lying for `REFEREE_PENALTY_S`, then stood up by the
+referee where it fell, facing the way it faced, and its controller restarts. This placement stands in
+for a get-up motion, which the body does not have yet; every fall is counted either way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .balance import FALL_TILT_RAD, FALL_TORSO_HEIGHT_M
+from .body import SimulatedNao
+from .controller import CONTROL_DT_S, WalkSettings, WholeBodyController
+from .kick import KickSettings
+from .mujoco_model import BALL_RADIUS_M, floor_scene
+from .primitives import Command
+
+REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
+
+
+@dataclass
+class RobotRecord:
+    falls: int = 0
+    penalty_left_s: float = 0.0
+    max_tilt_rad: float = 0.0
+
+
+class Squad:
+    """N robots in a row on a floor (1.5 m apart, facing +x), plus `balls` balls."""
+
+    def __init__(self, n_robots: int, balls: int = 0, spacing_m: float = 1.5,
+                 settings: WalkSettings | None = None, kick: KickSettings | None = None) -> None:
+        self.model = floor_scene(n_robots, spacing_m=spacing_m, balls=balls).compile()
+        self.data = mujoco.MjData(self.model)
+        self.substeps = round(CONTROL_DT_S / self.model.opt.timestep)
+        if not math.isclose(self.substeps * self.model.opt.timestep, CONTROL_DT_S):
+            raise ValueError("the control period must be a whole number of physics steps")
+        self.robots = [SimulatedNao(self.model, self.data, i) for i in range(n_robots)]
+        self.controllers = [WholeBodyController(settings, kick) for _ in range(n_robots)]
+        self.records = [RobotRecord() for _ in range(n_robots)]
+        self.ball_qpos = [self.model.jnt_qposadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
+        self.ball_dof = [self.model.jnt_dofadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
+        for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
+            nao.place_standing(ctrl, 0.0, (i - (n_robots - 1) / 2) * spacing_m, 0.0)
+        mujoco.mj_forward(self.model, self.data)
+        self.time_s = 0.0
+
+    def set_command(self, i: int, command: Command) -> None:
+        self.controllers[i].set_command(command)
+
+    def tick(self) -> None:
+        """One control period: every standing robot senses and acts, then physics runs 10 ms."""
+        for nao, ctrl, rec in zip(self.robots, self.controllers, self.records, strict=True):
+            if rec.penalty_left_s > 0:
+                self._serve_penalty(nao, ctrl, rec)
+                continue
+            nao.apply(ctrl.step(nao.read_sensors()))
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        self.time_s += CONTROL_DT_S
+        for nao, rec in zip(self.robots, self.records, strict=True):
+            if rec.penalty_left_s > 0:
+                continue
+            tilt = nao.tilt_rad()
+            rec.max_tilt_rad = max(rec.max_tilt_rad, tilt)
+            if tilt > FALL_TILT_RAD or nao.torso_height_m() < FALL_TORSO_HEIGHT_M:
+                rec.falls += 1
+                rec.penalty_left_s = REFEREE_PENALTY_S
+
+    def _serve_penalty(self, nao: SimulatedNao, ctrl: WholeBodyController, rec: RobotRecord) -> None:
+        rec.penalty_left_s -= CONTROL_DT_S
+        if rec.penalty_left_s > 0:
+            return
+        rec.penalty_left_s = 0.0
+        x, y = nao.position_xy()
+        ctrl.reset()
+        nao.place_standing(ctrl, float(x), float(y), nao.yaw_rad())
+        mujoco.mj_forward(self.model, self.data)
+
+    # ------------------------------------------------------------------ balls
+    def place_ball(self, k: int, x_m: float, y_m: float) -> None:
+        a, v = self.ball_qpos[k], self.ball_dof[k]
+        self.data.qpos[a:a + 7] = [x_m, y_m, BALL_RADIUS_M, 1.0, 0.0, 0.0, 0.0]
+        self.data.qvel[v:v + 6] = 0.0
+
+    def ball_xy(self, k: int) -> np.ndarray:
+        a = self.ball_qpos[k]
+        return self.data.qpos[a:a + 2].copy()
+
+    def ball_speed_mps(self, k: int) -> float:
+        v = self.ball_dof[k]
+        return float(np.linalg.norm(self.data.qvel[v:v + 2]))
+
+    @property
+    def falls(self) -> int:
+        return sum(r.falls for r in self.records)
