@@ -55,6 +55,11 @@ class WalkSettings:
     # 0.40 rad/s. This spreads the feet by dtheta_spacing x |dtheta| during turns.
     dtheta_spacing_m_per_rad: float = 0.10
     replan_period_s: float = 0.6  # replanning costs ~5 ms; the plan's horizon is 1.44 s
+    # A new step is reached over several steps, at most this much change per step: reversing a
+    # turn or turning out of a full-speed walk in one step tipped the robot over.
+    ramp_dx_m: float = 0.05
+    ramp_dtheta_rad: float = 0.15
+    stand_settle_s: float = 0.3  # stand this long after a walk or kick before the next one starts
     knee_min_rad: float = 0.2  # avoids the straight-knee singularity (WBC pitfall 3)
     # Balance feedback: ankle/hip offset [rad] per rad of tilt error and per rad/s of gyro rate.
     ankle_pitch_kp: float = 0.4
@@ -196,6 +201,7 @@ class WholeBodyController:
         self._walk_config: tuple[float, float, float] | None = None
         self._t_last_replan = 0.0
         self._touchdown_wait = 0.0
+        self._stand_s = self.settings.stand_settle_s
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
         self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
@@ -238,6 +244,8 @@ class WholeBodyController:
         t0 = time.perf_counter()
         wanted = None if self._kick_request else self._walk_step(self.command)
         if self.mode == "stand":
+            self._stand_s += CONTROL_DT_S
+        if self.mode == "stand" and self._stand_s >= self.settings.stand_settle_s:
             if self._kick_request is not None:
                 self._start_kick(self._kick_request)
             elif wanted is not None:
@@ -290,12 +298,14 @@ class WholeBodyController:
         self.mode = "walk"
 
     def _walk_tick(self, wanted, sensors: SensorReading) -> None:
+        s = self.settings
+        since = self.t - self._t_last_replan
+        if self._walk_config is not None:
+            if wanted != self._walk_config and since >= s.single_support_duration_s:
+                self._replan_to(self._ramp_toward(wanted))
+            elif since > s.replan_period_s:
+                self._replan_to(self._walk_config)
         traj = self.trajectory
-        if wanted != self._walk_config and self._replan_to(wanted):
-            traj = self.trajectory
-        elif self._walk_config is not None and self.t - self._t_last_replan > self.settings.replan_period_s:
-            self._replan_to(self._walk_config)
-            traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, self.t)
         self._solve()
         if not traj.support_is_both(self.t):
@@ -305,10 +315,26 @@ class WholeBodyController:
             return
         self.t += CONTROL_DT_S
         if self.t >= traj.t_end:
-            self.mode = "stand"
-            self.trajectory = None
-            self._walk_config = None
-            self._stand_targets()
+            self._enter_stand()
+
+    def _enter_stand(self) -> None:
+        self.mode = "stand"
+        self.trajectory = None
+        self._walk_config = None
+        self.kick = None
+        self._stand_s = 0.0
+        self._stand_targets()
+
+    def _ramp_toward(self, wanted: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
+        """The next step on the way from the current one to `wanted` (None: stop, once slowed down)."""
+        s = self.settings
+        dx, dy, dth = self._walk_config
+        if wanted is None:
+            if abs(dx) <= s.ramp_dx_m and abs(dth) <= s.ramp_dtheta_rad:
+                return None
+            wanted = (0.0, 0.0, 0.0)
+        return (dx + float(np.clip(wanted[0] - dx, -s.ramp_dx_m, s.ramp_dx_m)), wanted[1],
+                dth + float(np.clip(wanted[2] - dth, -s.ramp_dtheta_rad, s.ramp_dtheta_rad)))
 
     def _replan_to(self, step: tuple[float, float, float] | None) -> bool:
         """Replan the remaining footsteps for a new step (None: stop). False if not possible this tick."""
@@ -370,9 +396,7 @@ class WholeBodyController:
         self.robot.ensure_on_floor()
         self.kick_t += CONTROL_DT_S
         if self.kick_t > kick.duration_s:
-            self.mode = "stand"
-            self.kick = None
-            self._stand_targets()
+            self._enter_stand()
             if self.command.primitive is Primitive.KICK:
                 self.command = Command(Primitive.STAY)
 

@@ -291,6 +291,13 @@ def validate(desc: RobotDescription) -> RobotDescription:
         raise DescriptionError(f"duplicate link names: {sorted(dup)}")
     if desc.root not in names:
         raise DescriptionError(f"root link {desc.root!r} is not among the links")
+    _validate_links(desc)
+    _validate_joints(desc, names)
+    _validate_frames(desc, names)
+    return desc
+
+
+def _validate_links(desc: RobotDescription) -> None:
     for lk in desc.links:
         if not (lk.mass_kg > 0 and math.isfinite(lk.mass_kg)):
             raise DescriptionError(f"link {lk.name}: mass_kg must be a positive number, got {lk.mass_kg}")
@@ -298,6 +305,9 @@ def validate(desc: RobotDescription) -> RobotDescription:
             raise DescriptionError(f"link {lk.name}: com_m must be 3 finite values within 1 m, got {lk.com_m}")
         if any(not d > 0 for d in lk.inertia_box_m):
             raise DescriptionError(f"link {lk.name}: inertia_box_m sizes must be positive, got {lk.inertia_box_m}")
+
+
+def _validate_joints(desc: RobotDescription, names: list[str]) -> None:
     children = set()
     for j in desc.joints:
         if j.parent not in names or j.child not in names:
@@ -315,6 +325,14 @@ def validate(desc: RobotDescription) -> RobotDescription:
             raise DescriptionError(f"joint {j.name}: effort_nm and velocity_radps must be positive")
     if set(names) - children != {desc.root}:
         raise DescriptionError(f"links not attached by any joint: {sorted(set(names) - children - {desc.root})}")
+    joint_names = set(desc.joint_names)
+    for follower, leader, _ in desc.coupled_joints:
+        for n in (follower, leader):
+            if n not in joint_names:
+                raise DescriptionError(f"coupling {follower}={leader}: joint {n!r} is not in the table")
+
+
+def _validate_frames(desc: RobotDescription, names: list[str]) -> None:
     frame_names = {f.name for f in desc.frames}
     for f in desc.frames:
         if f.parent not in names:
@@ -323,12 +341,6 @@ def validate(desc: RobotDescription) -> RobotDescription:
         if needed not in frame_names and needed not in names:
             raise DescriptionError(f"frame {needed!r} is missing: PlaCo's HumanoidRobot needs the frames "
                                    f"{', '.join(PLACO_FRAMES)}")
-    joint_names = set(desc.joint_names)
-    for follower, leader, _ in desc.coupled_joints:
-        for n in (follower, leader):
-            if n not in joint_names:
-                raise DescriptionError(f"coupling {follower}={leader}: joint {n!r} is not in the table")
-    return desc
 
 
 def _with_range(j: Joint, lower: float, upper: float) -> Joint:

@@ -76,7 +76,8 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
         track.phase, track.timer_s = "place", 0.0
 
 
-def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False) -> dict:
+def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
+              spacing_m: float = 6.0) -> dict:
     """Run the trial and return the summary (see the module docstring for the keys)."""
     if primitive not in PRIMITIVES:
         raise ValueError(f"unknown primitive {primitive!r}; choose one of {', '.join(PRIMITIVES)}")
@@ -86,7 +87,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         raise ValueError(f"--robots must be in 1..30, got {robots}")
     rng = np.random.default_rng(seed)
     kicking = primitive == "kick"
-    squad = Squad(robots, balls=robots if kicking else 0)
+    squad = Squad(robots, balls=robots if kicking else 0, spacing_m=spacing_m)
     start_xy = [n.position_xy() for n in squad.robots]
     start_yaw = [n.yaw_rad() for n in squad.robots]
     yaw_total = [0.0] * robots
@@ -158,12 +159,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m nao_wbc.trial", description=__doc__.splitlines()[0])
     parser.add_argument("--primitive", required=True, choices=PRIMITIVES, help="what every robot does")
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time [s]")
-    parser.add_argument("--robots", type=int, default=1, help="robots on the floor, 1.5 m apart (1..30)")
+    parser.add_argument("--robots", type=int, default=1, help="robots on the floor, in a row (1..30)")
+    parser.add_argument("--spacing", type=float, default=6.0,
+                        help="distance between neighbours [m]; far enough that random walks rarely meet")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random primitive schedule")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)
     try:
-        result = run_trial(args.primitive, args.seconds, args.robots, args.seed, progress=True)
+        if not args.spacing > 0.5:
+            raise ValueError(f"--spacing must be above 0.5 m (robots would start overlapping), got {args.spacing}")
+        result = run_trial(args.primitive, args.seconds, args.robots, args.seed, progress=True,
+                           spacing_m=args.spacing)
     except ValueError as e:
         parser.error(str(e))
     _print_summary(result)

@@ -197,13 +197,9 @@ def test_validate_non_unit_axis_names_joint(desc, joint):
 
 # f. hip coupling -----------------------------------------------------------------------------------
 
-# The equality keeps MuJoCo's default solref (0.02 s time constant): soft enough that a standing robot's
-# load on the right hip pulls RHipYawPitch 7.4e-3 rad off its leader after 200 steps (NAO drives both
-# from one motor). solref = (2 x timestep, 1) on the coupling brings it to 4.9e-4 rad.
-_SOFT_COUPLING = pytest.mark.xfail(strict=True, reason="hip coupling equality too soft under standing load")
-
-
-@pytest.mark.parametrize("setting", ["floating", pytest.param("standing", marks=_SOFT_COUPLING)])
+# With MuJoCo's default solref (0.02 s) a standing robot's load pulled RHipYawPitch 7.4e-3 rad off its
+# leader; the model now uses solref = (2 x timestep, 1), the stiffest MuJoCo allows.
+@pytest.mark.parametrize("setting", ["floating", "standing"])
 def test_hip_coupling_follower_tracks_leader(desc, setting):
     (follower, leader, ratio), = desc.coupled_joints
     if setting == "floating":  # one robot, no floor: the coupling carries only the leg's inertia

@@ -1,0 +1,150 @@
+"""The primitive command contract: Primitive.parse, Command's own validation, the controller's WALK
+speed range, and the controller refusing a broken robot description before PlaCo sees it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from nao_wbc import controller as controller_module
+from nao_wbc.controller import WalkSettings, WholeBodyController
+from nao_wbc.nao_v5 import DescriptionError, nao_v5
+from nao_wbc.primitives import Command, Primitive
+
+CHOICES = ("walk", "turn_left", "turn_right", "kick", "stay")
+
+
+@pytest.fixture(scope="module")
+def wbc() -> WholeBodyController:
+    return WholeBodyController()
+
+
+# ----------------------------------------------------------------- Primitive.parse
+def test_choices_are_the_five_primitives_in_index_order():
+    assert Primitive.choices() == list(CHOICES)
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("walk", Primitive.WALK), ("WALK", Primitive.WALK), ("Walk", Primitive.WALK), (" walk ", Primitive.WALK),
+    ("turn_left", Primitive.TURN_LEFT), ("TURN_LEFT", Primitive.TURN_LEFT),
+    ("Turn_Right", Primitive.TURN_RIGHT),
+    ("kick", Primitive.KICK), ("KiCk", Primitive.KICK),
+    ("stay", Primitive.STAY), ("STAY", Primitive.STAY),
+])
+def test_parse_names_case_insensitively(name, expected):
+    assert Primitive.parse(name) is expected
+
+
+@pytest.mark.parametrize("index", range(5))
+def test_parse_indices(index):
+    p = Primitive.parse(index)
+    assert p is Primitive(index)
+    assert p.name.lower() == CHOICES[index]
+
+
+def test_parse_passes_a_primitive_through():
+    for p in Primitive:
+        assert Primitive.parse(p) is p
+
+
+@pytest.mark.parametrize("name", ["dance", "", "walkk", "turn left", "0"])
+def test_unknown_name_lists_every_choice(name):
+    with pytest.raises(ValueError) as err:
+        Primitive.parse(name)
+    message = str(err.value)
+    for choice in CHOICES:
+        assert choice in message, f"{choice!r} missing from {message!r}"
+
+
+@pytest.mark.parametrize("index", [-1, 5, 99])
+def test_out_of_range_index_rejected(index):
+    with pytest.raises(ValueError) as err:
+        Primitive.parse(index)
+    assert str(index) in str(err.value)
+
+
+@pytest.mark.parametrize("flag", [True, False])
+def test_bool_is_not_an_index(flag):
+    # bool is an int subclass: True must not silently mean TURN_LEFT, nor False WALK.
+    with pytest.raises(ValueError):
+        Primitive.parse(flag)
+
+
+# ----------------------------------------------------------------- Command validation
+def test_valid_commands():
+    assert Command(Primitive.WALK, speed_mps=0.2).speed_mps == 0.2
+    assert Command("kick", ball_xy_m=(0.15, -0.05)).primitive is Primitive.KICK
+    assert Command(4).primitive is Primitive.STAY
+    assert Command(Primitive.WALK).speed_mps is None
+
+
+@pytest.mark.parametrize("primitive", [p for p in Primitive if p is not Primitive.WALK])
+def test_speed_on_non_walk_rejected(primitive):
+    with pytest.raises(ValueError, match="WALK"):
+        Command(primitive, speed_mps=0.1)
+
+
+@pytest.mark.parametrize("speed", [math.nan, math.inf, -math.inf])
+def test_non_finite_speed_rejected(speed):
+    with pytest.raises(ValueError, match="finite"):
+        Command(Primitive.WALK, speed_mps=speed)
+
+
+@pytest.mark.parametrize("primitive", [p for p in Primitive if p is not Primitive.KICK])
+def test_ball_on_non_kick_rejected(primitive):
+    with pytest.raises(ValueError, match="KICK"):
+        Command(primitive, ball_xy_m=(0.15, 0.0))
+
+
+@pytest.mark.parametrize("ball", [(), (0.15,), (0.15, 0.0, 0.0), (0.15, math.nan), (math.inf, 0.0)])
+def test_bad_ball_rejected(ball):
+    with pytest.raises(ValueError, match="ball_xy_m"):
+        Command(Primitive.KICK, ball_xy_m=ball)
+
+
+def test_unknown_primitive_in_command_rejected():
+    with pytest.raises(ValueError, match="turn_left"):
+        Command("dance")
+
+
+# ----------------------------------------------------------------- the controller's WALK speed range
+MAX_SPEED_MPS = WalkSettings().max_speed_mps
+
+
+@pytest.mark.parametrize("speed", [0.0, -0.1, MAX_SPEED_MPS + 0.1])
+def test_walk_speed_out_of_range_rejected(wbc, speed):
+    before = wbc.command
+    with pytest.raises(ValueError) as err:
+        wbc.set_command(Command(Primitive.WALK, speed_mps=speed))
+    message = str(err.value)
+    assert f"(0, {wbc.settings.max_speed_mps:.2f}]" in message, message
+    assert wbc.command == before, "a rejected command must not replace the current one"
+
+
+def test_walk_speed_at_the_limit_accepted(wbc):
+    assert wbc.settings.max_speed_mps == pytest.approx(MAX_SPEED_MPS)
+    for speed in (wbc.settings.max_speed_mps, 0.5 * wbc.settings.max_speed_mps):
+        command = Command(Primitive.WALK, speed_mps=speed)
+        wbc.set_command(command)
+        assert wbc.command == command
+    wbc.set_command(Primitive.STAY)
+    assert wbc.command.primitive is Primitive.STAY
+
+
+# ----------------------------------------------------------------- a broken description
+class _NoPlaco:
+    """Stands in for the placo module: any use of it fails the test."""
+
+    def __getattr__(self, name):
+        raise AssertionError(f"placo.{name} was used before the description was validated")
+
+
+def test_description_without_right_foot_rejected_before_placo(monkeypatch):
+    desc = nao_v5()
+    assert "right_foot" in {f.name for f in desc.frames}
+    broken = dataclasses.replace(desc, frames=tuple(f for f in desc.frames if f.name != "right_foot"))
+    monkeypatch.setattr(controller_module, "placo", _NoPlaco())
+    with pytest.raises(DescriptionError, match="right_foot"):
+        WholeBodyController(desc=broken)

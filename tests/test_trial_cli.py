@@ -1,0 +1,116 @@
+"""The trial CLI (python -m nao_wbc.trial): its JSON summary, its argument errors, and the seeded
+`random` schedule (reproducible for one seed, different for another). Simulated time is kept short."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from nao_wbc.primitives import Primitive
+from nao_wbc.trial import PRIMITIVES, main, run_trial
+
+SUMMARY_KEYS = {"falls", "max_tilt_rad", "forward_speed_mps", "yaw_rate_radps", "ball_travel_m",
+                "kick_direction_error_rad", "solve_ms", "rtf"}
+TIMING_KEYS = {"rtf", "solve_ms"}  # wall-clock measurements: the only keys allowed to differ between runs
+
+
+def _cli(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "nao_wbc.trial", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _error_line(stderr: str) -> str:
+    lines = [ln for ln in stderr.splitlines() if "error:" in ln]
+    assert lines, f"no argparse error line in stderr:\n{stderr}"
+    return lines[-1]
+
+
+def _without_timing(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in TIMING_KEYS}
+
+
+# ----------------------------------------------------------------- --json
+def test_stay_json_summary(capsys):
+    assert main(["--primitive", "stay", "--seconds", "0.3", "--json"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert isinstance(summary, dict)
+    assert SUMMARY_KEYS <= summary.keys(), f"missing {SUMMARY_KEYS - summary.keys()}"
+    assert summary["falls"] == 0
+    assert summary["primitive"] == "stay"
+    assert summary["seconds"] == pytest.approx(0.3)
+    # No kicks: the ball figures are null, not made-up numbers.
+    assert summary["ball_travel_m"] is None and summary["kick_direction_error_rad"] is None
+    for key in ("max_tilt_rad", "forward_speed_mps", "yaw_rate_radps", "solve_ms", "rtf"):
+        assert isinstance(summary[key], float) and math.isfinite(summary[key]), (key, summary[key])
+    assert summary["rtf"] > 0 and summary["solve_ms"] > 0
+
+
+def test_cli_choices_cover_every_primitive():
+    assert PRIMITIVES == [*Primitive.choices(), "random"]
+
+
+# ----------------------------------------------------------------- argument errors (subprocess)
+def test_unknown_primitive_names_the_choices():
+    r = _cli("--primitive", "dance")
+    assert r.returncode != 0
+    assert "Traceback" not in r.stderr
+    line = _error_line(r.stderr)
+    assert "dance" in line
+    for choice in PRIMITIVES:
+        assert choice in line, f"{choice!r} missing from {line!r}"
+
+
+@pytest.mark.parametrize("flag, value", [("--seconds", "-1"), ("--robots", "0")])
+def test_bad_number_names_the_flag(flag, value):
+    r = _cli("--primitive", "stay", flag, value)
+    assert r.returncode != 0
+    assert "Traceback" not in r.stderr
+    assert flag in _error_line(r.stderr)
+
+
+# ----------------------------------------------------------------- the seeded random schedule
+DETERMINISM_SEED = 3  # STAY, then WALK from 1.09 s: a switch inside 1.5 s, and walking
+_RUN_TRIAL_JSON = ("import json, sys; from nao_wbc.trial import run_trial; "
+                   "print('SUMMARY ' + json.dumps(run_trial('random', 1.5, 1, int(sys.argv[1]))))")
+
+
+def _run_trial_in_fresh_process(seed: int) -> dict:
+    r = subprocess.run([sys.executable, "-c", _RUN_TRIAL_JSON, str(seed)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    line = next(ln for ln in r.stdout.splitlines() if ln.startswith("SUMMARY "))
+    return json.loads(line.removeprefix("SUMMARY "))
+
+
+def test_random_same_seed_reproducible_across_processes():
+    a = _run_trial_in_fresh_process(DETERMINISM_SEED)
+    b = _run_trial_in_fresh_process(DETERMINISM_SEED)
+    assert _without_timing(a) == _without_timing(b)
+    assert a.keys() == b.keys()
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "known bug: repeated run_trial calls in ONE process differ (last bits, and sometimes ~1e-4 relative "
+    "or more once contact amplifies it). PlaCo's solve is not bit-reproducible across solver instances "
+    "within a process (identical inputs give joint targets differing by ~1e-15); fresh processes agree."))
+def test_random_same_seed_identical_in_process():
+    a = run_trial("random", 1.5, 1, DETERMINISM_SEED)
+    b = run_trial("random", 1.5, 1, DETERMINISM_SEED)
+    assert _without_timing(a) == _without_timing(b)
+
+
+def test_random_different_seeds_differ():
+    # Seed 0: STAY, KICK from 1.17 s (the kick runs to ~3.0 s, then 0.3 s stand), WALK from ~3.3 s.
+    # Seed 5: KICK from 0 s, then STAY from 2.52 s. Over 3 s neither walks (both ~0 m/s); over 5 s
+    # seed 0 walks ~0.3 m (~0.06 m/s) and seed 5 stays near 0. The margin dwarfs solver noise.
+    a = run_trial("random", 5.0, 1, 0)
+    b = run_trial("random", 5.0, 1, 5)
+    assert a["falls"] == 0 and b["falls"] == 0
+    speed_gap = abs(a["forward_speed_mps"] - b["forward_speed_mps"])
+    yaw_gap = abs(a["yaw_rate_radps"] - b["yaw_rate_radps"])
+    assert speed_gap > 0.02 or yaw_gap > 0.05, (a, b)
