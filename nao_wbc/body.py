@@ -93,12 +93,13 @@ class SimulatedNao:
         q = np.zeros(4)
         mujoco.mju_mat2Quat(q, T[:3, :3].flatten())
         d = self.data
-        d.qpos[self.root_qpos] = np.concatenate([T[:3, 3], q])
+        # Rounded like the controller's targets: PlaCo's last bits differ between instances.
+        d.qpos[self.root_qpos] = np.round(np.concatenate([T[:3, 3], q]), 9)  # MuJoCo renormalises q
         angles = controller.joint_angles()
-        d.qpos[self.joint_qpos] = [angles[n] for n in self.desc.joint_names]
+        d.qpos[self.joint_qpos] = np.round([angles[n] for n in self.desc.joint_names], 9)
         d.qvel[self.root_dof] = 0.0
         d.qvel[self.joint_dof] = 0.0
-        d.ctrl[self.actuators] = controller.joint_positions()
+        d.ctrl[self.actuators] = np.round(controller.joint_positions(), 9)
 
 
 def _under(model: mujoco.MjModel, body: int, root: int) -> bool:

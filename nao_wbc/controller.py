@@ -257,7 +257,9 @@ class WholeBodyController:
         else:
             self._solve()
         self._offsets = self._balance_offsets(sensors)
-        targets = self.joint_positions() + self._offsets
+        # PlaCo sums its tasks in an address-dependent order, so two controllers fed the same inputs
+        # differ by ~1e-15 rad; rounding to 1e-9 rad keeps a seeded run identical in one process.
+        targets = np.round(self.joint_positions() + self._offsets, 9)
         self.stats.ticks += 1
         self.stats.last_tick_s = time.perf_counter() - t0
         self.stats.solve_s += self.stats.last_tick_s

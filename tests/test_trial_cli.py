@@ -94,13 +94,11 @@ def test_random_same_seed_reproducible_across_processes():
     assert a.keys() == b.keys()
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known bug: repeated run_trial calls in ONE process differ (last bits, and sometimes ~1e-4 relative "
-    "or more once contact amplifies it). PlaCo's solve is not bit-reproducible across solver instances "
-    "within a process (identical inputs give joint targets differing by ~1e-15); fresh processes agree."))
+# PlaCo's solve differs by ~1e-15 between solver instances in one process; the controller rounds its
+# targets (and the initial posture) to 1e-9 rad so that this holds.
 def test_random_same_seed_identical_in_process():
-    a = run_trial("random", 1.5, 1, DETERMINISM_SEED)
-    b = run_trial("random", 1.5, 1, DETERMINISM_SEED)
+    a = run_trial("random", 4.0, 1, DETERMINISM_SEED)
+    b = run_trial("random", 4.0, 1, DETERMINISM_SEED)
     assert _without_timing(a) == _without_timing(b)
 
 

@@ -1,0 +1,28 @@
+"""The body's zero-fall targets at full length (marked slow: minutes on 2 cores; run with -m slow)."""
+
+from __future__ import annotations
+
+import pytest
+
+from nao_wbc.trial import run_trial
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("primitive", ["walk", "turn_left", "turn_right", "kick", "stay"])
+def test_each_primitive_for_a_minute_without_falling(primitive):
+    result = run_trial(primitive, 60.0, robots=1, seed=0)
+    assert result["falls"] == 0
+    if primitive == "walk":
+        assert result["forward_speed_mps"] >= 0.25
+    if primitive.startswith("turn"):
+        assert abs(result["yaw_rate_radps"]) >= 0.4
+    if primitive == "kick":
+        assert result["min_ball_travel_m"] >= 2.0
+        assert result["max_kick_direction_error_rad"] <= 0.262  # 15 degrees
+        assert result["kick_duration_s"] <= 2.5
+
+
+@pytest.mark.slow
+def test_random_switching_for_ten_minutes_on_four_robots():
+    result = run_trial("random", 600.0, robots=4, seed=0)
+    assert result["falls"] == 0
