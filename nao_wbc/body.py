@@ -37,6 +37,7 @@ class SimulatedNao:
         self.joint_qpos = np.array([model.jnt_qposadr[model.joint(p + n).id] for n in self.desc.joint_names])
         self.joint_dof = np.array([model.jnt_dofadr[model.joint(p + n).id] for n in self.desc.joint_names])
         self.actuators = np.array([model.actuator(p + n).id for n in self.desc.motor_names])
+        self._ctrl_lo, self._ctrl_hi = model.actuator_ctrlrange[self.actuators].T.copy()
         self._quat = _sensor_slice(model, p + "imu_quat")
         self._gyro = _sensor_slice(model, p + "imu_gyro")
         self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
@@ -57,8 +58,7 @@ class SimulatedNao:
 
     def apply(self, targets: np.ndarray) -> None:
         """Joint position targets [rad] in motor order, clipped to the servos' ranges."""
-        lo, hi = self.model.actuator_ctrlrange[self.actuators].T
-        self.data.ctrl[self.actuators] = np.clip(targets, lo, hi)
+        self.data.ctrl[self.actuators] = np.clip(targets, self._ctrl_lo, self._ctrl_hi)
 
     # --------------------------------------------------------------- pose
     def torso_rotation(self) -> np.ndarray:

@@ -393,7 +393,7 @@ class WholeBodyController:
         kick = self.kick
         com, T_kick = kick.targets(self.kick_t)
         T_left, T_right = (T_kick, kick.T_support) if kick.kick_left else (kick.T_support, T_kick)
-        self.tasks.update_tasks(T_left, T_right, com, _rot_z(_mean_yaw(kick.T_support, kick.T_support)))
+        self.tasks.update_tasks(T_left, T_right, com, _rot_z(_yaw(kick.T_support)))
         self._solve()
         self.robot.ensure_on_floor()
         self.kick_t += CONTROL_DT_S

@@ -78,11 +78,6 @@ class KickMotion:
     def duration_s(self) -> float:
         return float(self._times[-1])
 
-    def phase(self, t: float) -> str:
-        names = ("shift", "lift", "swing", "retract", "lower", "unshift")
-        i = int(np.searchsorted(self._times, t, side="right")) - 1
-        return names[min(max(i, 0), len(names) - 1)] if t < self.duration_s else "done"
-
     def single_support(self, t: float) -> bool:
         """True while the kicking foot is off the floor (lift to lower)."""
         return self._times[1] <= t < self._times[5]
