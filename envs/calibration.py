@@ -1,0 +1,120 @@
+"""Every dynamic parameter of the tactical world, loaded and range-checked from a calibration file."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from nao_wbc.kick import KickSettings
+from nao_wbc.mujoco_model import BALL_RADIUS_M
+from nao_wbc.squad import REFEREE_PENALTY_S
+
+DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
+CALIBRATION_SCHEMA_VERSION = 1
+
+_KICK = KickSettings()
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """What each primitive does at the tactical level. Units in the names; sources in calibration.json."""
+
+    walk_speed_mps: float = 0.276  # WALK, forward along the heading
+    turn_rate_radps: float = 0.70  # TURN_LEFT / TURN_RIGHT, in place
+    kick_duration_s: float = _KICK.duration_s  # busy this long after a KICK starts
+    kick_contact_s: float = _KICK.shift_s + _KICK.lift_s + 0.5 * _KICK.swing_s  # foot meets ball this far in
+    kick_reach_m: float = 0.12  # ball's edge at most this far beyond the footprint, to be kicked
+    kick_cone_rad: float = 0.6  # ball at most this far off the heading, to be kicked
+    ball_launch_speed_mps: float = 1.732  # mean speed the kick gives the ball
+    ball_launch_speed_std_mps: float = 0.015
+    kick_direction_std_rad: float = math.radians(1.3)  # launch direction about the heading
+    ball_rolling_decel_mps2: float = 0.5  # the rolling ball slows by this much
+    ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
+    robot_radius_m: float = 0.14  # footprint: no two overlap; the ball bounces off it
+    fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
+    fall_recovery_s: float = REFEREE_PENALTY_S  # a fallen robot lies this long, then stands where it fell
+    ball_radius_m: float = BALL_RADIUS_M
+
+
+# allowed range [low, high] of each field; loading outside them is an error naming field and range
+CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
+    "walk_speed_mps": (0.01, 1.0),
+    "turn_rate_radps": (0.05, 4.0),
+    "kick_duration_s": (0.1, 5.0),
+    "kick_contact_s": (0.0, 5.0),
+    "kick_reach_m": (0.0, 0.5),
+    "kick_cone_rad": (0.05, math.pi),
+    "ball_launch_speed_mps": (0.1, 10.0),
+    "ball_launch_speed_std_mps": (0.0, 2.0),
+    "kick_direction_std_rad": (0.0, 1.0),
+    "ball_rolling_decel_mps2": (0.01, 10.0),
+    "ball_restitution": (0.0, 1.0),
+    "robot_radius_m": (0.05, 0.5),
+    "fall_chance_per_contact_tick": (0.0, 1.0),
+    "fall_recovery_s": (0.0, 60.0),
+    "ball_radius_m": (0.01, 0.2),
+}
+
+
+class CalibrationError(ValueError):
+    """A calibration file that is missing a field, has an unknown one, or one out of range."""
+
+
+def validate_calibration(calibration: Calibration) -> Calibration:
+    """The calibration itself, or CalibrationError naming the first bad field and its allowed range."""
+    for f in fields(Calibration):
+        low, high = CALIBRATION_RANGES[f.name]
+        value = getattr(calibration, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise CalibrationError(f"calibration field {f.name!r} must be a finite number in [{low}, {high}], "
+                                   f"got {value!r}")
+        if not low <= value <= high:
+            raise CalibrationError(f"calibration field {f.name!r} = {value} is out of range; allowed [{low}, {high}]")
+    if calibration.kick_contact_s > calibration.kick_duration_s:
+        raise CalibrationError(f"calibration field 'kick_contact_s' = {calibration.kick_contact_s} must not exceed "
+                               f"'kick_duration_s' = {calibration.kick_duration_s}; allowed [0, kick_duration_s]")
+    return calibration
+
+
+def calibration_from_dict(data: dict) -> Calibration:
+    """A validated Calibration from a file's "parameters" mapping; every field is required."""
+    names = [f.name for f in fields(Calibration)]
+    missing = [n for n in names if n not in data]
+    if missing:
+        raise CalibrationError(f"calibration is missing field(s) {missing}; required: {names}")
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise CalibrationError(f"calibration has unknown field(s) {unknown}; allowed: {names}")
+    return validate_calibration(Calibration(**{n: data[n] for n in names}))
+
+
+def load_calibration(path: str | Path | None = None) -> Calibration:
+    """Read and validate a calibration file (JSON: schema_version, source, parameters); the shipped one by default."""
+    path = Path(path) if path is not None else DEFAULT_CALIBRATION_PATH
+    try:
+        doc = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise CalibrationError(f"calibration file {path} is not valid JSON: {err}") from err
+    for key in ("schema_version", "source", "parameters"):
+        if key not in doc:
+            raise CalibrationError(f"calibration file {path} is missing {key!r}; "
+                                   "required: schema_version, source, parameters")
+    if doc["schema_version"] != CALIBRATION_SCHEMA_VERSION:
+        raise CalibrationError(f"calibration field 'schema_version' = {doc['schema_version']!r}; "
+                               f"allowed: {CALIBRATION_SCHEMA_VERSION}")
+    return calibration_from_dict(doc["parameters"])
+
+
+def calibration_document(calibration: Calibration, source: str, notes: dict[str, str] | None = None) -> dict:
+    """The JSON document for a calibration: what `python -m envs.calibrate` writes (source says how it was made)."""
+    validate_calibration(calibration)
+    return {"schema_version": CALIBRATION_SCHEMA_VERSION, "source": source, "notes": notes or {},
+            "parameters": asdict(calibration)}
+
+
+def write_calibration(path: str | Path, calibration: Calibration, source: str,
+                      notes: dict[str, str] | None = None) -> None:
+    """Write a validated calibration file."""
+    Path(path).write_text(json.dumps(calibration_document(calibration, source, notes), indent=2) + "\n")

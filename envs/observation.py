@@ -1,0 +1,114 @@
+"""Each robot's observation in its own team's frame, so one policy plays either side.
+
+The paper's s_t = [P, P_ball, if_c, P_oppo] plus the robot's heading and busy flag, for robot i of a team
+of N (team frame: the team attacks +x; team 1's frame is the world turned half a turn about the centre spot):
+
+| slice | size | what |
+|---|---|---|
+| P | 2N | own team's (x, y) [m]: this robot first, then its teammates in index order |
+| P_ball | 2 | the ball's (x, y) [m] |
+| if_c | 2N | 1 for the robot controlling the ball (`envs.possession`), in P's then P_oppo's order |
+| P_oppo | 2N | opponents' (x, y) [m] in index order |
+| heading | 2 | cos, sin of this robot's heading in the team frame |
+| busy | 1 | 1 while a kick is in progress (commands are ignored), also while fallen |
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .field import Field
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Where each part of s_t sits in a robot's observation vector (length 6N + 5)."""
+
+    team_size: int
+
+    @property
+    def own(self) -> slice:
+        return slice(0, 2 * self.team_size)
+
+    @property
+    def ball(self) -> slice:
+        return slice(2 * self.team_size, 2 * self.team_size + 2)
+
+    @property
+    def control(self) -> slice:
+        s = 2 * self.team_size + 2
+        return slice(s, s + 2 * self.team_size)
+
+    @property
+    def opponents(self) -> slice:
+        s = 4 * self.team_size + 2
+        return slice(s, s + 2 * self.team_size)
+
+    @property
+    def heading(self) -> slice:
+        s = 6 * self.team_size + 2
+        return slice(s, s + 2)
+
+    @property
+    def busy(self) -> int:
+        return 6 * self.team_size + 4
+
+    @property
+    def size(self) -> int:
+        return 6 * self.team_size + 5
+
+    def bounds(self, field: Field) -> tuple[np.ndarray, np.ndarray]:
+        """Low and high of every entry: positions within the field and its border strip [m]."""
+        x = field.half_length_m + field.border_strip_m
+        y = field.half_width_m + field.border_strip_m
+        high = np.ones(self.size, dtype=np.float32)
+        for part in (self.own, self.ball, self.opponents):
+            high[part] = np.tile(np.array([x, y], dtype=np.float32), (part.stop - part.start) // 2)
+        low = -high
+        low[self.control] = 0.0
+        low[self.busy] = 0.0
+        return low, high
+
+
+def viewing_order(team_size: int) -> np.ndarray:
+    """(2N, 2N) robot indices in the order robot i sees them: itself, teammates, then opponents."""
+    n = team_size
+    order = np.empty((2 * n, 2 * n), dtype=np.int64)
+    for i in range(2 * n):
+        team = i // n
+        mates = [team * n + k for k in range(n) if team * n + k != i]
+        foes = [(1 - team) * n + k for k in range(n)]
+        order[i] = [i, *mates, *foes]
+    return order
+
+
+class ObservationBuilder:
+    """Builds (B, 2N, 6N + 5) float32 observations for every robot of B matches in one pass."""
+
+    def __init__(self, team_size: int, num_matches: int):
+        self.layout = ObservationLayout(team_size)
+        n, r = team_size, 2 * team_size
+        self._order = viewing_order(team_size)
+        self._team = np.repeat(np.arange(2), n)
+        self._flip = np.where(self._team == 1, -1.0, 1.0)  # (R,) x and y sign of each robot's team frame
+        self._heading_offset = np.where(self._team == 1, math.pi, 0.0)
+        self._buf = np.zeros((num_matches, r, self.layout.size), dtype=np.float32)
+
+    def build(self, robot_xy_m: np.ndarray, heading_rad: np.ndarray, ball_xy_m: np.ndarray,
+              controller: np.ndarray, busy: np.ndarray) -> np.ndarray:
+        """A fresh (B, 2N, D) array. controller (B,) index or -1; busy (B, 2N) bool."""
+        lay, out, flip = self.layout, self._buf, self._flip
+        b, r = robot_xy_m.shape[:2]
+        seen = robot_xy_m[:, self._order] * flip[None, :, None, None]  # (B, R, R, 2) in each viewer's frame
+        out[:, :, lay.own] = seen[:, :, : r // 2].reshape(b, r, r)
+        out[:, :, lay.opponents] = seen[:, :, r // 2:].reshape(b, r, r)
+        out[:, :, lay.ball] = ball_xy_m[:, None, :] * flip[None, :, None]
+        out[:, :, lay.control] = self._order[None] == controller[:, None, None]
+        h = heading_rad + self._heading_offset
+        out[:, :, lay.heading.start] = np.cos(h)
+        out[:, :, lay.heading.start + 1] = np.sin(h)
+        out[:, :, lay.busy] = busy
+        return out.copy()
