@@ -86,29 +86,51 @@ def viewing_order(team_size: int) -> np.ndarray:
 
 
 class ObservationBuilder:
-    """Builds (B, 2N, 6N + 5) float32 observations for every robot of B matches in one pass."""
+    """Builds (B, 2N, 6N + 5) float32 observations for every robot of B matches with one gather.
+
+    Per match, a source row holds every number any robot sees, in both teams' frames; a fixed (2N, D)
+    index table says which source entry fills each robot's each observation entry.
+    """
 
     def __init__(self, team_size: int, num_matches: int):
         self.layout = ObservationLayout(team_size)
-        n, r = team_size, 2 * team_size
-        self._order = viewing_order(team_size)
-        self._team = np.repeat(np.arange(2), n)
-        self._flip = np.where(self._team == 1, -1.0, 1.0)  # (R,) x and y sign of each robot's team frame
+        r = 2 * team_size
+        self._team = np.repeat(np.arange(2), team_size)
         self._heading_offset = np.where(self._team == 1, math.pi, 0.0)
-        self._buf = np.zeros((num_matches, r, self.layout.size), dtype=np.float32)
+        # source row: xy world (2R) | xy team 1 (2R) | ball world (2) | ball team 1 (2) | control (R)
+        #             | cos, sin in own frame (2R) | busy (R)
+        self._src = np.zeros((num_matches, 9 * r + 4), dtype=np.float32)
+        self._index = self._index_table(team_size)
+
+    def _index_table(self, team_size: int) -> np.ndarray:
+        lay, r = self.layout, 2 * team_size
+        xy0, xy1, ball0, ctrl, head, busy = 0, 2 * r, 4 * r, 4 * r + 4, 5 * r + 4, 7 * r + 4
+        order = viewing_order(team_size)
+        table = np.zeros((r, lay.size), dtype=np.int64)
+        for i in range(r):
+            frame = xy1 if self._team[i] == 1 else xy0
+            seen = frame + np.stack([2 * order[i], 2 * order[i] + 1], axis=1).ravel()
+            table[i, lay.own] = seen[: 2 * team_size]
+            table[i, lay.opponents] = seen[2 * team_size:]
+            table[i, lay.ball] = ball0 + 2 * self._team[i] + np.arange(2)
+            table[i, lay.control] = ctrl + order[i]
+            table[i, lay.heading] = head + 2 * i + np.arange(2)
+            table[i, lay.busy] = busy + i
+        return table
 
     def build(self, robot_xy_m: np.ndarray, heading_rad: np.ndarray, ball_xy_m: np.ndarray,
               controller: np.ndarray, busy: np.ndarray) -> np.ndarray:
         """A fresh (B, 2N, D) array. controller (B,) index or -1; busy (B, 2N) bool."""
-        lay, out, flip = self.layout, self._buf, self._flip
-        b, r = robot_xy_m.shape[:2]
-        seen = robot_xy_m[:, self._order] * flip[None, :, None, None]  # (B, R, R, 2) in each viewer's frame
-        out[:, :, lay.own] = seen[:, :, : r // 2].reshape(b, r, r)
-        out[:, :, lay.opponents] = seen[:, :, r // 2:].reshape(b, r, r)
-        out[:, :, lay.ball] = ball_xy_m[:, None, :] * flip[None, :, None]
-        out[:, :, lay.control] = self._order[None] == controller[:, None, None]
+        src, b, r = self._src, robot_xy_m.shape[0], robot_xy_m.shape[1]
+        xy = robot_xy_m.reshape(b, 2 * r)
+        src[:, : 2 * r] = xy
+        np.negative(xy, out=src[:, 2 * r: 4 * r])
+        src[:, 4 * r: 4 * r + 2] = ball_xy_m
+        np.negative(ball_xy_m, out=src[:, 4 * r + 2: 4 * r + 4])
+        src[:, 4 * r + 4: 5 * r + 4] = np.arange(r)[None] == controller[:, None]
         h = heading_rad + self._heading_offset
-        out[:, :, lay.heading.start] = np.cos(h)
-        out[:, :, lay.heading.start + 1] = np.sin(h)
-        out[:, :, lay.busy] = busy
-        return out.copy()
+        head = src[:, 5 * r + 4: 7 * r + 4].reshape(b, r, 2)
+        np.cos(h, out=head[..., 0])
+        np.sin(h, out=head[..., 1])
+        src[:, 7 * r + 4: 8 * r + 4] = busy
+        return np.take(src, self._index, axis=1)

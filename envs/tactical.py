@@ -50,7 +50,7 @@ class TacticalWorld:
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
         self._rows = np.arange(b)
-        self._pair_dir = self._tie_break_directions(r)
+        self._make_pairs(r)
         self.seed(seed)
 
     def _derive_constants(self) -> None:
@@ -67,13 +67,16 @@ class TacticalWorld:
         self._x_limit_m = self.field.half_length_m + self.field.border_strip_m - c.robot_radius_m
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
 
-    @staticmethod
-    def _tie_break_directions(r: int) -> np.ndarray:
-        """(R, R, 2) unit vectors to separate two robots standing exactly on one spot, antisymmetric."""
-        i, j = np.meshgrid(np.arange(r), np.arange(r), indexing="ij")
-        angle = (i + j) * 2.399963  # golden angle spreads pairs
-        sign = np.sign(i - j)
-        return np.stack([np.cos(angle) * sign, np.sin(angle) * sign], axis=-1)
+    def _make_pairs(self, r: int) -> None:
+        """Every pair (i < j) of robots once, the +1/-1 matrix that hands a pair's push to both, and a fixed
+        direction to separate two robots standing exactly on one spot."""
+        self._pair_i, self._pair_j = np.triu_indices(r, k=1)
+        p = self._pair_i.size
+        self._pair_sign = np.zeros((p, r))
+        self._pair_sign[np.arange(p), self._pair_i] = 1.0
+        self._pair_sign[np.arange(p), self._pair_j] = -1.0
+        angle = np.arange(p) * 2.399963  # golden angle spreads the pairs' directions
+        self._pair_dir = np.stack([np.cos(angle), np.sin(angle)], axis=1)
 
     # --- the World interface ---
     @property
@@ -150,19 +153,23 @@ class TacticalWorld:
 
     def _separate_robots(self) -> np.ndarray:
         """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed."""
-        d = self._xy[:, :, None, :] - self._xy[:, None, :, :]  # (B, R, R, 2) from j to i
-        dist = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
-        overlap = self._body_gap_m - dist
-        r = overlap.shape[1]
-        overlap[:, np.arange(r), np.arange(r)] = 0.0
-        touching = overlap > 0.0
+        i, j = self._pair_i, self._pair_j
+        x, y = self._xy[..., 0], self._xy[..., 1]
+        dx = x[:, i] - x[:, j]  # (B, P) from j to i, over the R (R - 1) / 2 pairs
+        dy = y[:, i] - y[:, j]
+        dist2 = dx * dx + dy * dy
+        touching = dist2 < self._body_gap_m**2
         if not touching.any():
-            return np.zeros(overlap.shape[:2], dtype=bool)
-        safe = np.where(dist > 1e-9, dist, 1.0)
-        unit = np.where((dist > 1e-9)[..., None], d / safe[..., None], self._pair_dir)
-        push = np.where(touching, 0.5 * overlap, 0.0)
-        self._xy += (unit * push[..., None]).sum(axis=2)
-        return touching.any(axis=2)
+            return np.zeros(self._xy.shape[:2], dtype=bool)
+        dist = np.sqrt(dist2)
+        apart = dist > 1e-9
+        half_overlap = np.where(touching, 0.5 * (self._body_gap_m - dist), 0.0)
+        scale = half_overlap / np.where(apart, dist, 1.0)
+        px = np.where(apart, dx * scale, half_overlap * self._pair_dir[:, 0])
+        py = np.where(apart, dy * scale, half_overlap * self._pair_dir[:, 1])
+        self._xy[..., 0] += px @ self._pair_sign
+        self._xy[..., 1] += py @ self._pair_sign
+        return (touching.astype(np.float64) @ np.abs(self._pair_sign)) > 0.0
 
     def _keep_on_pitch(self) -> None:
         np.clip(self._xy[..., 0], -self._x_limit_m, self._x_limit_m, out=self._xy[..., 0])
