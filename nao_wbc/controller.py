@@ -38,7 +38,7 @@ class WalkSettings:
     startend_double_support_ratio: float = 1.5  # [-] of single support, at start and end of a walk
     planned_timesteps: int = 48  # preview horizon [ticks of single_support_duration / timesteps]
     com_height_m: float = 0.26
-    foot_height_m: float = 0.02  # swing foot apex
+    foot_height_m: float = 0.02  # swing foot apex [m]; 0.025 rolled the soles onto their edges
     foot_rise_ratio: float = 0.2
     trunk_pitch_rad: float = 0.0  # 0.1 fell
     feet_spacing_m: float = 0.10  # must exceed foot_width_m by > 0.02 or the planner marks time
@@ -60,13 +60,17 @@ class WalkSettings:
     ramp_dx_m: float = 0.05
     ramp_dtheta_rad: float = 0.15
     stand_settle_s: float = 0.3  # stand this long after a walk or kick before the next one starts
+    # ... and until the torso rocks slower than this (a kick started mid-sway tipped over), or at most
+    settled_gyro_radps: float = 0.15
+    stand_settle_max_s: float = 1.0  # [s]
     knee_min_rad: float = 0.2  # avoids the straight-knee singularity (WBC pitfall 3)
     # Balance feedback: ankle/hip offset [rad] per rad of tilt error and per rad/s of gyro rate.
     ankle_pitch_kp: float = 0.4
     ankle_pitch_kd: float = 0.03
     ankle_roll_kp: float = 0.3
-    ankle_roll_kd: float = 0.02
+    ankle_roll_kd: float = 0.07  # 0.02 let a walk rock itself over after a transition; 0.10 used the sole edges
     hip_roll_kp: float = 0.2
+    hip_roll_kd: float = 0.0
     feedback_limit_rad: float = 0.12
     touchdown_force_n: float = 5.0  # a foot carrying less than this has not landed
     touchdown_wait_s: float = 0.06  # the plan's clock waits at most this long per step
@@ -180,6 +184,8 @@ class WholeBodyController:
         """Stand still in the initial posture, feet at the origin of the controller's own frame."""
         robot, s = self.robot, self.settings
         robot.reset()
+        # reset() keeps the support side; a leftover one (from a kick) anchors the wrong foot below.
+        robot.update_support_side("left")
         for side in "LR":
             robot.set_joint(f"{side}KneePitch", 0.6)
             robot.set_joint(f"{side}HipPitch", -0.3)
@@ -245,7 +251,7 @@ class WholeBodyController:
         wanted = None if self._kick_request else self._walk_step(self.command)
         if self.mode == "stand":
             self._stand_s += CONTROL_DT_S
-        if self.mode == "stand" and self._stand_s >= self.settings.stand_settle_s:
+        if self.mode == "stand" and self._settled(sensors):
             if self._kick_request is not None:
                 self._start_kick(self._kick_request)
             elif wanted is not None:
@@ -283,6 +289,14 @@ class WholeBodyController:
         yaw = _mean_yaw(T_left, T_right)
         self.tasks.update_tasks(T_left, T_right, com, _rot_z(yaw))
         self._T_left, self._T_right = T_left, T_right
+
+    def _settled(self, sensors: SensorReading) -> bool:
+        """Stood long enough, and the torso has stopped rocking (or it is time to go anyway)."""
+        s = self.settings
+        if self._stand_s < s.stand_settle_s:
+            return False
+        rocking = float(np.hypot(sensors.gyro_radps[0], sensors.gyro_radps[1]))
+        return rocking <= s.settled_gyro_radps or self._stand_s >= s.stand_settle_max_s
 
     # ----------------------------------------------------------------- walking
     def _start_walk(self, step: tuple[float, float, float]) -> None:
@@ -422,7 +436,7 @@ class WholeBodyController:
         lim = s.feedback_limit_rad
         d_ankle_pitch = float(np.clip(s.ankle_pitch_kp * e_pitch + s.ankle_pitch_kd * wy, -lim, lim))
         d_ankle_roll = float(np.clip(s.ankle_roll_kp * e_roll + s.ankle_roll_kd * wx, -lim, lim))
-        d_hip_roll = float(np.clip(s.hip_roll_kp * e_roll, -lim, lim))
+        d_hip_roll = float(np.clip(s.hip_roll_kp * e_roll + s.hip_roll_kd * wx, -lim, lim))
         out = np.zeros(len(self.motor_names))
         idx = self._motor_index
         for side, on in zip("LR", self.support_sides(), strict=True):

@@ -1,10 +1,11 @@
 """The kick: a keyframed motion of the centre of mass and the kicking foot, tracked by PlaCo's QP.
 
 PlaCo has no kick (its C++ kick is commented out), so this is ours. The CoM moves over the support
-foot, the kicking foot winds back and up, swings through the ball, returns and is put down, then the
-CoM returns between the feet. Every keyframe is expressed in the support foot's frame at kick start,
-and consecutive keyframes are joined by minimum-jerk blends, so velocities are zero at each keyframe
-and the QP never sees a jump.
+foot, the kicking foot winds back and up, swings through the ball, returns and is put down beside the
+support foot (a walk can stop with one foot ahead or turned; kicking from there pitched the torso
+0.2 rad, against 0.13 from feet side by side), then the CoM returns between the feet. Every keyframe
+is expressed in the support foot's frame at kick start, and consecutive keyframes are joined by
+minimum-jerk blends, so velocities are zero at each keyframe and the QP never sees a jump.
 """
 
 from __future__ import annotations
@@ -53,24 +54,25 @@ class KickMotion:
         s = self.settings = settings or KickSettings()
         self.kick_left = kick_left
         self.T_support = T_support.copy()
-        self.T_kick0 = T_kick.copy()
         R = T_support[:3, :3]
         inward = 1.0 if kick_left else -1.0  # the kicking foot's side, seen from the support foot
         over_support = T_support[:3, 3] + R @ np.array([0.0, inward * s.com_inset_m, 0.0])
-        mid = 0.5 * (T_support[:3, 3] + T_kick[:3, 3])
         z = com0[2]
         aim = float(np.clip(aim_y_m, -s.aim_limit_m, s.aim_limit_m))
-        k0 = T_kick[:3, 3]
         fwd = R[:, 0]
         side = R[:, 1]
         up = np.array([0.0, 0.0, 1.0])
+        start = T_kick[:3, 3]
+        k0 = T_support[:3, 3] + ((start - T_support[:3, 3]) @ side) * side  # beside the support foot
+        self._yaw0, self._yaw_support = _yaw(T_kick), _yaw(T_support)
+        mid = 0.5 * (T_support[:3, 3] + k0)
         # (time at which the keyframe is reached, CoM target, kicking-foot position)
         t = np.cumsum([0.0, s.shift_s, s.lift_s, s.swing_s, s.retract_s, s.lower_s, s.unshift_s])
         com_over = np.array([over_support[0], over_support[1], z])
         com_mid = np.array([mid[0], mid[1], z])
         self._times = t
         self._com = [np.array([com0[0], com0[1], z]), com_over, com_over, com_over, com_over, com_over, com_mid]
-        self._foot = [k0, k0, k0 + s.windup_x_m * fwd + s.lift_z_m * up,
+        self._foot = [start, start, k0 + s.windup_x_m * fwd + s.lift_z_m * up,
                       k0 + s.swing_x_m * fwd + aim * side + s.swing_z_m * up,
                       k0 + s.lift_z_m * up, k0, k0]
 
@@ -88,6 +90,19 @@ class KickMotion:
         i = min(int(np.searchsorted(self._times, t, side="right")) - 1, len(self._times) - 2)
         u = _min_jerk((t - self._times[i]) / (self._times[i + 1] - self._times[i]))
         com = self._com[i] + u * (self._com[i + 1] - self._com[i])
-        T = self.T_kick0.copy()
+        T = np.eye(4)
+        yaw = self._yaw_support
+        if i <= 1:  # turns to the support foot's heading while lifting
+            yaw = self._yaw0 + (u if i == 1 else 0.0) * _wrap(self._yaw_support - self._yaw0)
+        c, s = np.cos(yaw), np.sin(yaw)
+        T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
         T[:3, 3] = self._foot[i] + u * (self._foot[i + 1] - self._foot[i])
         return com, T
+
+
+def _yaw(T: np.ndarray) -> float:
+    return float(np.arctan2(T[1, 0], T[0, 0]))
+
+
+def _wrap(a: float) -> float:
+    return float((a + np.pi) % (2.0 * np.pi) - np.pi)

@@ -31,11 +31,16 @@ class RobotRecord:
 
 
 class Squad:
-    """N robots in a row on a floor (1.5 m apart, facing +x), plus `balls` balls."""
+    """N robots in a row on a floor (1.5 m apart, facing +x), plus `balls` balls.
+
+    `scene` replaces the plain floor: a spec from `floor_scene(n_robots, balls=balls)` that the caller has
+    added to (pitch markings, goals); the robots are stood in their row either way.
+    """
 
     def __init__(self, n_robots: int, balls: int = 0, spacing_m: float = 1.5,
-                 settings: WalkSettings | None = None, kick: KickSettings | None = None) -> None:
-        self.model = floor_scene(n_robots, spacing_m=spacing_m, balls=balls).compile()
+                 settings: WalkSettings | None = None, kick: KickSettings | None = None,
+                 scene: mujoco.MjSpec | None = None) -> None:
+        self.model = (scene or floor_scene(n_robots, spacing_m=spacing_m, balls=balls)).compile()
         self.data = mujoco.MjData(self.model)
         self.substeps = round(CONTROL_DT_S / self.model.opt.timestep)
         if not math.isclose(self.substeps * self.model.opt.timestep, CONTROL_DT_S):
@@ -75,10 +80,14 @@ class Squad:
         rec.penalty_left_s -= CONTROL_DT_S
         if rec.penalty_left_s > 0:
             return
-        rec.penalty_left_s = 0.0
         x, y = nao.position_xy()
-        ctrl.reset()
-        nao.place_standing(ctrl, float(x), float(y), nao.yaw_rad())
+        self.stand_robot(self.robots.index(nao), float(x), float(y), nao.yaw_rad())
+
+    def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (penalty over)."""
+        self.controllers[i].reset()
+        self.robots[i].place_standing(self.controllers[i], x_m, y_m, yaw_rad)
+        self.records[i].penalty_left_s = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     # ------------------------------------------------------------------ balls

@@ -76,8 +76,16 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
         track.phase, track.timer_s = "place", 0.0
 
 
+def _closest_pair_m(squad: Squad) -> float:
+    """Smallest torso-to-torso distance [m] between two robots (inf for one robot)."""
+    xy = np.array([n.position_xy() for n in squad.robots])
+    d = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
+    d[np.diag_indices(len(xy))] = np.inf
+    return float(d.min())
+
+
 def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
-              spacing_m: float = 6.0) -> dict:
+              spacing_m: float = 10.0) -> dict:
     """Run the trial and return the summary (see the module docstring for the keys)."""
     if primitive not in PRIMITIVES:
         raise ValueError(f"unknown primitive {primitive!r}; choose one of {', '.join(PRIMITIVES)}")
@@ -98,6 +106,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         for i in range(robots):
             squad.set_command(i, Command(Primitive.parse(primitive)))
     n_ticks = round(seconds / CONTROL_DT_S)
+    closest_m = math.inf
     t0 = time.perf_counter()
     for _ in tqdm(range(n_ticks), desc=f"{primitive} x{robots}", unit="tick", disable=not progress,
                   file=sys.stderr, mininterval=1.0):
@@ -112,6 +121,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
             y = nao.yaw_rad()
             yaw_total[i] += _wrap(y - prev_yaw[i])
             prev_yaw[i] = y
+        closest_m = min(closest_m, _closest_pair_m(squad))
     wall = time.perf_counter() - t0
     sim_s = n_ticks * CONTROL_DT_S
     forward = [float((n.position_xy() - p) @ np.array([math.cos(y0), math.sin(y0)])) / sim_s
@@ -132,6 +142,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "min_ball_travel_m": float(np.min(travels)) if travels else None,
         "max_kick_direction_error_rad": float(np.max(errors)) if errors else None,
         "kick_duration_s": float(np.mean(durations)) if durations else None,
+        "min_robot_distance_m": closest_m if robots > 1 else None,
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
         "rtf": sim_s / wall,
     }
@@ -151,6 +162,7 @@ def _print_summary(r: dict) -> None:
     print(f"  kick direction error       {fmt(r['kick_direction_error_rad'], ' rad')} mean, "
           f"{fmt(r['max_kick_direction_error_rad'], ' rad')} max")
     print(f"  kick duration              {fmt(r['kick_duration_s'], ' s')}")
+    print(f"  closest two robots came    {fmt(r['min_robot_distance_m'], ' m')}")
     print(f"  controller tick (QP)       {fmt(r['solve_ms'], ' ms')}")
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")
 
@@ -160,8 +172,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--primitive", required=True, choices=PRIMITIVES, help="what every robot does")
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time [s]")
     parser.add_argument("--robots", type=int, default=1, help="robots on the floor, in a row (1..30)")
-    parser.add_argument("--spacing", type=float, default=6.0,
-                        help="distance between neighbours [m]; far enough that random walks rarely meet")
+    parser.add_argument("--spacing", type=float, default=10.0,
+                        help="distance between neighbours [m]; far enough that 10 min of random walk "
+                             "does not bring two together (the summary reports the closest approach)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random primitive schedule")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from nao_wbc import controller as controller_module
@@ -148,3 +149,28 @@ def test_description_without_right_foot_rejected_before_placo(monkeypatch):
     monkeypatch.setattr(controller_module, "placo", _NoPlaco())
     with pytest.raises(DescriptionError, match="right_foot"):
         WholeBodyController(desc=broken)
+
+
+def _upright_feet_loaded():
+    from nao_wbc.controller import SensorReading
+    return SensorReading(imu_quat=np.array([1.0, 0.0, 0.0, 0.0]), gyro_radps=np.zeros(3),
+                         left_foot_force_n=25.0, right_foot_force_n=25.0)
+
+
+def _run(ctrl, primitive, ticks, sensors):
+    ctrl.set_command(Command(primitive))
+    return [ctrl.step(sensors) for _ in range(ticks)]
+
+
+def test_reset_mid_kick_behaves_like_a_new_controller():
+    """The referee resets a fallen robot's controller: nothing from before (support foot) may leak."""
+    sensors = _upright_feet_loaded()
+    fresh, used = WholeBodyController(), WholeBodyController()
+    _run(used, Primitive.WALK, 300, sensors)
+    _run(used, Primitive.KICK, 150, sensors)
+    assert used.mode == "kick"
+    used.reset()
+    for primitive, ticks in [(Primitive.STAY, 45), (Primitive.KICK, 200), (Primitive.WALK, 100)]:
+        fresh_targets = _run(fresh, primitive, ticks, sensors)
+        used_targets = _run(used, primitive, ticks, sensors)
+        np.testing.assert_allclose(used_targets, fresh_targets, atol=1e-9, err_msg=primitive.name)

@@ -25,4 +25,5 @@ def test_each_primitive_for_a_minute_without_falling(primitive):
 @pytest.mark.slow
 def test_random_switching_for_ten_minutes_on_four_robots():
     result = run_trial("random", 600.0, robots=4, seed=0)
+    assert result["min_robot_distance_m"] > 1.0, "robots met: a fall could be a collision, not the body"
     assert result["falls"] == 0
