@@ -1,0 +1,227 @@
+"""The robot side of the policy server: PolicyClient(host, port, robot_id, team).act(observation) -> primitive.
+
+One DEALER socket per robot (`tactics.serve` explains the pattern). act() sends the observation and waits up to
+timeout_s for this tick's command; a late or missing command gives the safe default STAY, never an exception.
+If the server forgot the robot (it restarted, or dropped it from a lock step) the client says hello again and
+resends, within the same wait. Robots stepped by one thread use act_all, which sends every robot's observation
+before waiting for any command (in sync mode the server answers no robot before all have reported).
+
+A client is used by one thread at a time (ZeroMQ sockets are not thread-safe).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import zmq
+
+from .protocol import (
+    SAFE_DEFAULT,
+    TEAM_NAMES,
+    Bye,
+    Command,
+    ErrorReply,
+    Hello,
+    Message,
+    Observation,
+    ProtocolError,
+    Welcome,
+    check_observation,
+    decode,
+    encode,
+    robot_name,
+)
+
+LOG = logging.getLogger("tactics.client")
+DEFAULT_PORT = 5580  # = tactics.serve.DEFAULT_PORT (tested)
+CONNECT_TIMEOUT_S = 5.0  # the first hello waits this long for a welcome [s]
+REPLY_MARGIN_S = 0.05  # with timeout_s=None, act waits the server's per-tick limit plus this [s]
+RECONNECT_IVL_MS = 50  # DEALER's first retry after losing the server [ms] (doubling up to 1 s)
+
+
+class PolicyClient:
+    """One robot's connection to a policy server. Raises at construction if no server welcomes it (ConnectionError),
+    the token is wrong (PermissionError) or the robot is not served there (ValueError); after that act() never
+    raises for the server's sake: it returns STAY when no command comes in time.
+
+    timeout_s: how long act waits for a command [s]; None: the server's deadline (realtime) or lock-step timeout
+    (sync), from its welcome, plus REPLY_MARGIN_S.
+    """
+
+    def __init__(self, host: str = "127.0.0.1", port: int = DEFAULT_PORT, robot_id: int = 0, team: str = "blue",
+                 token: str | None = None, timeout_s: float | None = None,
+                 connect_timeout_s: float = CONNECT_TIMEOUT_S):
+        if team not in TEAM_NAMES:
+            raise ValueError(f"team must be one of {list(TEAM_NAMES)}, got {team!r}")
+        if isinstance(robot_id, bool) or not isinstance(robot_id, int) or robot_id < 0:
+            raise ValueError(f"robot_id must be an int >= 0, got {robot_id!r}")
+        self.host, self.port, self.robot_id, self.team, self.token = host, port, robot_id, team, token
+        self.name = robot_name(team, robot_id)
+        self.endpoint = f"tcp://{f'[{host}]' if ':' in host else host}:{port}"
+        self.last_command: Command | None = None  # the latest command received (None after a timeout)
+        self.defaults = 0  # act calls that ended in STAY without the policy's choice (timeout, error, late)
+        self.registrations = 0  # welcomes received (more than 1: the client said hello again)
+        self._pending: bytes | None = None  # the observation message waiting for its command
+        self._socket = self._open_socket()
+        try:
+            self.welcome = self._register(time.monotonic() + connect_timeout_s)
+        except Exception:
+            self._socket.close(linger=0)
+            raise
+        self.team_size = self.welcome.team_size
+        self.timeout_s = timeout_s if timeout_s is not None else self.welcome.wait_ms / 1000.0 + REPLY_MARGIN_S
+        self.tick = self.welcome.tick  # the next tick act() sends when not told one
+
+    def _open_socket(self) -> zmq.Socket:
+        sock = zmq.Context.instance().socket(zmq.DEALER)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.IMMEDIATE, 1)  # queue nothing for a server that is not there
+        sock.setsockopt(zmq.RECONNECT_IVL, RECONNECT_IVL_MS)
+        sock.setsockopt(zmq.RECONNECT_IVL_MAX, 1000)
+        sock.ipv6 = ":" in self.host
+        sock.connect(self.endpoint)
+        return sock
+
+    # -- registration -----------------------------------------------------------------------------------------
+
+    def _register(self, deadline_s: float) -> Welcome:
+        """Say hello and wait for the welcome; raise (ConnectionError, PermissionError, ValueError) if none."""
+        if not self._send(encode(Hello(self.team, self.robot_id, self.token)), deadline_s):
+            raise ConnectionError(self._no_server_message())
+        reply = self._await(lambda m: isinstance(m, Welcome), deadline_s)
+        if reply is None:
+            raise ConnectionError(self._no_server_message())
+        if isinstance(reply, ErrorReply):
+            raise _registration_error(reply, self.name, self.endpoint)
+        self.registrations += 1
+        return reply
+
+    def _no_server_message(self) -> str:
+        return (f"no policy server welcomed {self.name} at {self.endpoint}; start one with "
+                f"python -m tactics.serve --policy NAME --port {self.port}")
+
+    # -- acting -----------------------------------------------------------------------------------------------
+
+    def act(self, observation: np.ndarray, tick: int | None = None) -> int:
+        """This tick's primitive for the observation (6N + 5 floats), or STAY if none comes within timeout_s."""
+        return self.receive(self.send(observation, tick))
+
+    def send(self, observation: np.ndarray, tick: int | None = None) -> int:
+        """Send the observation for tick (default: the next one) without waiting; returns the tick."""
+        values = np.asarray(observation)
+        values = values.astype(np.float64) if values.dtype not in (np.float32, np.float64) else values
+        try:
+            check_observation(values, self.team_size)
+        except ProtocolError as error:
+            raise ValueError(f"{self.name}: {error.message}") from None
+        if not np.isfinite(values).all():
+            raise ValueError(f"{self.name}: observation has values that are not finite")
+        tick = self.tick if tick is None else int(tick)
+        self.tick = tick + 1
+        self._pending = encode(Observation(self.team, self.robot_id, tick, values))
+        self._send(self._pending, time.monotonic() + self.timeout_s)
+        return tick
+
+    def receive(self, tick: int, timeout_s: float | None = None) -> int:
+        """The command for tick sent by send(), or STAY after timeout_s (default self.timeout_s)."""
+        deadline_s = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
+        hello_again = True
+        while True:
+            reply = self._await(lambda m: isinstance(m, Command) and m.tick == tick, deadline_s)
+            if isinstance(reply, ErrorReply) and reply.code == "not_registered" and hello_again:
+                hello_again = False
+                if self._register_again(deadline_s):
+                    continue
+                reply = None
+            return self._primitive_of(reply)
+
+    def _register_again(self, deadline_s: float) -> bool:
+        """Hello, then resend the pending observation; False if that did not work before the deadline."""
+        LOG.info("%s: the server does not know this robot; saying hello again", self.name)
+        try:
+            welcome = self._register(deadline_s)
+        except (ConnectionError, PermissionError, ValueError, RuntimeError) as error:
+            LOG.warning("%s: hello again failed: %s", self.name, error)
+            return False
+        self.tick = max(self.tick, welcome.tick)
+        return self._pending is not None and self._send(self._pending, deadline_s)
+
+    def _primitive_of(self, reply: Message | None) -> int:
+        if isinstance(reply, Command):
+            self.last_command = reply
+            self.defaults += reply.default
+            return reply.primitive
+        self.last_command = None
+        self.defaults += 1
+        if isinstance(reply, ErrorReply):
+            LOG.warning("%s: the server refused the observation: %s: %s", self.name, reply.code, reply.message)
+        return SAFE_DEFAULT
+
+    # -- socket -----------------------------------------------------------------------------------------------
+
+    def _send(self, data: bytes, deadline_s: float) -> bool:
+        """Send once the server is connected, waiting until deadline_s; False if it never was."""
+        if not self._socket.poll(_remaining_ms(deadline_s), zmq.POLLOUT):
+            return False
+        try:
+            self._socket.send(data, zmq.NOBLOCK)
+        except zmq.Again:
+            return False
+        return True
+
+    def _await(self, wanted: Callable[[Message], bool], deadline_s: float) -> Message | None:
+        """The first wanted message or error reply before deadline_s (others, e.g. stale commands, are skipped)."""
+        while (remaining_ms := _remaining_ms(deadline_s)) > 0:
+            if not self._socket.poll(remaining_ms, zmq.POLLIN):
+                return None
+            try:
+                message = decode(self._socket.recv(zmq.NOBLOCK))
+            except zmq.Again:
+                continue
+            except ProtocolError as error:
+                LOG.warning("%s: unreadable reply from the server: %s", self.name, error)
+                continue
+            if isinstance(message, ErrorReply) or wanted(message):
+                return message
+        return None
+
+    def close(self) -> None:
+        """Say bye (so that a lock step stops waiting for this robot) and close the socket (idempotent)."""
+        if self._socket.closed:
+            return
+        try:
+            self._socket.send(encode(Bye(self.team, self.robot_id)), zmq.NOBLOCK)
+        except zmq.ZMQError:
+            pass
+        self._socket.close(linger=100)
+
+    def __enter__(self) -> PolicyClient:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _remaining_ms(deadline_s: float) -> int:
+    return max(0, math.ceil((deadline_s - time.monotonic()) * 1000.0))
+
+
+def _registration_error(reply: ErrorReply, name: str, endpoint: str) -> Exception:
+    text = f"{endpoint} refused {name}: {reply.code}: {reply.message}"
+    if reply.code == "bad_token":
+        return PermissionError(text)
+    if reply.code == "wrong_version":
+        return RuntimeError(text)
+    return ValueError(text)
+
+
+def act_all(clients: Sequence[PolicyClient], observations: np.ndarray, tick: int | None = None) -> np.ndarray:
+    """(R,) primitives for R robots stepped by one thread: every observation is sent before any command is awaited."""
+    if len(observations) != len(clients):
+        raise ValueError(f"{len(observations)} observations for {len(clients)} clients")
+    ticks = [client.send(obs, tick) for client, obs in zip(clients, observations, strict=True)]
+    return np.array([client.receive(t) for client, t in zip(clients, ticks, strict=True)], dtype=np.int64)

@@ -1,0 +1,271 @@
+"""The policy server's wire format: versioned, validated msgpack messages between robots and the server.
+
+Every message is one msgpack map, at most MAX_MESSAGE_BYTES long, with the schema version under "v" and its
+kind under "type". Robot to server:
+
+| type | fields |
+|---|---|
+| hello | team ("blue" / "red"), robot (index 0..N-1), token (str or nil, optional) |
+| obs | team, robot, tick (int >= 0), dtype ("f4" / "f8": little-endian float32 / 64), obs (bin: the 6N + 5 floats) |
+| bye | team, robot: the robot leaves; the server stops waiting for it |
+
+Server to robot:
+
+| type | fields |
+|---|---|
+| welcome | team, robot, team_size, mode ("sync" / "realtime"), tick (next expected), wait_ms (limit per tick) |
+| cmd | team, robot, tick (the observation's), primitive (0..4, `nao_wbc.primitives.Primitive`), default (bool) |
+| error | code (one of ERROR_CODES), message (str, for people) |
+
+A command's default is True when its primitive is the safe default STAY rather than the policy's choice (a
+late observation, a policy that failed). Decoding never builds anything but msgpack's plain types (no ext
+types, no pickle): ints, strings, bytes, maps, lists; the observation is read with numpy.frombuffer from a bin
+of the exact length. Every check that fails raises ProtocolError with a code from ERROR_CODES, which the server
+sends back as an error reply.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import umsgpack
+
+from nao_wbc.primitives import Primitive
+
+SCHEMA_VERSION = 1
+MAX_MESSAGE_BYTES = 4096  # larger messages are refused unread (an 11-a-side float64 observation is 600 bytes)
+TEAM_NAMES = ("blue", "red")  # = envs.pettingzoo_env.TEAM_NAMES (tested), not imported: that import takes 1.5 s
+OBSERVATION_DTYPES = {"f4": np.dtype("<f4"), "f8": np.dtype("<f8")}  # on the wire
+_NATIVE_DTYPES = {"f4": np.float32, "f8": np.float64}  # once decoded
+PRIMITIVE_VALUES = tuple(int(p) for p in Primitive)
+SAFE_DEFAULT = int(Primitive.STAY)
+ERROR_CODES = (
+    "malformed",  # not a msgpack map, a missing or wrongly typed field, an unknown type
+    "oversized",  # longer than MAX_MESSAGE_BYTES
+    "wrong_version",  # "v" is not SCHEMA_VERSION
+    "bad_token",  # hello without the server's token
+    "unknown_robot",  # a team or robot index this server does not serve, or not this connection's robot
+    "not_registered",  # an observation from a connection that has not said hello (or was dropped): say hello again
+    "bad_observation",  # wrong length or dtype, or a value that is not finite
+)
+
+
+class ProtocolError(ValueError):
+    """A message that breaks the schema; code is one of ERROR_CODES."""
+
+    def __init__(self, code: str, message: str):
+        assert code in ERROR_CODES, code
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+
+
+@dataclass(frozen=True)
+class Hello:
+    team: str
+    robot: int
+    token: str | None = None
+    type = "hello"
+
+    def fields(self) -> dict:
+        return {"team": self.team, "robot": self.robot, "token": self.token}
+
+
+@dataclass(frozen=True)
+class Observation:
+    team: str
+    robot: int
+    tick: int
+    values: np.ndarray = field(repr=False)  # (6N + 5,) float32 or float64
+    type = "obs"
+
+    def fields(self) -> dict:
+        dtype = "f4" if self.values.dtype == np.float32 else "f8"
+        data = np.asarray(self.values, dtype=OBSERVATION_DTYPES[dtype]).tobytes()
+        return {"team": self.team, "robot": self.robot, "tick": self.tick, "dtype": dtype, "obs": data}
+
+
+@dataclass(frozen=True)
+class Bye:
+    team: str
+    robot: int
+    type = "bye"
+
+    def fields(self) -> dict:
+        return {"team": self.team, "robot": self.robot}
+
+
+@dataclass(frozen=True)
+class Welcome:
+    team: str
+    robot: int
+    team_size: int
+    mode: str
+    tick: int
+    wait_ms: int  # the deadline (realtime) or the lock-step timeout (sync) of a tick [ms]
+    type = "welcome"
+
+    def fields(self) -> dict:
+        return {"team": self.team, "robot": self.robot, "team_size": self.team_size, "mode": self.mode,
+                "tick": self.tick, "wait_ms": self.wait_ms}
+
+
+@dataclass(frozen=True)
+class Command:
+    team: str
+    robot: int
+    tick: int
+    primitive: int
+    default: bool = False
+    type = "cmd"
+
+    def fields(self) -> dict:
+        return {"team": self.team, "robot": self.robot, "tick": self.tick, "primitive": self.primitive,
+                "default": self.default}
+
+
+@dataclass(frozen=True)
+class ErrorReply:
+    code: str
+    message: str
+    type = "error"
+
+    def fields(self) -> dict:
+        return {"code": self.code, "message": self.message}
+
+
+Message = Hello | Observation | Bye | Welcome | Command | ErrorReply
+
+
+def encode(message: Message) -> bytes:
+    """The message as one msgpack map with the schema version and its type."""
+    return umsgpack.packb({"v": SCHEMA_VERSION, "type": message.type, **message.fields()})
+
+
+def decode(data: bytes) -> Message:
+    """One message from the wire, fully checked, or a ProtocolError saying what is wrong."""
+    if not isinstance(data, bytes | bytearray | memoryview):
+        raise ProtocolError("malformed", f"expected bytes, got {type(data).__name__}")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise ProtocolError("oversized", f"{len(data)} bytes; at most {MAX_MESSAGE_BYTES}")
+    raw = _unpack(bytes(data))
+    if not isinstance(raw, dict):
+        raise ProtocolError("malformed", f"expected a msgpack map, got {type(raw).__name__}")
+    version = raw.get("v")
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise ProtocolError("wrong_version", f"schema version {version!r}; this server speaks {SCHEMA_VERSION}")
+    kind = raw.get("type")
+    parse = _PARSERS.get(kind) if isinstance(kind, str) else None
+    if parse is None:
+        raise ProtocolError("malformed", f"unknown message type {kind!r}; allowed: {list(_PARSERS)}")
+    return parse(raw)
+
+
+def _unpack(data: bytes):
+    """msgpack's plain types only: ext types and invalid UTF-8 are refused, no object is ever built from them."""
+    try:
+        return umsgpack.unpackb(data, ext_handlers={}, allow_invalid_utf8=False)
+    except Exception as error:  # noqa: BLE001 - any decoding failure (incl. deep nesting) is a malformed message
+        raise ProtocolError("malformed", f"not msgpack ({type(error).__name__})") from None
+
+
+def _get(raw: dict, name: str, kinds: type | tuple[type, ...]):
+    """raw[name] if present and of one of the kinds (bool is never an int), else a ProtocolError."""
+    if name not in raw:
+        raise ProtocolError("malformed", f"{raw.get('type')} needs field {name!r}")
+    value = raw[name]
+    if isinstance(value, bool) and bool not in (kinds if isinstance(kinds, tuple) else (kinds,)):
+        raise ProtocolError("malformed", f"field {name!r} must be {_kind_names(kinds)}, got a bool")
+    if not isinstance(value, kinds):
+        raise ProtocolError("malformed", f"field {name!r} must be {_kind_names(kinds)}, got {type(value).__name__}")
+    return value
+
+
+def _kind_names(kinds) -> str:
+    return " or ".join(k.__name__ for k in (kinds if isinstance(kinds, tuple) else (kinds,)))
+
+
+def _robot(raw: dict) -> tuple[str, int]:
+    team = _get(raw, "team", str)
+    robot = _get(raw, "robot", int)
+    if robot < 0 or robot > 10_000:
+        raise ProtocolError("malformed", f"robot index {robot} out of range")
+    return team, robot
+
+
+def _tick(raw: dict) -> int:
+    tick = _get(raw, "tick", int)
+    if not 0 <= tick < 2**62:
+        raise ProtocolError("malformed", f"tick {tick} must be in 0 .. 2**62")
+    return tick
+
+
+def _parse_hello(raw: dict) -> Hello:
+    token = raw.get("token")
+    if token is not None and not isinstance(token, str):
+        raise ProtocolError("malformed", f"field 'token' must be str or nil, got {type(token).__name__}")
+    return Hello(*_robot(raw), token=token)
+
+
+def _parse_observation(raw: dict) -> Observation:
+    team, robot = _robot(raw)
+    tick = _tick(raw)
+    dtype = _get(raw, "dtype", str)
+    if dtype not in OBSERVATION_DTYPES:
+        raise ProtocolError("bad_observation", f"dtype {dtype!r}; allowed: {list(OBSERVATION_DTYPES)}")
+    data = _get(raw, "obs", bytes)
+    if len(data) % OBSERVATION_DTYPES[dtype].itemsize:
+        raise ProtocolError("bad_observation", f"{len(data)} bytes is not a whole number of {dtype} values")
+    values = np.frombuffer(data, dtype=OBSERVATION_DTYPES[dtype]).astype(_NATIVE_DTYPES[dtype])
+    if not np.isfinite(values).all():
+        raise ProtocolError("bad_observation", "observation has values that are not finite (nan or inf)")
+    return Observation(team, robot, tick, values)
+
+
+def _parse_bye(raw: dict) -> Bye:
+    return Bye(*_robot(raw))
+
+
+def _parse_welcome(raw: dict) -> Welcome:
+    team, robot = _robot(raw)
+    return Welcome(team, robot, _get(raw, "team_size", int), _get(raw, "mode", str), _tick(raw),
+                   _get(raw, "wait_ms", int))
+
+
+def _parse_command(raw: dict) -> Command:
+    team, robot = _robot(raw)
+    primitive = _get(raw, "primitive", int)
+    if primitive not in PRIMITIVE_VALUES:
+        raise ProtocolError("malformed", f"primitive {primitive} not in {list(PRIMITIVE_VALUES)}")
+    return Command(team, robot, _tick(raw), primitive, _get(raw, "default", bool))
+
+
+def _parse_error(raw: dict) -> ErrorReply:
+    code = _get(raw, "code", str)
+    if code not in ERROR_CODES:
+        raise ProtocolError("malformed", f"unknown error code {code!r}")
+    return ErrorReply(code, _get(raw, "message", str))
+
+
+_PARSERS = {"hello": _parse_hello, "obs": _parse_observation, "bye": _parse_bye, "welcome": _parse_welcome,
+            "cmd": _parse_command, "error": _parse_error}
+
+
+def observation_length(team_size: int) -> int:
+    """6N + 5, as envs.observation.ObservationLayout(N).size."""
+    return 6 * team_size + 5
+
+
+def check_observation(values: np.ndarray, team_size: int) -> None:
+    """A ProtocolError unless values is a flat vector of 6N + 5 finite floats."""
+    expected = observation_length(team_size)
+    if values.ndim != 1 or values.shape[0] != expected:
+        raise ProtocolError("bad_observation", f"observation of shape {values.shape}; expected ({expected},) "
+                            f"= 6N + 5 for team size {team_size}")
+
+
+def robot_name(team: str, robot: int) -> str:
+    """blue_0 .. red_{N-1}, as envs.pettingzoo_env.agent_names."""
+    return f"{team}_{robot}"
+

@@ -1,0 +1,529 @@
+"""The policy server: robots send observations, the server runs one policy batch per decision tick and answers each.
+
+    python -m tactics.serve --policy formation --host 127.0.0.1 --port 5580 [--mode sync|realtime]
+        [--deadline-ms 50] [--sync-timeout-s 10] [--token T] [--team-size 4] [--red-policy NAME]
+
+Transport: ZeroMQ (pyzmq) with one ROUTER socket on the server and one DEALER socket per robot (a REQ socket
+works too). ROUTER tags every incoming message with its connection's routing id and can answer any connection
+at any time, so the server collects the robots' observations of a tick in any order and answers them together
+after one batched policy call; DEALER reconnects by itself when the server goes away and comes back. Messages
+are msgpack maps (`tactics.protocol`): versioned, size-capped, validated field by field; nothing is unpickled.
+A bad message gets an error reply and a log line and changes nothing else.
+
+Global state: the robots registered (hello: team, robot index, token) and the latest observation of each.
+A decision tick ("round") gathers the observations of the registered robots; the policy then sees, for each
+team it plays, all N rows of that team in robot order (row % N is the robot index, as `tactics.scripted` needs;
+a robot with nothing new this tick fills its row with its latest observation, zeros before any), and the robots
+that reported get their rows' primitives.
+
+- sync (evaluation: lock-step, deterministic): a round closes when every registered robot has sent one
+  observation; the commands are those of calling the policy directly on the same rows. Rule for a robot that
+  stops answering: sync_timeout_s after a round opened, the robots that have not reported are dropped from the
+  lock-step set (a log line; they get not_registered, and PolicyClient says hello again by itself) and the
+  round closes for the others.
+- realtime (matches): rounds are keyed by tick. A round closes when every registered robot has sent that tick,
+  when deadline_ms has passed since its first observation, or when an observation of a later tick arrives;
+  a robot that missed it gets nothing and its client falls back to STAY. An observation of a tick already
+  closed is answered at once with STAY (default=True). A robot that drops and comes back says hello again
+  (a new connection replaces its old one) and is in the next round.
+
+Binding: loopback unless told otherwise. Another address (e.g. 0.0.0.0) is refused without a shared token;
+with one it is allowed, with a warning that the token travels in clear (a guard against mistakes, not against
+an attacker on the network).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hmac
+import ipaddress
+import logging
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import zmq
+
+from .protocol import (
+    PRIMITIVE_VALUES,
+    SAFE_DEFAULT,
+    TEAM_NAMES,
+    Bye,
+    Command,
+    ErrorReply,
+    Hello,
+    Message,
+    Observation,
+    ProtocolError,
+    Welcome,
+    check_observation,
+    decode,
+    encode,
+    observation_length,
+    robot_name,
+)
+
+LOG = logging.getLogger("tactics.serve")
+DEFAULT_PORT = 5580
+MODES = ("sync", "realtime")
+DEFAULT_DEADLINE_MS = 50.0  # realtime: a round closes this long after its first observation [ms]
+DEFAULT_SYNC_TIMEOUT_S = 10.0  # sync: robots silent this long into a round are dropped from the lock step [s]
+TRANSPORT_MAX_BYTES = 64 * 1024  # ZeroMQ drops a connection that sends more than this in one message
+IDLE_POLL_MS = 50  # the loop looks at its stop flag at least this often [ms]
+TOKEN_ENV = "NAO_SOCCER_POLICY_TOKEN"  # the token, if not given with --token (keeps it out of `ps`)
+
+RobotKey = tuple[str, int]  # (team, robot index)
+
+
+class Policy(Protocol):
+    """Anything that picks one primitive per observation row: scripted teams, learned policies."""
+
+    def act(self, observations: np.ndarray) -> np.ndarray: ...
+
+
+class PortInUseError(OSError):
+    """The server's port is taken: raised by start() before anything is served."""
+
+
+def policy_choices() -> list[str]:
+    """The names resolve_policy knows for sure: the scripted teams (learned ones go through tactics.load_policy)."""
+    from .scripted import SCRIPTED_TEAMS
+
+    return list(SCRIPTED_TEAMS)
+
+
+def resolve_policy(name: str) -> Policy:
+    """A scripted team by name, else tactics.load_policy(name) where it exists, else a ValueError naming the choices."""
+    from . import scripted
+
+    if name in scripted.SCRIPTED_TEAMS:
+        return scripted.scripted_team(name)
+    import tactics
+
+    load_policy = getattr(tactics, "load_policy", None)
+    if load_policy is None:
+        raise ValueError(f"unknown policy {name!r}; scripted teams: {policy_choices()} (learned policies load "
+                         "through tactics.load_policy, which this version does not have yet)")
+    try:
+        return load_policy(name)
+    except (FileNotFoundError, KeyError, ValueError) as error:
+        raise ValueError(f"unknown policy {name!r} ({error}); scripted teams: {policy_choices()}, or a learned "
+                         "policy that tactics.load_policy knows") from error
+
+
+def bind_address(host: str, port: int, token: str | None) -> str:
+    """The ZeroMQ endpoint for host:port (port 0: any free port); a ValueError for an exposed host without a token."""
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ValueError(f"port must be an integer in 0..65535 (0: any free port), got {port!r}")
+    host = "127.0.0.1" if host == "localhost" else host
+    if not _is_loopback(host):
+        if not token:
+            raise ValueError(f"binding {host!r} lets other hosts reach the policy server; give a shared token "
+                             f"(--token T or ${TOKEN_ENV}) or bind 127.0.0.1")
+        LOG.warning("policy server bound to %s: reachable from other hosts; the token travels in clear", host)
+    literal = f"[{host}]" if ":" in host else host
+    return f"tcp://{literal}:{port if port else '*'}"
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False  # an interface name or "*": not known to be loopback
+
+
+def _as_team_policies(policy: Policy | Mapping[str, Policy]) -> dict[str, Policy]:
+    """{team: policy}: one policy for both teams, or a mapping for some of them; a TypeError/ValueError otherwise."""
+    policies = dict(policy) if isinstance(policy, Mapping) else dict.fromkeys(TEAM_NAMES, policy)
+    unknown = set(policies) - set(TEAM_NAMES)
+    if unknown or not policies:
+        raise ValueError(f"teams must be some of {list(TEAM_NAMES)}, got {sorted(policies)}")
+    for team, p in policies.items():
+        if not callable(getattr(p, "act", None)):
+            raise TypeError(f"the policy for {team} must have act(observations (M, D)) -> primitives (M,); got {p!r}")
+    return policies
+
+
+@dataclass
+class ServerStats:
+    """What the server has done, for tests, benchmarks and logs."""
+
+    rounds: int = 0  # decision ticks closed
+    rounds_by_deadline: int = 0  # realtime: closed by the deadline with robots missing
+    commands: int = 0  # command replies sent (defaults included)
+    late: int = 0  # realtime: observations of a closed tick, answered STAY
+    policy_failures: int = 0  # policy calls that raised or returned something wrong (their robots got STAY)
+    dropped: int = 0  # sync: robots dropped from the lock step for missing a round
+    rejected: Counter = field(default_factory=Counter)  # error replies by code
+
+
+@dataclass
+class _Round:
+    """One decision tick being gathered: who reported, with which tick."""
+
+    tick: int
+    opened_s: float
+    reports: dict[RobotKey, int] = field(default_factory=dict)
+
+
+class PolicyServer:
+    """The policy server, in a thread of this process (start/stop, or a context manager) or in the foreground
+    (serve_forever). See the module docstring for the modes and the rules."""
+
+    def __init__(self, policy: Policy | Mapping[str, Policy], *, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+                 mode: str = "sync", deadline_ms: float = DEFAULT_DEADLINE_MS,
+                 sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S, token: str | None = None, team_size: int = 4):
+        from envs.field import check_team_size
+
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {list(MODES)}, got {mode!r}")
+        if not deadline_ms > 0 or not sync_timeout_s > 0:
+            raise ValueError(f"deadline_ms and sync_timeout_s must be > 0, got {deadline_ms}, {sync_timeout_s}")
+        self.policies = _as_team_policies(policy)
+        self.team_size = check_team_size(team_size)
+        self.mode = mode
+        self.token = token or None
+        self.endpoint = bind_address(host, port, self.token)
+        self.wait_s = deadline_ms / 1000.0 if mode == "realtime" else float(sync_timeout_s)
+        self.stats = ServerStats()
+        self._context: zmq.Context | None = None
+        self._socket: zmq.Socket | None = None
+        self._thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self._registered: dict[RobotKey, list[bytes]] = {}  # robot -> the frames that address its connection
+        self._robot_of: dict[bytes, RobotKey] = {}  # routing id -> robot
+        self._latest: dict[RobotKey, np.ndarray] = {}  # the global state: each robot's latest observation
+        self._round: _Round | None = None
+        self._next_tick = 0
+
+    # -- life cycle -------------------------------------------------------------------------------------------
+
+    @property
+    def port(self) -> int:
+        """The bound port (the one picked when port was 0); only after start()."""
+        if self._socket is None:
+            raise RuntimeError("the server is not started")
+        return int(self._socket.getsockopt_string(zmq.LAST_ENDPOINT).rsplit(":", 1)[1])
+
+    def start(self) -> PolicyServer:
+        """Bind (PortInUseError if taken) and serve in a background thread; returns self."""
+        self.bind()
+        self._thread = threading.Thread(target=self._serve, name=f"policy-server:{self.port}", daemon=True)
+        self._thread.start()
+        return self
+
+    def bind(self) -> None:
+        """Open and bind the ROUTER socket; a PortInUseError (nothing left open) if the address is taken."""
+        if self._socket is not None:
+            raise RuntimeError("the server is already started")
+        self._context = zmq.Context()
+        sock = self._context.socket(zmq.ROUTER)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.MAXMSGSIZE, TRANSPORT_MAX_BYTES)
+        sock.ipv6 = "[" in self.endpoint
+        try:
+            sock.bind(self.endpoint)
+        except zmq.ZMQError as error:
+            sock.close()
+            self._context.term()
+            self._context = None
+            if error.errno == zmq.EADDRINUSE:
+                raise PortInUseError(f"cannot serve on {self.endpoint}: the port is already in use (another policy "
+                                     "server?); choose another --port, or 0 for any free one") from None
+            raise OSError(f"cannot bind the policy server to {self.endpoint}: {error}") from None
+        self._socket = sock
+        LOG.info("policy server (%s, team size %d) on %s", self.mode, self.team_size, self.address)
+
+    @property
+    def address(self) -> str:
+        """tcp://host:port as bound."""
+        return self._socket.getsockopt_string(zmq.LAST_ENDPOINT) if self._socket else self.endpoint
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Stop serving and close the socket (idempotent)."""
+        self._stopping.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+            self._thread = None
+        self._close()
+
+    def _close(self) -> None:
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+        if self._context is not None:
+            self._context.term()
+            self._context = None
+
+    def __enter__(self) -> PolicyServer:
+        return self if self._thread is not None else self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def serve_forever(self) -> None:
+        """Bind if not yet bound and serve in this thread until request_stop() (or SIGTERM / Ctrl-C in the CLI)."""
+        if self._socket is None:
+            self.bind()
+        try:
+            self._serve()
+        finally:
+            self._close()
+
+    def request_stop(self) -> None:
+        """Ask serve_forever (or the thread) to return within IDLE_POLL_MS; safe from a signal handler."""
+        self._stopping.set()
+
+    # -- the loop ---------------------------------------------------------------------------------------------
+
+    def _serve(self) -> None:
+        sock = self._socket
+        while not self._stopping.is_set():
+            if sock.poll(self._poll_timeout_ms(), zmq.POLLIN):
+                self._drain(sock)
+            self._close_round_if_due()
+
+    def _poll_timeout_ms(self) -> int:
+        if self._round is None:
+            return IDLE_POLL_MS
+        remaining_s = self._round.opened_s + self.wait_s - time.monotonic()
+        return max(0, min(IDLE_POLL_MS, math.ceil(remaining_s * 1000.0)))
+
+    def _drain(self, sock: zmq.Socket, max_messages: int = 1000) -> None:
+        """Handle what has arrived, without blocking; at most max_messages so that deadlines are still checked."""
+        for _ in range(max_messages):
+            try:
+                frames = sock.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                return
+            self._handle(frames)
+
+    def _handle(self, frames: list[bytes]) -> None:
+        """One incoming message: dispatched, or rejected with an error reply; nothing here may stop the server."""
+        envelope, payload = frames[:-1], frames[-1]
+        try:
+            if len(frames) not in (2, 3) or (len(frames) == 3 and frames[1] != b""):
+                envelope = frames[:1]
+                raise ProtocolError("malformed", f"expected one frame per message, got {len(frames) - 1}")
+            self._dispatch(envelope, decode(payload))
+        except ProtocolError as error:
+            self._reject(envelope, error)
+        except Exception:  # noqa: BLE001 - a bug must not take every robot's commands down with it
+            LOG.exception("policy server: internal error on a message from %s", frames[0].hex())
+
+    def _dispatch(self, envelope: list[bytes], message: Message) -> None:
+        if isinstance(message, Hello):
+            self._register(envelope, message)
+        elif isinstance(message, Observation):
+            self._observe(envelope, message)
+        elif isinstance(message, Bye):
+            self._leave(envelope[0], message)
+        else:
+            raise ProtocolError("malformed", f"robots send hello, obs or bye, not {message.type}")
+
+    def _reject(self, envelope: list[bytes], error: ProtocolError) -> None:
+        self.stats.rejected[error.code] += 1
+        LOG.warning("policy server: rejected a message from %s: %s", self._peer_name(envelope[0]), error)
+        self._send(envelope, ErrorReply(error.code, error.message))
+
+    def _peer_name(self, identity: bytes) -> str:
+        key = self._robot_of.get(identity)
+        return robot_name(*key) if key else f"connection {identity.hex()}"
+
+    def _send(self, envelope: list[bytes], message: Message) -> None:
+        try:
+            self._socket.send_multipart([*envelope, encode(message)], zmq.NOBLOCK)
+        except zmq.Again:  # that robot's queue is full (it stopped reading): its loss only
+            LOG.warning("policy server: %s is not reading; a %s was dropped", self._peer_name(envelope[0]),
+                        message.type)
+
+    # -- registration -----------------------------------------------------------------------------------------
+
+    def _register(self, envelope: list[bytes], hello: Hello) -> None:
+        if self.token is not None and not hmac.compare_digest((hello.token or "").encode(), self.token.encode()):
+            raise ProtocolError("bad_token", "this server needs its shared token in hello")
+        key = self._check_robot(hello.team, hello.robot)
+        identity = envelope[0]
+        old_key = self._robot_of.pop(identity, None)
+        if old_key is not None and old_key != key:
+            self._unregister(old_key)
+        old = self._registered.get(key)
+        if old is not None and old[0] != identity:
+            self._robot_of.pop(old[0], None)
+            LOG.info("policy server: %s registered again from a new connection", robot_name(*key))
+        self._registered[key] = envelope
+        self._robot_of[identity] = key
+        wait_ms = round(self.wait_s * 1000.0)
+        self._send(envelope, Welcome(*key, self.team_size, self.mode, self._expected_tick(), wait_ms))
+
+    def _check_robot(self, team: str, robot: int) -> RobotKey:
+        if team not in self.policies or not 0 <= robot < self.team_size:
+            raise ProtocolError("unknown_robot", f"{robot_name(team, robot)} is not served here: teams "
+                                f"{list(self.policies)}, robots 0..{self.team_size - 1}")
+        return team, robot
+
+    def _expected_tick(self) -> int:
+        return self._round.tick if self._round is not None else self._next_tick
+
+    def _unregister(self, key: RobotKey) -> None:
+        envelope = self._registered.pop(key, None)
+        if envelope is not None and self._robot_of.get(envelope[0]) == key:
+            del self._robot_of[envelope[0]]
+        if self._round is not None:
+            self._round.reports.pop(key, None)
+
+    def _leave(self, identity: bytes, bye: Bye) -> None:
+        key = self._robot_of.get(identity)
+        if key != (bye.team, bye.robot):
+            raise ProtocolError("unknown_robot", f"this connection is not {robot_name(bye.team, bye.robot)}")
+        self._unregister(key)
+        LOG.info("policy server: %s left", robot_name(*key))
+        self._close_round_if_complete()
+
+    # -- observations and rounds ------------------------------------------------------------------------------
+
+    def _observe(self, envelope: list[bytes], obs: Observation) -> None:
+        key = self._robot_of.get(envelope[0])
+        if key is None:
+            raise ProtocolError("not_registered", "say hello first (or again: this connection was dropped)")
+        if key != (obs.team, obs.robot):
+            raise ProtocolError("unknown_robot", f"this connection is {robot_name(*key)}, not "
+                                f"{robot_name(obs.team, obs.robot)}")
+        check_observation(obs.values, self.team_size)
+        if self.mode == "realtime" and obs.tick < self._next_tick:
+            self.stats.late += 1
+            self.stats.commands += 1
+            self._send(envelope, Command(*key, obs.tick, SAFE_DEFAULT, default=True))
+            return
+        self._latest[key] = obs.values
+        if self.mode == "realtime" and self._round is not None and obs.tick > self._round.tick:
+            self._close_round()  # the robots have moved on: answer what this round has
+        if self._round is None:
+            self._round = _Round(obs.tick, time.monotonic())
+        self._round.reports[key] = obs.tick
+        self._close_round_if_complete()
+
+    def _close_round_if_complete(self) -> None:
+        if self._round is not None and self._round.reports and self._registered.keys() <= self._round.reports.keys():
+            self._close_round()
+
+    def _close_round_if_due(self) -> None:
+        if self._round is None or time.monotonic() < self._round.opened_s + self.wait_s:
+            return
+        missing = [key for key in self._registered if key not in self._round.reports]
+        if self.mode == "sync":
+            for key in missing:
+                self._unregister(key)
+                self.stats.dropped += 1
+                LOG.warning("policy server: %s sent nothing for %.1f s of a lock-step round: dropped (it must say "
+                            "hello again)", robot_name(*key), self.wait_s)
+        elif missing:
+            self.stats.rounds_by_deadline += 1
+            LOG.info("policy server: tick %d closed at its deadline without %s", self._round.tick,
+                     [robot_name(*k) for k in missing])
+        self._close_round()
+
+    def _close_round(self) -> None:
+        """Run the policy for the round's robots (one batch per policy) and send each its command."""
+        current, self._round = self._round, None
+        self.stats.rounds += 1
+        self._next_tick = max(self._next_tick, max(current.reports.values(), default=current.tick) + 1)
+        if not current.reports:
+            return
+        decisions = self._decide(current.reports.keys())
+        for key, tick in current.reports.items():
+            primitive, default = decisions[key]
+            self.stats.commands += 1
+            self._send(self._registered[key], Command(*key, tick, primitive, default))
+
+    def _decide(self, keys) -> dict[RobotKey, tuple[int, bool]]:
+        """{robot: (primitive, is_default)} for the given robots: each policy once, on all rows of its teams."""
+        teams_by_policy: dict[int, list[str]] = {}
+        for team in dict.fromkeys(team for team, _ in keys):
+            teams_by_policy.setdefault(id(self.policies[team]), []).append(team)
+        decisions = {}
+        for teams in teams_by_policy.values():
+            rows = [(team, i) for team in teams for i in range(self.team_size)]
+            actions = self._run_policy(self.policies[teams[0]], self._batch(rows))
+            for row, key in enumerate(rows):
+                decisions[key] = (SAFE_DEFAULT, True) if actions is None else (int(actions[row]), False)
+        return decisions
+
+    def _batch(self, rows: list[RobotKey]) -> np.ndarray:
+        zeros = np.zeros(observation_length(self.team_size), dtype=np.float32)
+        return np.stack([self._latest.get(key, zeros) for key in rows])
+
+    def _run_policy(self, policy: Policy, batch: np.ndarray) -> np.ndarray | None:
+        """The policy's primitives for the batch, or None (logged) if it raised or returned something else."""
+        try:
+            actions = np.asarray(policy.act(batch))
+            if actions.shape != (batch.shape[0],) or not np.isin(actions, PRIMITIVE_VALUES).all():
+                raise ValueError(f"expected ({batch.shape[0]},) primitives in {list(PRIMITIVE_VALUES)}, "
+                                 f"got {actions!r}")
+            return actions
+        except Exception:  # noqa: BLE001 - the robots get STAY, the server goes on
+            self.stats.policy_failures += 1
+            LOG.exception("policy server: the policy failed on a batch of %d rows; those robots get STAY",
+                          batch.shape[0])
+            return None
+
+
+# -- command line ---------------------------------------------------------------------------------------------
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m tactics.serve", description=__doc__.splitlines()[0])
+    parser.add_argument("--policy", required=True, help=f"policy for both teams: {policy_choices()} or a learned one")
+    parser.add_argument("--red-policy", help="a different policy for red (default: --policy)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default loopback; others need --token)")
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (0: any free port, printed)")
+    parser.add_argument("--mode", choices=MODES, default="sync", help="sync: lock-step; realtime: deadline per tick")
+    parser.add_argument("--deadline-ms", type=float, default=DEFAULT_DEADLINE_MS, help="realtime tick deadline [ms]")
+    parser.add_argument("--sync-timeout-s", type=float, default=DEFAULT_SYNC_TIMEOUT_S,
+                        help="sync: drop robots silent this long into a round [s]")
+    parser.add_argument("--token", default=os.environ.get(TOKEN_ENV), help=f"shared token (default ${TOKEN_ENV})")
+    parser.add_argument("--team-size", type=int, default=4, help="robots per team, N (observations are 6N + 5)")
+    parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
+    return parser.parse_args(argv)
+
+
+def server_from_args(args: argparse.Namespace) -> PolicyServer:
+    """The server the arguments describe, bound; ValueError / PortInUseError before anything is served."""
+    policy = resolve_policy(args.policy)
+    policies = {"blue": policy, "red": resolve_policy(args.red_policy) if args.red_policy else policy}
+    server = PolicyServer(policies, host=args.host, port=args.port, mode=args.mode, deadline_ms=args.deadline_ms,
+                          sync_timeout_s=args.sync_timeout_s, token=args.token, team_size=args.team_size)
+    server.bind()
+    return server
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(message)s")
+    try:
+        server = server_from_args(args)
+    except (ValueError, TypeError, OSError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    signal.signal(signal.SIGTERM, lambda *_: server.request_stop())
+    print(f"serving {args.policy} ({args.mode}) on {server.address}", flush=True)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
