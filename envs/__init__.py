@@ -8,7 +8,7 @@ from .match import SoccerMatch
 from .referee import MATCH_LENGTH_S
 from .rewards import reward_composite
 
-WORLDS = ("tactical",)
+WORLDS = ("tactical", "physics")
 
 
 def make_match(world: str = "tactical", team_size: int = 4, num_matches: int = 1, seed: int | None = 0,
@@ -16,9 +16,14 @@ def make_match(world: str = "tactical", team_size: int = 4, num_matches: int = 1
                calibration: Calibration | str | None = None) -> SoccerMatch:
     """B matches in the named world, checked: unknown names and bad sizes raise ValueError saying what is allowed."""
     if world not in WORLDS:
-        raise ValueError(f"unknown world {world!r}; allowed: {list(WORLDS)} (the physics world comes later)")
+        raise ValueError(f"unknown world {world!r}; allowed: {list(WORLDS)}")
     team_size = check_team_size(team_size)
     reward_composite(reward)
+    if world == "physics":
+        from .physics import PhysicsWorld  # MuJoCo and the controllers load only when asked for
+
+        w = PhysicsWorld(num_matches, team_size, field_for_team_size(team_size), seed)
+        return SoccerMatch(w, reward=reward, match_length_s=match_length_s)
     if not isinstance(calibration, Calibration):
         calibration = load_calibration(calibration)
     from .tactical import TacticalWorld

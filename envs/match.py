@@ -37,8 +37,7 @@ class SoccerMatch:
         self.field = field or world.field
         self.reward_name = reward
         self._composite = reward_composite(reward)
-        ball_radius_m = world.calibration.ball_radius_m
-        self.referee = Referee(self.num_matches, self.team_size, self.field, ball_radius_m, world.tick_s,
+        self.referee = Referee(self.num_matches, self.team_size, self.field, world.ball_radius_m, world.tick_s,
                                match_length_s)
         self.stats = MatchStatistics(self.num_matches, self.team_size)
         self.observer = ObservationBuilder(self.team_size, self.num_matches)

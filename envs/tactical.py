@@ -41,6 +41,7 @@ class TacticalWorld:
         self.field = field or field_for_team_size(self.team_size)
         self.calibration = validate_calibration(calibration or load_calibration())
         self.tick_s = float(tick_s)
+        self.ball_radius_m = self.calibration.ball_radius_m
         self._derive_constants()
         b, r = self.num_matches, 2 * self.team_size
         self._xy = np.zeros((b, r, 2))

@@ -27,6 +27,7 @@ class World(Protocol):
     num_matches: int
     team_size: int
     tick_s: float  # one decision tick [s]
+    ball_radius_m: float  # the referee needs it: a goal is the whole ball over the line [m]
 
     @property
     def robot_xy_m(self) -> np.ndarray: ...  # (B, R, 2) [m]

@@ -1,0 +1,312 @@
+"""Measure the tactical world's parameters from the body: the primitives of nao_wbc run in MuJoCo.
+
+    python -m envs.calibrate [--kicks 10] [--seed 0] [--out envs/calibration.json] [--json]
+
+Experiments, each on its own floor (one robot unless stated):
+  - walk: WALK for 14 s; speed along the heading from 4 s on (the start-up is not the gait);
+  - turn: TURN_LEFT and TURN_RIGHT for 10 s each; the mean |yaw rate| from 3 s on;
+  - kicks: `--kicks` kicks with the ball placed ahead of the kicking foot, jittered a centimetre or so
+    (seeded) so the launch spread is sampled; per kick the busy time, the foot's contact time (first
+    ball motion), the launch speed and direction, and the roll-out distance. The rolling deceleration
+    is v0^2 / (2 d), the constant deceleration that matches launch speed and roll-out;
+  - reach: single kicks with the ball further ahead of or beside the foot; the farthest and widest
+    ball positions still kicked (ball travel > KICKED_TRAVEL_M) give reach and cone;
+  - bounce: a ball rolled at a standing robot's feet; restitution = speed out / speed in (the ball
+    runs up the toe box and rolls back, which returns about all of its speed);
+  - collisions: two robots walking head-on (three lateral offsets); falls per robot per decision tick
+    in contact. With no fall seen the chance is written as 0 and the note gives the 95% upper bound.
+The robot's footprint radius is geometry (half the NAO's 0.275 m width), not measured here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, field, replace
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from nao_wbc.controller import CONTROL_DT_S
+from nao_wbc.mujoco_model import BALL_RADIUS_M
+from nao_wbc.nao_v5 import FOOT_LENGTH_M
+from nao_wbc.primitives import Command, Primitive
+from nao_wbc.squad import REFEREE_PENALTY_S, Squad
+
+from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, validate_calibration, write_calibration
+from .tactical import DECISION_TICK_S
+
+KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
+BALL_STILL_MPS = 0.01  # a rolling ball slower than this has stopped
+BALL_MOVING_MPS = 0.05  # the first tick the ball moves faster than this is the foot's contact
+ROBOT_RADIUS_M = 0.275 / 2  # half the NAO V5's width (Aldebaran datasheet): its footprint on the pitch
+REACH_GAPS_M = (0.0, 0.03, 0.06, 0.09, 0.12)  # ball's gap ahead of the toe, for the reach experiment
+CONE_OFFSETS_M = (0.0, 0.03, 0.06, 0.09)  # ball's lateral offset outward of the kicking foot
+
+
+@dataclass
+class KickRecord:
+    busy_s: float
+    contact_s: float
+    launch_speed_mps: float
+    direction_error_rad: float
+    travel_m: float
+    ball_from_torso_m: float
+    ball_bearing_rad: float
+
+
+@dataclass
+class Measurements:
+    walk_speed_mps: float = 0.0
+    turn_rates_radps: list[float] = field(default_factory=list)
+    kicks: list[KickRecord] = field(default_factory=list)
+    reach_hits: list[KickRecord] = field(default_factory=list)
+    restitutions: list[float] = field(default_factory=list)
+    contact_ticks: int = 0
+    collision_falls: int = 0
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _run(squad: Squad, seconds: float, each_tick=None) -> None:
+    for _ in range(round(seconds / CONTROL_DT_S)):
+        squad.tick()
+        if each_tick is not None:
+            each_tick()
+
+
+# ----------------------------------------------------------------- locomotion
+def measure_walk_speed() -> float:
+    squad = Squad(1)
+    nao = squad.robots[0]
+    squad.set_command(0, Command(Primitive.WALK))
+    _run(squad, 4.0)
+    x0, yaw0 = nao.position_xy(), nao.yaw_rad()
+    _run(squad, 10.0)
+    return float((nao.position_xy() - x0) @ np.array([math.cos(yaw0), math.sin(yaw0)])) / 10.0
+
+
+def measure_turn_rate(primitive: Primitive) -> float:
+    squad = Squad(1)
+    nao = squad.robots[0]
+    squad.set_command(0, Command(primitive))
+    _run(squad, 3.0)
+    turned = [0.0]
+    prev = [nao.yaw_rad()]
+
+    def track() -> None:
+        y = nao.yaw_rad()
+        turned[0] += _wrap(y - prev[0])
+        prev[0] = y
+
+    _run(squad, 7.0, track)
+    return abs(turned[0]) / 7.0
+
+
+# ----------------------------------------------------------------- kicks
+def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickRecord:
+    """Place the ball `gap_m` ahead of the left/right toe and `outward_m` outward, kick, let it roll out."""
+    nao, ctrl = squad.robots[0], squad.controllers[0]
+    foot = nao.data.site_xpos[nao.model.site(f"{nao.prefix}{'left' if left else 'right'}_foot").id]
+    yaw = nao.yaw_rad()
+    fwd, side = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+    ahead = FOOT_LENGTH_M / 2 + BALL_RADIUS_M + gap_m
+    ball = foot[:2] + ahead * fwd + (outward_m if left else -outward_m) * side
+    squad.place_ball(0, *ball)
+    _run(squad, 0.3)
+    rel = squad.ball_xy(0) - nao.position_xy()
+    start = squad.ball_xy(0)
+    ctrl.set_command(Command(Primitive.KICK, ball_xy_m=(float(rel @ fwd), float(rel @ side))))
+    t, busy_s, contact_s, v0, v_dir = 0.0, None, None, 0.0, 0.0
+    while t < 10.0:
+        squad.tick()
+        t += CONTROL_DT_S
+        speed = squad.ball_speed_mps(0)
+        if contact_s is None and speed > BALL_MOVING_MPS:
+            contact_s = t
+        if contact_s is not None and t - contact_s < 0.3 and speed > v0:
+            v = squad.data.qvel[squad.ball_dof[0]:squad.ball_dof[0] + 2]
+            v0, v_dir = speed, math.atan2(v[1], v[0])
+        if busy_s is None and t > 0.05 and not ctrl.busy:
+            busy_s = t
+        if busy_s is not None and speed < BALL_STILL_MPS and (contact_s is None or t - contact_s > 0.3):
+            break
+    travel = float(np.linalg.norm(squad.ball_xy(0) - start))
+    return KickRecord(busy_s=busy_s or t, contact_s=contact_s or math.nan, launch_speed_mps=v0,
+                      direction_error_rad=_wrap(v_dir - yaw), travel_m=travel,
+                      ball_from_torso_m=float(np.linalg.norm(rel)), ball_bearing_rad=math.atan2(rel @ side, rel @ fwd))
+
+
+def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[KickRecord]:
+    squad = Squad(1, balls=1)
+    out = []
+    for k in range(n):
+        out.append(kick_once(squad, left=k % 2 == 0, gap_m=0.01 + rng.uniform(-0.005, 0.005),
+                             outward_m=rng.uniform(-0.01, 0.01)))
+        bar.update()
+    return out
+
+
+def measure_reach(bar: tqdm) -> list[KickRecord]:
+    """Kicks with the ball ever further ahead, then ever further outward; those that moved the ball."""
+    hits = []
+    for gap, outward in [(g, 0.0) for g in REACH_GAPS_M] + [(0.01, o) for o in CONE_OFFSETS_M[1:]]:
+        squad = Squad(1, balls=1)
+        record = kick_once(squad, left=True, gap_m=gap, outward_m=outward)
+        bar.update()
+        if record.travel_m > KICKED_TRAVEL_M:
+            hits.append(record)
+    return hits
+
+
+# ----------------------------------------------------------------- ball on robots
+def measure_restitution(bar: tqdm) -> list[float]:
+    """Roll the ball at 1 m/s into a standing robot's feet; speed out over speed in, along the approach."""
+    out = []
+    for lateral in (0.0, 0.03, -0.03):
+        squad = Squad(1, balls=1)
+        _run(squad, 0.3)
+        squad.place_ball(0, 0.45, lateral)
+        dof = squad.ball_dof[0]
+        squad.data.qvel[dof:dof + 3] = [-1.0, 0.0, 0.0]
+        vx = []
+        for _ in range(round(1.5 / CONTROL_DT_S)):
+            squad.tick()
+            vx.append(float(squad.data.qvel[dof]))
+        vx = np.array(vx)
+        back = np.flatnonzero(vx > 0.0)
+        if back.size and back[0] >= 10:
+            v_in = -vx[back[0] - 10]  # 0.1 s before it comes back: still rolling in, not yet squashed
+            out.append(float(vx[back[0]:].max()) / v_in)
+        bar.update()
+    return out
+
+
+# ----------------------------------------------------------------- robots on robots
+def measure_collisions(bar: tqdm) -> tuple[int, int]:
+    """Two robots walk into each other for 8 s; (robot decision ticks in contact, falls)."""
+    contact_ticks, falls = 0, 0
+    per_tick = round(DECISION_TICK_S / CONTROL_DT_S)
+    for offset in (0.0, 0.08, 0.16):
+        squad = Squad(2)
+        squad.stand_robot(0, 0.0, 0.0, 0.0)
+        squad.stand_robot(1, 0.9, offset, math.pi)
+        for i in range(2):
+            squad.set_command(i, Command(Primitive.WALK))
+        for tick in range(round(8.0 / CONTROL_DT_S)):
+            squad.tick()
+            if tick % per_tick == 0:
+                gap = np.linalg.norm(squad.robots[0].position_xy() - squad.robots[1].position_xy())
+                standing = sum(r.penalty_left_s == 0 for r in squad.records)
+                contact_ticks += standing if gap < 2 * ROBOT_RADIUS_M + 0.02 else 0
+        falls += squad.falls
+        bar.update()
+    return contact_ticks, falls
+
+
+# ----------------------------------------------------------------- the file
+def measure(kicks: int, seed: int, progress: bool = True) -> Measurements:
+    rng = np.random.default_rng(seed)
+    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + 3
+    m = Measurements()
+    with tqdm(total=steps, desc="calibrating", unit="trial", disable=not progress, file=sys.stderr) as bar:
+        m.walk_speed_mps = measure_walk_speed()
+        bar.update()
+        for p in (Primitive.TURN_LEFT, Primitive.TURN_RIGHT):
+            m.turn_rates_radps.append(measure_turn_rate(p))
+            bar.update()
+        m.kicks = measure_kicks(kicks, rng, bar)
+        m.reach_hits = measure_reach(bar)
+        m.restitutions = measure_restitution(bar)
+        m.contact_ticks, m.collision_falls = measure_collisions(bar)
+    return m
+
+
+def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
+    """The tactical parameters, and a note per field saying how it was obtained."""
+    good = [k for k in m.kicks if k.travel_m > KICKED_TRAVEL_M]
+    if not good:
+        raise RuntimeError("no kick moved the ball: the body's kick is broken, nothing to calibrate from")
+    v0 = np.array([k.launch_speed_mps for k in good])
+    travel = np.array([k.travel_m for k in good])
+    decel = float(np.mean(v0**2 / (2.0 * travel)))
+    reach_m = max(0.0, max(k.ball_from_torso_m for k in m.reach_hits) - ROBOT_RADIUS_M - BALL_RADIUS_M)
+    cone = max(abs(k.ball_bearing_rad) for k in m.reach_hits)
+    n_contact = max(m.contact_ticks, 1)
+    fall_chance = m.collision_falls / n_contact
+    restitution = float(np.mean(m.restitutions)) if m.restitutions else Calibration().ball_restitution
+    cal = replace(
+        Calibration(),
+        walk_speed_mps=m.walk_speed_mps,
+        turn_rate_radps=float(np.mean(m.turn_rates_radps)),
+        kick_duration_s=float(np.mean([k.busy_s for k in good])),
+        kick_contact_s=float(np.nanmean([k.contact_s for k in good])),
+        kick_reach_m=reach_m,
+        kick_cone_rad=max(cone, 0.05),
+        ball_launch_speed_mps=float(v0.mean()),
+        ball_launch_speed_std_mps=float(v0.std(ddof=1)) if len(v0) > 1 else 0.0,
+        kick_direction_std_rad=float(np.sqrt(np.mean([k.direction_error_rad**2 for k in good]))),
+        ball_rolling_decel_mps2=decel,
+        ball_restitution=min(max(restitution, 0.0), 1.0),
+        robot_radius_m=ROBOT_RADIUS_M,
+        fall_chance_per_contact_tick=fall_chance,
+        fall_recovery_s=REFEREE_PENALTY_S,
+    )
+    notes = {
+        "walk_speed_mps": "measured: WALK 14 s, speed along the heading from 4 s on",
+        "turn_rate_radps": "measured: mean |yaw rate| of TURN_LEFT {:.3f} and TURN_RIGHT {:.3f} rad/s, 3-10 s".format(
+            *m.turn_rates_radps),
+        "kick_duration_s": f"measured: mean busy time over {len(good)} kicks",
+        "kick_contact_s": "measured: mean time from KICK to the ball's first motion",
+        "kick_reach_m": f"measured: farthest of the ball positions {REACH_GAPS_M} m ahead of the toe still kicked",
+        "kick_cone_rad": f"measured: widest bearing of the ball positions {CONE_OFFSETS_M} m outward still kicked",
+        "ball_launch_speed_mps": f"measured: peak ball speed within 0.3 s of contact, {len(good)} kicks",
+        "ball_launch_speed_std_mps": "measured: sample std of the launch speed (ball placement jittered ~1 cm)",
+        "kick_direction_std_rad": "measured: rms angle between launch direction and heading",
+        "ball_rolling_decel_mps2": f"measured: mean v0^2/(2 d) over the kicks (roll-out {travel.mean():.2f} m)",
+        "ball_restitution": (f"measured: ball rolled at 1 m/s into a standing robot's feet, {len(m.restitutions)} "
+                             f"trials, speed out / in = {np.mean(m.restitutions):.2f} (clipped to [0, 1]): the ball "
+                             "runs up the toe and rolls back, it does not bounce") if m.restitutions else "default",
+        "robot_radius_m": "geometry: half the NAO V5's 0.275 m width (Aldebaran datasheet)",
+        "fall_chance_per_contact_tick": (
+            f"measured: {m.collision_falls} falls in {m.contact_ticks} robot decision ticks in contact "
+            f"(two robots walking head-on, 3 offsets)"
+            + (f"; none seen, 95% upper bound {3.0 / n_contact:.3f}" if m.collision_falls == 0 else "")),
+        "fall_recovery_s": "nao_wbc.squad.REFEREE_PENALTY_S: the referee stands a fallen robot up after this",
+        "ball_radius_m": "nao_wbc.mujoco_model.BALL_RADIUS_M",
+    }
+    return validate_calibration(cal), notes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m envs.calibrate", description=__doc__.splitlines()[0])
+    parser.add_argument("--kicks", type=int, default=10, help="kicks for the launch distribution (2..200)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the ball-placement jitter")
+    parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")
+    parser.add_argument("--json", action="store_true", help="print the written document as JSON on the last line")
+    args = parser.parse_args(argv)
+    if not 2 <= args.kicks <= 200:
+        parser.error(f"--kicks must be in 2..200, got {args.kicks}")
+    if not args.out.parent.is_dir():
+        parser.error(f"--out: folder {args.out.parent} does not exist")
+    m = measure(args.kicks, args.seed)
+    cal, notes = calibration_from(m)
+    source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --seed {args.seed}` on {date.today()}: "
+              "nao_wbc's primitives in MuJoCo (see each note)")
+    write_calibration(args.out, cal, source, notes)
+    for name, value in vars(cal).items():
+        print(f"  {name:30s} {value:.4g}")
+    print(f"wrote {args.out}")
+    if args.json:
+        print(json.dumps({"source": source, "parameters": vars(cal), "notes": notes}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,241 @@
+"""PhysicsWorld: one match in MuJoCo, 2N NAOs under their whole-body controllers, a ball, goals that stop it.
+
+The same `World` interface as the TacticalWorld (see `envs.world`): the match loop, referee, observations,
+rewards and statistics do not know which world they drive. A decision tick (0.2 s) is 20 control ticks of
+the body (10 ms each). Each robot's primitive becomes a `nao_wbc` command; a KICK carries the ball's
+position in the robot's frame, so the body picks the foot. Falls happen in contact and are the body's:
+detected, counted, and served by the body's referee placement (`nao_wbc.squad`), while the match goes on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from nao_wbc.controller import CONTROL_DT_S
+from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
+from nao_wbc.primitives import Command, Primitive
+from nao_wbc.squad import Squad
+
+from .field import Field, check_team_size, field_for_team_size
+from .possession import NO_ROBOT
+from .tactical import DECISION_TICK_S
+from .world import WorldEvents
+
+TEAM_RGBA = ((0.15, 0.35, 0.9, 1.0), (0.9, 0.2, 0.15, 1.0))  # team 0 blue, team 1 red (the paper's snapshots)
+GRASS_RGBA = (0.2, 0.55, 0.25, 1.0)
+LINE_RGBA = (1.0, 1.0, 1.0, 1.0)
+GOAL_RGBA = (0.95, 0.95, 0.95, 1.0)
+LINE_WIDTH_M = 0.05  # SPL lines [m]
+LINE_HEIGHT_M = 0.001  # painted: visual only, no collision [m]
+POST_RADIUS_M = 0.05  # SPL goal posts are 0.1 m across [m]
+GOAL_HEIGHT_M = 0.8  # crossbar's lower edge [m] (SPL)
+NET_THICKNESS_M = 0.02  # the goal's back and side walls [m]
+BOARD_HEIGHT_M = 0.1  # boards around the carpet keep the ball in the world [m]
+
+
+def _box(body: mujoco.MjsBody, name: str, centre, half_size, rgba, solid: bool) -> None:
+    g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=np.asarray(centre, float),
+                      size=np.asarray(half_size, float), rgba=np.asarray(rgba, float))
+    g.contype, g.conaffinity = (FLOOR_BIT, FLOOR_BIT) if solid else (0, 0)
+
+
+def _add_lines(world: mujoco.MjsBody, f: Field) -> None:
+    """Touch and goal lines, halfway line, penalty areas, and the centre circle as short segments."""
+    w, z = LINE_WIDTH_M, LINE_HEIGHT_M / 2
+    hx, hy = f.half_length_m, f.half_width_m
+    px, pw = f.penalty_area_length_m, f.penalty_area_width_m
+    # (centre x, centre y, length along x, length along y) [m]
+    segments = [(0, hy, 2 * hx + w, w), (0, -hy, 2 * hx + w, w), (hx, 0, w, 2 * hy), (-hx, 0, w, 2 * hy),
+                (0, 0, w, 2 * hy)]
+    for side in (1, -1):
+        segments += [(side * (hx - px), 0, w, pw + w), (side * (hx - px / 2), pw / 2, px, w),
+                     (side * (hx - px / 2), -pw / 2, px, w)]
+    for k, (x, y, lx, ly) in enumerate(segments):
+        _box(world, f"line{k}", (x, y, z), (lx / 2, ly / 2, z), LINE_RGBA, solid=False)
+    n, r = 32, f.centre_circle_radius_m
+    chord = 2 * r * math.sin(math.pi / n)
+    for k in range(n):
+        a = 2 * math.pi * (k + 0.5) / n
+        g = world.add_geom(name=f"circle{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                           pos=np.array([r * math.cos(a), r * math.sin(a), z]),
+                           size=np.array([w / 2, chord / 2 + 0.01, z]), rgba=np.asarray(LINE_RGBA),
+                           quat=np.array([math.cos(a / 2), 0, 0, math.sin(a / 2)]))
+        g.contype = g.conaffinity = 0
+
+
+def _add_goal(world: mujoco.MjsBody, f: Field, side: int) -> None:
+    """Posts and crossbar on the goal line, back and side walls (the net) that stop the ball."""
+    x = side * f.half_length_m
+    gy = f.goal_half_width_m + POST_RADIUS_M
+    name = "goal_pos" if side > 0 else "goal_neg"
+    for k, y in enumerate((gy, -gy)):
+        g = world.add_geom(name=f"{name}_post{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                           pos=np.array([x + side * POST_RADIUS_M, y, GOAL_HEIGHT_M / 2]),
+                           size=np.array([POST_RADIUS_M, GOAL_HEIGHT_M / 2, 0]), rgba=np.asarray(GOAL_RGBA))
+        g.contype, g.conaffinity = FLOOR_BIT, FLOOR_BIT
+    d, t = f.goal_depth_m, NET_THICKNESS_M / 2
+    h = GOAL_HEIGHT_M / 2
+    _box(world, f"{name}_bar", (x + side * POST_RADIUS_M, 0, GOAL_HEIGHT_M + POST_RADIUS_M),
+         (POST_RADIUS_M, gy + POST_RADIUS_M, POST_RADIUS_M), GOAL_RGBA, solid=True)
+    net = (0.85, 0.85, 0.85, 0.35)
+    _box(world, f"{name}_back", (x + side * (d + t), 0, h), (t, gy, h), net, solid=True)
+    for k, y in enumerate((gy, -gy)):
+        _box(world, f"{name}_side{k}", (x + side * d / 2, y, h), (d / 2, t, h), net, solid=True)
+
+
+def _add_boards(world: mujoco.MjsBody, f: Field) -> None:
+    """Low boards at the carpet's edge: a ball the referee has not yet put back cannot roll away forever."""
+    hx, hy = f.half_length_m + f.border_strip_m, f.half_width_m + f.border_strip_m
+    t, h = NET_THICKNESS_M / 2, BOARD_HEIGHT_M / 2
+    rgba = (0.3, 0.3, 0.3, 1.0)
+    _box(world, "board_px", (hx + t, 0, h), (t, hy, h), rgba, solid=True)
+    _box(world, "board_nx", (-hx - t, 0, h), (t, hy, h), rgba, solid=True)
+    _box(world, "board_py", (0, hy + t, h), (hx, t, h), rgba, solid=True)
+    _box(world, "board_ny", (0, -hy - t, h), (hx, t, h), rgba, solid=True)
+
+
+def pitch_scene(team_size: int, field: Field | None = None) -> mujoco.MjSpec:
+    """The MuJoCo spec of a match: the body's floor with 2N NAOs and one ball, plus lines, goals, boards;
+    robots 0..N-1 coloured blue, N..2N-1 red."""
+    team_size = check_team_size(team_size)
+    f = field or field_for_team_size(team_size)
+    spec = floor_scene(2 * team_size, spacing_m=0.5, balls=1)
+    spec.modelname = "nao_soccer_pitch"
+    spec.geom("floor").rgba = np.asarray(GRASS_RGBA)
+    world = spec.worldbody
+    _add_lines(world, f)
+    for side in (1, -1):
+        _add_goal(world, f, side)
+    _add_boards(world, f)
+    for i in range(2 * team_size):
+        rgba = np.asarray(TEAM_RGBA[0 if i < team_size else 1])
+        for g in spec.geoms:
+            if g.name.startswith(robot_prefix(i)):
+                g.rgba = rgba
+    return spec
+
+
+class PhysicsWorld:
+    """One match (B = 1) of 2N whole-body-controlled NAOs in MuJoCo; see the module docstring."""
+
+    def __init__(self, num_matches: int = 1, team_size: int = 4, field: Field | None = None, seed: int | None = 0,
+                 tick_s: float = DECISION_TICK_S):
+        if num_matches != 1:
+            raise ValueError(f"the physics world runs one match at a time (num_matches must be 1, got {num_matches})")
+        self.num_matches = 1
+        self.team_size = check_team_size(team_size)
+        self.field = field or field_for_team_size(self.team_size)
+        self.tick_s = float(tick_s)
+        self.ball_radius_m = BALL_RADIUS_M
+        self.control_ticks = round(self.tick_s / CONTROL_DT_S)
+        if not math.isclose(self.control_ticks * CONTROL_DT_S, self.tick_s):
+            raise ValueError(f"tick_s must be a whole number of {CONTROL_DT_S} s control ticks, got {tick_s}")
+        r = 2 * self.team_size
+        self.squad = Squad(r, balls=1, scene=pitch_scene(self.team_size, self.field))
+        self.model, self.data = self.squad.model, self.squad.data
+        self._ball_geom = self.model.geom("ball0").id
+        self._robot_of_geom = np.full(self.model.ngeom, NO_ROBOT)
+        for i, nao in enumerate(self.squad.robots):
+            self._robot_of_geom[list(nao.geom_ids)] = i
+        self._commands: list[Primitive | None] = [None] * r
+        self.seed(seed)
+
+    # --- the World interface ---
+    @property
+    def robot_xy_m(self) -> np.ndarray:
+        return np.array([[n.position_xy() for n in self.squad.robots]])
+
+    @property
+    def robot_heading_rad(self) -> np.ndarray:
+        return np.array([[n.yaw_rad() for n in self.squad.robots]])
+
+    @property
+    def robot_busy(self) -> np.ndarray:
+        return np.array([[c.busy for c in self.squad.controllers]])
+
+    @property
+    def robot_fallen(self) -> np.ndarray:
+        return np.array([[r.penalty_left_s > 0 for r in self.squad.records]])
+
+    @property
+    def ball_xy_m(self) -> np.ndarray:
+        return self.squad.ball_xy(0)[None, :]
+
+    @property
+    def ball_velocity_mps(self) -> np.ndarray:
+        v = self.squad.ball_dof[0]
+        return self.data.qvel[v:v + 2][None, :].copy()
+
+    @property
+    def time_s(self) -> float:
+        return self.squad.time_s
+
+    def seed(self, seed: int | None) -> None:
+        """The physics is deterministic; the generator is kept for interface parity (nothing random yet)."""
+        self.rng = np.random.default_rng(seed)
+
+    def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:
+        if not np.asarray(mask, dtype=bool).reshape(-1)[0]:
+            return
+        xy = np.broadcast_to(xy_m, (1, 2 * self.team_size, 2))[0]
+        heading = np.broadcast_to(heading_rad, (1, 2 * self.team_size))[0]
+        for i in range(2 * self.team_size):
+            self.squad.stand_robot(i, float(xy[i, 0]), float(xy[i, 1]), float(heading[i]))
+        self._commands = [None] * (2 * self.team_size)
+
+    def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None:
+        if not np.asarray(mask, dtype=bool).reshape(-1)[0]:
+            return
+        x, y = np.broadcast_to(xy_m, (1, 2))[0]
+        self.squad.place_ball(0, float(x), float(y))
+        mujoco.mj_forward(self.model, self.data)
+
+    # --- one decision tick ---
+    def step(self, primitives: np.ndarray) -> WorldEvents:
+        """Command every standing, idle robot, then run the body for one decision tick."""
+        a = np.asarray(primitives).reshape(-1)
+        for i, p in enumerate(a):
+            self._command(i, Primitive(int(p)))
+        falls_before = [r.falls for r in self.squad.records]
+        kicker = toucher = NO_ROBOT
+        for _ in range(self.control_ticks):
+            self.squad.tick()
+            touched = self._ball_toucher()
+            if touched != NO_ROBOT:
+                toucher = touched
+                if self.squad.controllers[touched].mode == "kick":
+                    kicker = touched
+        fell = np.array([[r.falls > f for r, f in zip(self.squad.records, falls_before, strict=True)]])
+        return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell)
+
+    def _command(self, i: int, primitive: Primitive) -> None:
+        ctrl = self.squad.controllers[i]
+        if self.squad.records[i].penalty_left_s > 0 or ctrl.busy:
+            self._commands[i] = None  # a fallen or kicking robot takes its next command afresh
+            return
+        if primitive is Primitive.KICK:
+            ctrl.set_command(Command(Primitive.KICK, ball_xy_m=self._ball_in_robot_frame(i)))
+        elif primitive != self._commands[i]:
+            ctrl.set_command(Command(primitive))
+        self._commands[i] = primitive
+
+    def _ball_in_robot_frame(self, i: int) -> tuple[float, float]:
+        nao = self.squad.robots[i]
+        rel = self.squad.ball_xy(0) - nao.position_xy()
+        c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
+        return float(c * rel[0] + s * rel[1]), float(-s * rel[0] + c * rel[1])
+
+    def _ball_toucher(self) -> int:
+        """The robot in contact with the ball now (the first found), or NO_ROBOT."""
+        d = self.data
+        for k in range(d.ncon):
+            g1, g2 = d.contact.geom1[k], d.contact.geom2[k]
+            if g1 == self._ball_geom or g2 == self._ball_geom:
+                robot = self._robot_of_geom[g2 if g1 == self._ball_geom else g1]
+                if robot != NO_ROBOT:
+                    return int(robot)
+        return NO_ROBOT
+

@@ -1,0 +1,82 @@
+"""The calibrate command: parameters derived from measurements, and one real (short) run on the body."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from envs.calibrate import (
+    BALL_RADIUS_M,
+    ROBOT_RADIUS_M,
+    KickRecord,
+    Measurements,
+    calibration_from,
+    main,
+)
+from envs.calibration import CALIBRATION_RANGES, load_calibration
+
+
+def _kick(travel_m=3.0, v0=1.2, error=0.02, ball_from_torso_m=0.2, bearing=0.3) -> KickRecord:
+    return KickRecord(busy_s=1.8, contact_s=0.9, launch_speed_mps=v0, direction_error_rad=error, travel_m=travel_m,
+                      ball_from_torso_m=ball_from_torso_m, ball_bearing_rad=bearing)
+
+
+def _measurements(**kw) -> Measurements:
+    m = Measurements(walk_speed_mps=0.28, turn_rates_radps=[0.7, 0.8],
+                     kicks=[_kick(v0=1.2), _kick(v0=1.4, error=-0.04)],
+                     reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
+                                 _kick(ball_from_torso_m=0.2, bearing=-0.6)],
+                     restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2)
+    for k, v in kw.items():
+        setattr(m, k, v)
+    return m
+
+
+def test_parameters_follow_from_the_measurements():
+    cal, notes = calibration_from(_measurements())
+    assert cal.turn_rate_radps == pytest.approx(0.75)
+    assert cal.ball_launch_speed_mps == pytest.approx(1.3)
+    # constant deceleration that turns each launch speed into its roll-out: v0^2 / (2 d), averaged
+    assert cal.ball_rolling_decel_mps2 == pytest.approx((1.2**2 / 6.0 + 1.4**2 / 6.0) / 2)
+    assert cal.kick_direction_std_rad == pytest.approx(math.sqrt((0.02**2 + 0.04**2) / 2))
+    assert cal.kick_reach_m == pytest.approx(0.25 - ROBOT_RADIUS_M - BALL_RADIUS_M)
+    assert cal.kick_cone_rad == pytest.approx(0.6)
+    assert cal.fall_chance_per_contact_tick == pytest.approx(2 / 40)
+    assert cal.ball_restitution == pytest.approx(0.6)
+    assert set(notes) == set(CALIBRATION_RANGES)
+
+
+def test_no_fall_seen_gives_zero_chance_and_states_the_upper_bound():
+    cal, notes = calibration_from(_measurements(collision_falls=0, contact_ticks=60))
+    assert cal.fall_chance_per_contact_tick == 0.0
+    assert "upper bound 0.050" in notes["fall_chance_per_contact_tick"]
+
+
+def test_kicks_that_missed_the_ball_are_left_out():
+    cal, _ = calibration_from(_measurements(kicks=[_kick(v0=1.2), _kick(travel_m=0.01, v0=0.05)]))
+    assert cal.ball_launch_speed_mps == pytest.approx(1.2)
+
+
+def test_no_kick_at_all_is_an_error():
+    with pytest.raises(RuntimeError, match="no kick moved the ball"):
+        calibration_from(_measurements(kicks=[_kick(travel_m=0.0)]))
+
+
+@pytest.mark.parametrize("argv, message", [(["--kicks", "1"], "--kicks must be in 2..200"),
+                                           (["--out", "/no/such/folder/cal.json"], "does not exist")])
+def test_bad_arguments_are_named(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
+    out = tmp_path / "calibration.json"
+    assert main(["--kicks", "2", "--out", str(out)]) == 0
+    cal = load_calibration(out)
+    # the body's published targets: walk >= 0.25 m/s, turn >= 0.4 rad/s, the kick's ball goes >= 2 m
+    assert cal.walk_speed_mps >= 0.25
+    assert cal.turn_rate_radps >= 0.4
+    assert cal.ball_launch_speed_mps**2 / (2 * cal.ball_rolling_decel_mps2) >= 2.0
+    assert cal.kick_contact_s < cal.kick_duration_s <= 2.5

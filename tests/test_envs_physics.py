@@ -1,0 +1,104 @@
+"""PhysicsWorld: the same interface and spaces as the tactical world, goals that stop the ball, kicks and
+determinism in full physics (small teams so each test takes seconds)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import envs
+from envs.physics import POST_RADIUS_M, PhysicsWorld
+from envs.possession import NO_ROBOT
+from nao_wbc.mujoco_model import BALL_RADIUS_M
+from nao_wbc.primitives import Primitive
+
+
+@pytest.fixture(scope="module")
+def world() -> PhysicsWorld:
+    return PhysicsWorld(team_size=1)
+
+
+def _roll_ball(w: PhysicsWorld, xy, v_xy) -> None:
+    w.place_ball(np.ones(1, bool), np.array([xy]))
+    dof = w.squad.ball_dof[0]
+    w.data.qvel[dof:dof + 2] = v_xy
+
+
+def _stand_apart(w: PhysicsWorld) -> None:
+    """Both robots near the halfway line, far from the goals."""
+    w.place_robots(np.ones(1, bool), np.array([[[-0.5, 1.5], [0.5, 1.5]]]), np.array([[0.0, math.pi]]))
+
+
+def test_spaces_are_those_of_the_tactical_world():
+    physics = envs.make("physics", team_size=1, seed=0, match_length_s=1.0)
+    tactical = envs.make("tactical", team_size=1, seed=0, match_length_s=1.0)
+    for a in tactical.possible_agents:
+        assert physics.observation_space(a) == tactical.observation_space(a)
+        assert physics.action_space(a) == tactical.action_space(a)
+    obs, _ = physics.reset(seed=0)
+    assert all(physics.observation_space(a).contains(o) for a, o in obs.items())
+
+
+def test_the_net_stops_a_shot_inside_the_goal(world):
+    _stand_apart(world)
+    hx, depth = world.field.half_length_m, world.field.goal_depth_m
+    _roll_ball(world, (hx - 0.4, 0.0), (3.0, 0.0))
+    for _ in range(10):
+        world.step(np.full((1, 2), int(Primitive.STAY)))
+    x = world.ball_xy_m[0, 0]
+    assert hx + BALL_RADIUS_M < x < hx + depth, f"ball at x={x:.2f} m: not stopped in the goal"
+
+
+def test_a_shot_at_the_post_comes_back(world):
+    _stand_apart(world)
+    hx = world.field.half_length_m
+    y_post = world.field.goal_half_width_m + POST_RADIUS_M
+    _roll_ball(world, (hx - 0.6, y_post), (2.0, 0.0))
+    for _ in range(8):
+        world.step(np.full((1, 2), int(Primitive.STAY)))
+    assert world.ball_xy_m[0, 0] < hx, "the post let the ball through"
+
+
+def test_a_kick_is_reported_and_moves_the_ball_forward(world):
+    _stand_apart(world)
+    world.place_robots(np.ones(1, bool), np.array([[[0.0, 0.0], [0.5, 1.5]]]), np.array([[0.0, math.pi]]))
+    foot = world.data.site_xpos[world.model.site("r0/left_foot").id]
+    world.place_ball(np.ones(1, bool), np.array([[foot[0] + 0.14, foot[1]]]))
+    kickers, touchers = set(), set()
+    for _ in range(15):
+        events = world.step(np.array([[int(Primitive.KICK), int(Primitive.STAY)]]))
+        kickers.add(int(events.kicker[0]))
+        touchers.add(int(events.toucher[0]))
+    assert 0 in kickers and 0 in touchers
+    assert 1 not in kickers
+    assert world.ball_xy_m[0, 0] > 1.0, "the kick did not send the ball forward"
+    assert not world.robot_fallen.any()
+
+
+def test_same_commands_same_match():
+    rng = np.random.default_rng(3)
+    plan = rng.integers(0, len(Primitive), size=(15, 1, 2))
+    runs = []
+    for _ in range(2):
+        w = PhysicsWorld(team_size=1)
+        _stand_apart(w)
+        w.place_ball(np.ones(1, bool), np.array([[0.0, 1.5]]))
+        for a in plan:
+            w.step(a)
+        runs.append((w.robot_xy_m.copy(), w.robot_heading_rad.copy(), w.ball_xy_m.copy()))
+    for first, second in zip(*runs, strict=True):
+        np.testing.assert_array_equal(first, second)
+
+
+def test_one_match_at_a_time():
+    with pytest.raises(ValueError, match="one match at a time"):
+        PhysicsWorld(num_matches=2, team_size=1)
+
+
+def test_events_name_no_robot_when_nobody_touches_the_ball(world):
+    _stand_apart(world)
+    world.place_ball(np.ones(1, bool), np.array([[0.0, -1.5]]))
+    events = world.step(np.full((1, 2), int(Primitive.STAY)))
+    assert events.kicker[0] == NO_ROBOT and events.toucher[0] == NO_ROBOT
