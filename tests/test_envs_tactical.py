@@ -32,14 +32,15 @@ def test_walk_and_turn_at_calibrated_rates():
 
 def test_kick_is_busy_for_its_duration_and_launches_the_ball():
     w = world()
-    w.place_robots(np.array([True]), np.array([[[-0.25, 1.0], [2.0, 1.5]]]), np.zeros((1, 2)))
+    x0 = -(CAL.robot_radius_m + CAL.ball_radius_m + 0.5 * CAL.kick_reach_m)  # the ball within reach
+    w.place_robots(np.array([True]), np.array([[[x0, 1.0], [2.0, 1.5]]]), np.zeros((1, 2)))
     events = [w.step(np.array([[KICK, STAY]])) for _ in range(1)]
     busy_ticks = 1
     while w.robot_busy[0, 0]:
         events.append(w.step(np.array([[WALK, STAY]])))  # commands are ignored while busy
         busy_ticks += 1
     assert busy_ticks * w.tick_s == pytest.approx(math.ceil(CAL.kick_duration_s / w.tick_s) * w.tick_s)
-    assert w.robot_xy_m[0, 0, 0] == pytest.approx(-0.25)
+    assert w.robot_xy_m[0, 0, 0] == pytest.approx(x0)
     assert [e.kicker[0] for e in events].count(0) == 1
     for _ in range(60):
         w.step(np.array([[STAY, STAY]]))
