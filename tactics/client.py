@@ -153,6 +153,7 @@ class PolicyClient:
     def _primitive_of(self, reply: Message | None) -> int:
         if isinstance(reply, Command):
             self.last_command = reply
+            self.tick = max(self.tick, reply.next_tick)  # a robot that fell behind catches up
             self.defaults += reply.default
             return reply.primitive
         self.last_command = None

@@ -14,11 +14,12 @@ Server to robot:
 | type | fields |
 |---|---|
 | welcome | team, robot, team_size, mode ("sync" / "realtime"), tick (next expected), wait_ms (limit per tick) |
-| cmd | team, robot, tick (the observation's), primitive (0..4, `nao_wbc.primitives.Primitive`), default (bool) |
+| cmd | team, robot, tick (the observation's), primitive (0..4, `Primitive`), default (bool), next_tick (int) |
 | error | code (one of ERROR_CODES), message (str, for people) |
 
 A command's default is True when its primitive is the safe default STAY rather than the policy's choice (a
-late observation, a policy that failed). Decoding never builds anything but msgpack's plain types (no ext
+late observation, a policy that failed); next_tick is the tick the server expects next, so that a robot that
+fell behind catches up. Decoding never builds anything but msgpack's plain types (no ext
 types, no pickle): ints, strings, bytes, maps, lists; the observation is read with numpy.frombuffer from a bin
 of the exact length. Every check that fails raises ProtocolError with a code from ERROR_CODES, which the server
 sends back as an error reply.
@@ -26,6 +27,7 @@ sends back as an error reply.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,11 +120,12 @@ class Command:
     tick: int
     primitive: int
     default: bool = False
+    next_tick: int = 0
     type = "cmd"
 
     def fields(self) -> dict:
         return {"team": self.team, "robot": self.robot, "tick": self.tick, "primitive": self.primitive,
-                "default": self.default}
+                "default": self.default, "next_tick": self.next_tick}
 
 
 @dataclass(frozen=True)
@@ -163,11 +166,15 @@ def decode(data: bytes) -> Message:
 
 
 def _unpack(data: bytes):
-    """msgpack's plain types only: ext types and invalid UTF-8 are refused, no object is ever built from them."""
+    """Exactly one msgpack object of plain types (ext types come back as umsgpack.Ext and fail the field checks)."""
+    stream = io.BytesIO(data)
     try:
-        return umsgpack.unpackb(data, ext_handlers={}, allow_invalid_utf8=False)
+        raw = umsgpack.unpack(stream, ext_handlers={}, allow_invalid_utf8=False)
     except Exception as error:  # noqa: BLE001 - any decoding failure (incl. deep nesting) is a malformed message
         raise ProtocolError("malformed", f"not msgpack ({type(error).__name__})") from None
+    if stream.tell() != len(data):
+        raise ProtocolError("malformed", f"{len(data) - stream.tell()} bytes after the message")
+    return raw
 
 
 def _get(raw: dict, name: str, kinds: type | tuple[type, ...]):
@@ -194,10 +201,10 @@ def _robot(raw: dict) -> tuple[str, int]:
     return team, robot
 
 
-def _tick(raw: dict) -> int:
-    tick = _get(raw, "tick", int)
+def _tick(raw: dict, name: str = "tick") -> int:
+    tick = _get(raw, name, int)
     if not 0 <= tick < 2**62:
-        raise ProtocolError("malformed", f"tick {tick} must be in 0 .. 2**62")
+        raise ProtocolError("malformed", f"{name} {tick} must be in 0 .. 2**62")
     return tick
 
 
@@ -238,7 +245,7 @@ def _parse_command(raw: dict) -> Command:
     primitive = _get(raw, "primitive", int)
     if primitive not in PRIMITIVE_VALUES:
         raise ProtocolError("malformed", f"primitive {primitive} not in {list(PRIMITIVE_VALUES)}")
-    return Command(team, robot, _tick(raw), primitive, _get(raw, "default", bool))
+    return Command(team, robot, _tick(raw), primitive, _get(raw, "default", bool), _tick(raw, "next_tick"))
 
 
 def _parse_error(raw: dict) -> ErrorReply:

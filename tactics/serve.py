@@ -21,11 +21,13 @@ that reported get their rows' primitives.
   stops answering: sync_timeout_s after a round opened, the robots that have not reported are dropped from the
   lock-step set (a log line; they get not_registered, and PolicyClient says hello again by itself) and the
   round closes for the others.
-- realtime (matches): rounds are keyed by tick. A round closes when every registered robot has sent that tick,
-  when deadline_ms has passed since its first observation, or when an observation of a later tick arrives;
-  a robot that missed it gets nothing and its client falls back to STAY. An observation of a tick already
-  closed is answered at once with STAY (default=True). A robot that drops and comes back says hello again
-  (a new connection replaces its old one) and is in the next round.
+- realtime (matches): a round closes when every registered robot has sent its tick, when deadline_ms has
+  passed since its first observation, or when an observation of a later tick arrives; a robot that missed it
+  gets nothing and its client falls back to STAY.
+- both: an observation of a tick already closed (a robot that was late, or came back) is answered at once
+  with STAY (default=True); each command carries the tick the server expects next, and PolicyClient catches
+  up to it. A robot that drops and comes back says hello again (a new connection replaces its old one) and
+  is in the next round.
 
 Binding: loopback unless told otherwise. Another address (e.g. 0.0.0.0) is refused without a shared token;
 with one it is allowed, with a warning that the token travels in clear (a guard against mistakes, not against
@@ -159,7 +161,7 @@ class ServerStats:
     rounds: int = 0  # decision ticks closed
     rounds_by_deadline: int = 0  # realtime: closed by the deadline with robots missing
     commands: int = 0  # command replies sent (defaults included)
-    late: int = 0  # realtime: observations of a closed tick, answered STAY
+    late: int = 0  # observations of a tick already closed, answered STAY
     policy_failures: int = 0  # policy calls that raised or returned something wrong (their robots got STAY)
     dropped: int = 0  # sync: robots dropped from the lock step for missing a round
     rejected: Counter = field(default_factory=Counter)  # error replies by code
@@ -401,12 +403,12 @@ class PolicyServer:
             raise ProtocolError("unknown_robot", f"this connection is {robot_name(*key)}, not "
                                 f"{robot_name(obs.team, obs.robot)}")
         check_observation(obs.values, self.team_size)
-        if self.mode == "realtime" and obs.tick < self._next_tick:
+        self._latest[key] = obs.values
+        if obs.tick < self._next_tick:  # that tick is over
             self.stats.late += 1
             self.stats.commands += 1
-            self._send(envelope, Command(*key, obs.tick, SAFE_DEFAULT, default=True))
+            self._send(envelope, Command(*key, obs.tick, SAFE_DEFAULT, True, self._next_tick))
             return
-        self._latest[key] = obs.values
         if self.mode == "realtime" and self._round is not None and obs.tick > self._round.tick:
             self._close_round()  # the robots have moved on: answer what this round has
         if self._round is None:
@@ -445,7 +447,7 @@ class PolicyServer:
         for key, tick in current.reports.items():
             primitive, default = decisions[key]
             self.stats.commands += 1
-            self._send(self._registered[key], Command(*key, tick, primitive, default))
+            self._send(self._registered[key], Command(*key, tick, primitive, default, self._next_tick))
 
     def _decide(self, keys) -> dict[RobotKey, tuple[int, bool]]:
         """{robot: (primitive, is_default)} for the given robots: each policy once, on all rows of its teams."""

@@ -1,0 +1,532 @@
+"""The policy server and its client: schema checks, sync and realtime rounds, drops, reconnects, bad input."""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import umsgpack
+import zmq
+
+import envs
+from envs.observation import ObservationLayout
+from envs.pettingzoo_env import TEAM_NAMES as ENV_TEAM_NAMES
+from nao_wbc.primitives import Primitive
+from tactics import client as client_module
+from tactics import protocol, serve
+from tactics.client import PolicyClient, act_all
+from tactics.protocol import (
+    MAX_MESSAGE_BYTES,
+    SCHEMA_VERSION,
+    TEAM_NAMES,
+    Bye,
+    Command,
+    ErrorReply,
+    Hello,
+    Observation,
+    ProtocolError,
+    Welcome,
+    decode,
+    encode,
+)
+from tactics.scripted import scripted_team
+from tactics.serve import PolicyServer, PortInUseError, resolve_policy
+
+TEAM_SIZE = 4
+ROBOTS = [(team, i) for team in TEAM_NAMES for i in range(TEAM_SIZE)]  # the policy's row order
+STAY = int(Primitive.STAY)
+WAIT_S = 10.0  # generous waits where the test does not measure the timing (a loaded 2-core machine)
+FORMATION = scripted_team("formation")
+
+
+@pytest.fixture(scope="module")
+def rollout() -> list[np.ndarray]:
+    """(8, 29) observations of 12 ticks of a self-play formation match, blue_0 .. red_3 (varied, realistic)."""
+    env = envs.make("tactical", team_size=TEAM_SIZE, seed=3)
+    obs, _ = env.reset(seed=3)
+    frames = []
+    for _ in range(12):
+        x = np.stack([obs[a] for a in env.agents])
+        frames.append(x)
+        obs, *_ = env.step(dict(zip(env.agents, FORMATION.act(x).tolist(), strict=True)))
+    return frames
+
+
+@pytest.fixture
+def start_server():
+    servers = []
+
+    def start(policy=FORMATION, **options) -> PolicyServer:
+        server = PolicyServer(policy, port=0, team_size=TEAM_SIZE, **options).start()
+        servers.append(server)
+        return server
+
+    yield start
+    for server in servers:
+        server.stop()
+
+
+@pytest.fixture
+def connect():
+    clients = []
+
+    def connect(server: PolicyServer, robots=ROBOTS, **options) -> list[PolicyClient]:
+        options.setdefault("timeout_s", WAIT_S)
+        made = [PolicyClient("127.0.0.1", server.port, i, team, **options) for team, i in robots]
+        clients.extend(made)
+        return made
+
+    yield connect
+    for c in clients:
+        c.close()
+
+
+class RawPeer:
+    """A bare ZeroMQ socket that sends whatever bytes a test wants."""
+
+    def __init__(self, port: int, kind: int = zmq.DEALER):
+        self.socket = zmq.Context.instance().socket(kind)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.socket.connect(f"tcp://127.0.0.1:{port}")
+
+    def ask(self, *frames: bytes, timeout_s: float = WAIT_S):
+        self.socket.send_multipart(list(frames))
+        return self.reply(timeout_s)
+
+    def reply(self, timeout_s: float = WAIT_S):
+        if not self.socket.poll(int(timeout_s * 1000)):
+            return None
+        return decode(self.socket.recv())
+
+    def close(self):
+        self.socket.close()
+
+
+def pack(**fields) -> bytes:
+    return umsgpack.packb({"v": SCHEMA_VERSION, **fields})
+
+
+def obs_fields(values: np.ndarray, team="red", robot=3, tick=0) -> dict:
+    return {"type": "obs", "team": team, "robot": robot, "tick": tick, "dtype": "f8",
+            "obs": np.asarray(values, "<f8").tobytes()}
+
+
+def assert_tick_served(clients, frames: np.ndarray, expected: np.ndarray, tick: int | None = None):
+    """Every client gets the policy's own choice for its row (not a default) for these observations."""
+    got = act_all(clients, frames, tick)
+    np.testing.assert_array_equal(got, expected)
+    assert all(c.last_command is not None and not c.last_command.default for c in clients)
+
+
+# -- the schema ---------------------------------------------------------------------------------------------------
+
+
+def test_shared_constants_match_their_sources():
+    assert TEAM_NAMES == ENV_TEAM_NAMES
+    assert client_module.DEFAULT_PORT == serve.DEFAULT_PORT
+    assert protocol.PRIMITIVE_VALUES == tuple(int(p) for p in Primitive)
+    for n in (1, 4, 11):
+        assert protocol.observation_length(n) == ObservationLayout(n).size
+    assert 8 * protocol.observation_length(11) + 200 < MAX_MESSAGE_BYTES  # the largest real message fits
+
+
+@pytest.mark.parametrize("message", [
+    Hello("blue", 2, token="t"), Hello("red", 0), Bye("red", 3), Welcome("blue", 1, 4, "sync", 7, 50),
+    Command("red", 2, 9, 3, default=False, next_tick=10), Command("blue", 0, 0, STAY, default=True),
+    ErrorReply("oversized", "too long"),
+])
+def test_messages_round_trip(message):
+    assert decode(encode(message)) == message
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_observation_round_trips_exactly_in_its_dtype(rollout, dtype):
+    values = rollout[5][2].astype(dtype)
+    back = decode(encode(Observation("blue", 2, 5, values)))
+    assert (back.team, back.robot, back.tick) == ("blue", 2, 5)
+    assert back.values.dtype == dtype
+    np.testing.assert_array_equal(back.values, values)
+
+
+class Evil:
+    """A pickle that would create a file when unpickled."""
+
+    def __init__(self, path):
+        self.path = str(path)
+
+    def __reduce__(self):
+        return open, (self.path, "w")
+
+
+GOOD_OBS = np.zeros(protocol.observation_length(TEAM_SIZE))
+BAD_PAYLOADS = {
+    "garbage bytes": (b"\xc1\xff\x00garbage", "malformed"),
+    "trailing bytes": (pack(type="hello", team="blue", robot=0) + b"\x00", "malformed"),
+    "empty": (b"", "malformed"),
+    "a list, not a map": (umsgpack.packb([1, "hello"]), "malformed"),
+    "a bare int": (umsgpack.packb(7), "malformed"),
+    "deep nesting": (b"\x91" * 3000 + b"\x00", "malformed"),
+    "ext type": (umsgpack.packb({"v": 1, "type": umsgpack.Ext(5, b"x")}), "malformed"),
+    "unknown type": (pack(type="teleport"), "malformed"),
+    "robot is a string": (pack(type="hello", team="blue", robot="0"), "malformed"),
+    "robot is a bool": (pack(type="hello", team="blue", robot=True), "malformed"),
+    "team is an int": (pack(type="hello", team=0, robot=0), "malformed"),
+    "token is an int": (pack(type="hello", team="blue", robot=0, token=5), "malformed"),
+    "missing robot": (pack(type="hello", team="blue"), "malformed"),
+    "negative tick": (pack(**{**obs_fields(GOOD_OBS), "tick": -1}), "malformed"),
+    "float tick": (pack(**{**obs_fields(GOOD_OBS), "tick": 1.5}), "malformed"),
+    "obs is a list": (pack(**{**obs_fields(GOOD_OBS), "obs": [0.0] * 29}), "malformed"),
+    "bad dtype": (pack(**{**obs_fields(GOOD_OBS), "dtype": "i8"}), "bad_observation"),
+    "partial float": (pack(**{**obs_fields(GOOD_OBS), "obs": b"\x00" * 13}), "bad_observation"),
+    "nan": (pack(**obs_fields(np.full(29, np.nan))), "bad_observation"),
+    "version 2": (umsgpack.packb({"v": 2, "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "version '1'": (umsgpack.packb({"v": "1", "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "no version": (umsgpack.packb({"type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "oversized": (pack(type="hello", team="blue", robot=0, token="x" * MAX_MESSAGE_BYTES), "oversized"),
+}
+
+
+@pytest.mark.parametrize("name", BAD_PAYLOADS)
+def test_decode_refuses_bad_payloads_with_a_code(name):
+    payload, code = BAD_PAYLOADS[name]
+    with pytest.raises(ProtocolError) as caught:
+        decode(payload)
+    assert caught.value.code == code
+
+
+def test_decode_never_unpickles(tmp_path):
+    target = tmp_path / "created_by_unpickling"
+    with pytest.raises(ProtocolError) as caught:
+        decode(pickle.dumps(Evil(target)))
+    assert caught.value.code == "malformed"
+    assert not target.exists()
+
+
+# -- bad input on the wire does not disturb the robots -------------------------------------------------------------
+
+SEVEN = ROBOTS[:-1]  # all but red_3, which the raw peer may pose as
+
+
+@pytest.mark.parametrize("name", ["garbage bytes", "a list, not a map", "robot is a string", "deep nesting",
+                                  "version 2", "oversized", "unknown type"])
+def test_bad_message_gets_an_error_reply_and_a_log_line_and_the_match_goes_on(
+        start_server, connect, rollout, caplog, name):
+    server = start_server()
+    clients = connect(server, SEVEN)
+    expected = [FORMATION.act(x)[:7] for x in rollout[:2]]
+    assert_tick_served(clients, rollout[0][:7], expected[0])
+    payload, code = BAD_PAYLOADS[name]
+    raw = RawPeer(server.port)
+    reply = raw.ask(payload)
+    assert isinstance(reply, ErrorReply) and reply.code == code
+    assert server.stats.rejected[code] == 1
+    assert any(code in r.getMessage() and r.levelname == "WARNING" for r in caplog.records)
+    assert_tick_served(clients, rollout[1][:7], expected[1])
+    raw.close()
+
+
+@pytest.mark.parametrize("case, code", [
+    ("obs before hello", "not_registered"), ("unknown team", "unknown_robot"), ("robot index 4", "unknown_robot"),
+    ("another robot's obs", "unknown_robot"), ("short obs", "bad_observation"), ("command from a robot", "malformed"),
+])
+def test_robot_level_errors_are_refused_without_disturbing_the_others(start_server, connect, rollout, case, code):
+    server = start_server()
+    clients = connect(server, SEVEN)
+    raw = RawPeer(server.port)
+    if case in ("another robot's obs", "short obs", "command from a robot"):
+        assert isinstance(raw.ask(pack(type="hello", team="red", robot=3)), Welcome)
+    payload = {
+        "obs before hello": pack(**obs_fields(rollout[0][7])),
+        "unknown team": pack(type="hello", team="green", robot=0),
+        "robot index 4": pack(type="hello", team="blue", robot=TEAM_SIZE),
+        "another robot's obs": pack(**obs_fields(rollout[0][0], team="blue", robot=0)),
+        "short obs": pack(**obs_fields(rollout[0][7][:-1])),
+        "command from a robot": encode(Command("red", 3, 0, STAY)),
+    }[case]
+    reply = raw.ask(payload)
+    assert isinstance(reply, ErrorReply) and reply.code == code, reply
+    raw.ask(encode(Bye("red", 3)), timeout_s=0.05)  # leaves the lock step (no reply to a bye)
+    assert_tick_served(clients, rollout[0][:7], FORMATION.act(rollout[0])[:7])
+
+
+def test_multi_frame_and_transport_oversized_messages_leave_the_server_serving(start_server, connect, rollout):
+    server = start_server()
+    clients = connect(server, SEVEN)
+    raw = RawPeer(server.port)
+    reply = raw.ask(b"one", b"two")
+    assert isinstance(reply, ErrorReply) and reply.code == "malformed"
+    raw.socket.send(b"\x00" * (serve.TRANSPORT_MAX_BYTES + 1))  # ZeroMQ drops this connection, unread
+    assert_tick_served(clients, rollout[0][:7], FORMATION.act(rollout[0])[:7])
+    raw.close()
+
+
+def test_a_req_socket_can_register(start_server):
+    server = start_server()
+    raw = RawPeer(server.port, zmq.REQ)
+    reply = raw.ask(encode(Hello("blue", 1)))
+    assert isinstance(reply, Welcome) and (reply.team, reply.robot, reply.team_size) == ("blue", 1, TEAM_SIZE)
+    raw.close()
+
+
+# -- sync mode --------------------------------------------------------------------------------------------------
+
+
+def test_sync_mode_gives_the_policys_own_commands_every_tick(start_server, connect, rollout):
+    server = start_server()
+    clients = connect(server)
+    for tick, frame in enumerate(rollout):
+        assert_tick_served(clients, frame, FORMATION.act(frame), tick)
+    assert server.stats.rounds == len(rollout) and server.stats.commands == 8 * len(rollout)
+
+
+def test_sync_mode_plays_a_different_policy_per_team(start_server, connect, rollout):
+    chaser = scripted_team("chaser")
+    server = start_server({"blue": FORMATION, "red": chaser})
+    clients = connect(server)
+    for frame in rollout[:4]:
+        expected = np.concatenate([FORMATION.act(frame[:4]), chaser.act(frame[4:])])
+        assert_tick_served(clients, frame, expected)
+
+
+def test_a_robot_that_leaves_mid_match_does_not_hold_up_the_lock_step(start_server, connect, rollout):
+    server = start_server()
+    clients = connect(server)
+    for frame in rollout[:3]:
+        act_all(clients, frame)
+    clients[2].close()  # blue_2 says bye
+    others = clients[:2] + clients[3:]
+    for frame in rollout[3:6]:
+        rows = np.concatenate([frame[:2], rollout[2][2:3], frame[3:]])  # blue_2's row: its last observation
+        assert_tick_served(others, np.delete(frame, 2, axis=0), np.delete(FORMATION.act(rows), 2))
+    assert server.stats.dropped == 0
+
+
+def test_sync_mode_drops_a_silent_robot_then_lets_it_back(start_server, connect, rollout):
+    """The rule: a registered robot that sends nothing for sync_timeout_s of a round is dropped from the lock step;
+    the others get their commands; its next observation makes its client say hello again."""
+    server = start_server(sync_timeout_s=0.3)
+    clients = connect(server)
+    silent, others = clients[5], clients[:5] + clients[6:]
+    for tick, frame in enumerate(rollout[:3]):
+        expected = np.delete(FORMATION.act(frame), 5)  # red_1 never reported: its row is zeros
+        rows = np.delete(frame, 5, axis=0)
+        assert_tick_served(others, rows, expected)
+        assert server.stats.dropped == 1, tick  # dropped once, in the first round; later rounds do not wait
+    got = act_all(clients, rollout[3])  # red_1 is told it was dropped, says hello again and resends: too late
+    np.testing.assert_array_equal(np.delete(got, 5), np.delete(FORMATION.act(rollout[3]), 5))
+    assert got[5] == STAY and silent.last_command.default and silent.registrations == 2
+    assert silent.tick == others[0].tick == 4  # caught up with the match
+    for frame in rollout[4:6]:
+        assert_tick_served(clients, frame, FORMATION.act(frame))
+    assert server.stats.dropped == 1
+
+
+def test_sync_mode_drops_an_abruptly_disconnected_robot(start_server, connect, rollout):
+    server = start_server(sync_timeout_s=0.3)
+    clients = connect(server)
+    act_all(clients, rollout[0])
+    clients[7]._socket.close(linger=0)  # red_3's process dies: no bye
+    others = clients[:7]
+    assert_tick_served(others, rollout[1][:7], FORMATION.act(np.concatenate([rollout[1][:7], rollout[0][7:]]))[:7])
+    assert server.stats.dropped == 1
+    (back,) = connect(server, [("red", 3)])  # red_3 restarts and reconnects
+    assert_tick_served(others + [back], rollout[2], FORMATION.act(rollout[2]))
+
+
+# -- realtime mode ----------------------------------------------------------------------------------------------
+
+
+def test_realtime_silent_robot_others_get_commands_at_the_deadline(start_server, connect, rollout):
+    server = start_server(mode="realtime", deadline_ms=50)
+    clients = connect(server)
+    silent, others = clients[6], clients[:6] + clients[7:]
+    for tick, frame in enumerate(rollout[:4]):
+        assert_tick_served(others, np.delete(frame, 6, axis=0), np.delete(FORMATION.act(frame), 6), tick)
+    assert server.stats.rounds_by_deadline == 4
+    late = silent.act(rollout[0][6])  # it wakes up, far behind: its tick 0 is over
+    assert late == STAY and silent.last_command.default and server.stats.late == 1
+    assert silent.tick == 4  # the command told it where the match is
+    assert_tick_served(clients, rollout[4], FORMATION.act(rollout[4]), 4)
+    assert server.stats.rounds_by_deadline == 4  # all 8 in time: no deadline wait
+
+
+def test_realtime_robot_reconnects_after_dropping(start_server, connect, rollout):
+    server = start_server(mode="realtime", deadline_ms=50)
+    clients = connect(server)
+    act_all(clients, rollout[0], 0)
+    clients[1]._socket.close(linger=0)  # blue_1 drops
+    others = clients[:1] + clients[2:]
+    assert_tick_served(others, np.delete(rollout[1], 1, axis=0),
+                       np.delete(FORMATION.act(np.concatenate([rollout[1][:1], rollout[0][1:2], rollout[1][2:]])), 1),
+                       1)
+    assert server.stats.rounds_by_deadline == 1
+    (back,) = connect(server, [("blue", 1)])
+    assert back.tick == 2  # the welcome tells it where the match is
+    team = clients[:1] + [back] + clients[2:]
+    assert_tick_served(team, rollout[2], FORMATION.act(rollout[2]), 2)
+    assert server.stats.rounds_by_deadline == 1  # the new connection replaced the old: no more waiting
+
+
+def test_realtime_later_tick_closes_the_open_round(start_server, connect, rollout):
+    server = start_server(mode="realtime", deadline_ms=5_000)
+    a, b = connect(server, [("blue", 0), ("blue", 1)])
+    tick0 = a.send(rollout[0][0], 0)
+    b.send(rollout[1][1], 1)  # b is a tick ahead: tick 0 closes for a at once, not after 5 s
+    assert a.receive(tick0, timeout_s=WAIT_S) == FORMATION.act(rollout[0])[0]
+    assert server.stats.rounds == 1
+
+
+def test_eight_robots_at_the_decision_rate_all_get_their_commands_every_tick(start_server, rollout):
+    """8 robots in their own threads send every 0.2 s; each gets the policy's command for every tick."""
+    server = start_server(mode="realtime", deadline_ms=150)
+    period_s, ticks = 0.2, 10
+    got = {key: [] for key in ROBOTS}
+    clients = [PolicyClient("127.0.0.1", server.port, i, team, timeout_s=WAIT_S) for team, i in ROBOTS]
+    start_s = time.monotonic() + 0.2
+
+    def robot(row: int):
+        for tick in range(ticks):
+            time.sleep(max(0.0, start_s + tick * period_s - time.monotonic()))
+            primitive = clients[row].act(rollout[tick][row], tick)
+            got[ROBOTS[row]].append((primitive, clients[row].last_command.default))
+
+    threads = [threading.Thread(target=robot, args=(row,)) for row in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(WAIT_S + ticks * period_s)
+    for c in clients:
+        c.close()
+    for row, key in enumerate(ROBOTS):
+        assert got[key] == [(int(FORMATION.act(rollout[t])[row]), False) for t in range(ticks)], key
+    assert server.stats.rounds == ticks and server.stats.rounds_by_deadline == 0
+
+
+# -- the client -------------------------------------------------------------------------------------------------
+
+
+class SlowPolicy:
+    """STAYs after delay_s (a policy, or a server, that is too slow)."""
+
+    def __init__(self, delay_s: float):
+        self.delay_s = delay_s
+
+    def act(self, observations):
+        time.sleep(self.delay_s)
+        return np.full(len(observations), int(Primitive.KICK))
+
+
+def test_a_late_command_gives_stay_and_is_not_mistaken_for_the_next(start_server, connect, rollout):
+    policy = SlowPolicy(0.5)
+    server = start_server(policy, mode="realtime")
+    (c,) = connect(server, [("blue", 0)], timeout_s=0.05)
+    assert c.act(rollout[0][0]) == STAY and c.last_command is None and c.defaults == 1
+    policy.delay_s = 0.0
+    assert c.receive(c.send(rollout[1][0]), timeout_s=WAIT_S) == int(Primitive.KICK)  # tick 0's reply is skipped
+    assert c.last_command.tick == 1
+
+
+def test_client_says_hello_again_after_a_server_restart(start_server, connect, rollout):
+    first = start_server()
+    port = first.port
+    (c,) = connect(first, [("red", 2)])
+    assert c.act(rollout[0][6]) == FORMATION.act(rollout[0])[6]
+    first.stop()
+    second = PolicyServer(FORMATION, port=port, team_size=TEAM_SIZE).start()
+    try:
+        assert c.act(rollout[1][6]) == FORMATION.act(rollout[1])[6]
+        assert c.registrations == 2 and not c.last_command.default
+    finally:
+        second.stop()
+
+
+def test_a_failing_policy_gives_stay_and_the_server_goes_on(start_server, connect, rollout):
+    class Broken:
+        def act(self, observations):
+            return np.full(len(observations), 9)  # not a primitive
+
+    server = start_server(Broken())
+    clients = connect(server, ROBOTS[:2])
+    assert act_all(clients, rollout[0][:2]).tolist() == [STAY, STAY]
+    assert all(c.last_command.default for c in clients) and server.stats.policy_failures == 1
+
+
+def test_client_refuses_bad_observations_locally(start_server, connect, rollout):
+    (c,) = connect(start_server(), [("blue", 0)])
+    with pytest.raises(ValueError, match="6N"):
+        c.act(rollout[0][0][:-2])
+    with pytest.raises(ValueError, match="finite"):
+        c.act(np.full(29, np.inf))
+
+
+def test_client_errors_are_clear(start_server):
+    server = start_server(token="s3cret")
+    with pytest.raises(ConnectionError, match="no policy server"):
+        PolicyClient("127.0.0.1", server.port + 1 if server.port < 65535 else 1, connect_timeout_s=0.3)
+    with pytest.raises(PermissionError, match="bad_token"):
+        PolicyClient("127.0.0.1", server.port, token="guess", connect_timeout_s=WAIT_S)
+    with pytest.raises(PermissionError, match="bad_token"):
+        PolicyClient("127.0.0.1", server.port, connect_timeout_s=WAIT_S)
+    with pytest.raises(ValueError, match="unknown_robot"):
+        PolicyClient("127.0.0.1", server.port, robot_id=7, token="s3cret", connect_timeout_s=WAIT_S)
+    with PolicyClient("127.0.0.1", server.port, token="s3cret", connect_timeout_s=WAIT_S) as ok:
+        assert ok.welcome.team_size == TEAM_SIZE
+    with pytest.raises(ValueError, match="team"):
+        PolicyClient("127.0.0.1", server.port, team="green")
+
+
+# -- bad input to the server ------------------------------------------------------------------------------------
+
+
+def test_port_in_use_is_a_clear_error_before_serving(start_server, capsys):
+    server = start_server()
+    with pytest.raises(PortInUseError, match="already in use"):
+        PolicyServer(FORMATION, port=server.port).start()
+    assert serve.main(["--policy", "static", "--port", str(server.port)]) == 2
+    assert "already in use" in capsys.readouterr().err
+
+
+def test_unknown_policy_lists_the_choices(capsys):
+    with pytest.raises(ValueError, match="formation"):
+        resolve_policy("mfac-nonexistent")
+    assert serve.main(["--policy", "mfac-nonexistent", "--port", "0"]) == 2
+    assert "static" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"host": "0.0.0.0"}, "token"), ({"port": 70000}, "port"), ({"mode": "fast"}, "mode"),
+    ({"deadline_ms": 0}, "deadline"), ({"team_size": 0}, "team_size"), ({"policy": object()}, "act"),
+    ({"policy": {"green": FORMATION}}, "teams"),
+])
+def test_bad_server_arguments_are_refused(options, match):
+    options = {"policy": FORMATION, **options}
+    with pytest.raises((ValueError, TypeError), match=match):
+        PolicyServer(options.pop("policy"), **options)
+
+
+def test_other_hosts_need_a_token(start_server, caplog):
+    server = start_server(host="0.0.0.0", token="s3cret")
+    assert "reachable from other hosts" in caplog.text
+    with PolicyClient("127.0.0.1", server.port, token="s3cret", connect_timeout_s=WAIT_S) as c:
+        assert c.registrations == 1
+
+
+def test_command_line_server_serves_and_stops_on_sigterm():
+    process = subprocess.Popen([sys.executable, "-m", "tactics.serve", "--policy", "static", "--port", "0",
+                                "--mode", "realtime"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = process.stdout.readline()
+        assert line.startswith("serving static (realtime) on tcp://127.0.0.1:"), line + process.stderr.read()
+        port = int(line.rsplit(":", 1)[1])
+        with PolicyClient("127.0.0.1", port, 3, "red", timeout_s=WAIT_S, connect_timeout_s=WAIT_S) as c:
+            assert c.act(np.zeros(29)) == STAY and not c.last_command.default
+        process.terminate()
+        assert process.wait(WAIT_S) == 0
+    finally:
+        process.kill()
+        process.communicate()
