@@ -103,22 +103,33 @@ def policy_choices() -> list[str]:
 
 
 def resolve_policy(name: str) -> Policy:
-    """A scripted team by name, else tactics.load_policy(name) where it exists, else a ValueError naming the choices."""
+    """A scripted team by name, else a learned policy through tactics.load_policy (or tactics.policy.load_policy)
+    where it exists, else a ValueError naming the choices."""
     from . import scripted
 
     if name in scripted.SCRIPTED_TEAMS:
         return scripted.scripted_team(name)
-    import tactics
-
-    load_policy = getattr(tactics, "load_policy", None)
+    load_policy = _learned_policy_loader()
     if load_policy is None:
         raise ValueError(f"unknown policy {name!r}; scripted teams: {policy_choices()} (learned policies load "
                          "through tactics.load_policy, which this version does not have yet)")
     try:
         return load_policy(name)
     except (FileNotFoundError, KeyError, ValueError) as error:
-        raise ValueError(f"unknown policy {name!r} ({error}); scripted teams: {policy_choices()}, or a learned "
-                         "policy that tactics.load_policy knows") from error
+        raise ValueError(f"cannot load policy {name!r}: {error} (scripted teams: {policy_choices()})") from error
+
+
+def _learned_policy_loader():
+    """tactics.load_policy, else tactics.policy.load_policy, else None."""
+    import tactics
+
+    loader = getattr(tactics, "load_policy", None)
+    if loader is None:
+        try:
+            from .policy import load_policy as loader
+        except ImportError:
+            return None
+    return loader
 
 
 def bind_address(host: str, port: int, token: str | None) -> str:
@@ -292,9 +303,13 @@ class PolicyServer:
     def _serve(self) -> None:
         sock = self._socket
         while not self._stopping.is_set():
-            if sock.poll(self._poll_timeout_ms(), zmq.POLLIN):
-                self._drain(sock)
-            self._close_round_if_due()
+            try:
+                if sock.poll(self._poll_timeout_ms(), zmq.POLLIN):
+                    self._drain(sock)
+                self._close_round_if_due()
+            except Exception:  # noqa: BLE001 - log a bug and keep serving the robots
+                LOG.exception("policy server: internal error; serving on")
+                self._round = None
 
     def _poll_timeout_ms(self) -> int:
         if self._round is None:

@@ -498,6 +498,24 @@ def test_unknown_policy_lists_the_choices(capsys):
     assert "static" in capsys.readouterr().err
 
 
+def test_learned_policies_resolve_through_tactics_load_policy(monkeypatch, start_server, connect, rollout):
+    import tactics
+
+    learned = scripted_team("chaser")
+
+    def load_policy(name):
+        if name != "learned-x":
+            raise ValueError(f"no model {name!r}; models: ['learned-x']")
+        return learned
+
+    monkeypatch.setattr(tactics, "load_policy", load_policy, raising=False)
+    assert resolve_policy("learned-x") is learned
+    with pytest.raises(ValueError, match=r"learned-x.*scripted teams.*formation"):
+        resolve_policy("learned-y")
+    clients = connect(start_server(resolve_policy("learned-x")))
+    assert_tick_served(clients, rollout[2], learned.act(rollout[2]))
+
+
 @pytest.mark.parametrize("options, match", [
     ({"host": "0.0.0.0"}, "token"), ({"port": 70000}, "port"), ({"mode": "fast"}, "mode"),
     ({"deadline_ms": 0}, "deadline"), ({"team_size": 0}, "team_size"), ({"policy": object()}, "act"),
