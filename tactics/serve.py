@@ -115,7 +115,9 @@ def resolve_policy(name: str) -> Policy:
                          "through tactics.load_policy, which this version does not have yet)")
     try:
         return load_policy(name)
-    except (FileNotFoundError, KeyError, ValueError) as error:
+    except ValueError as error:  # the loader's own message names its choices
+        raise ValueError(f"cannot load policy {name!r}: {error}") from error
+    except (FileNotFoundError, KeyError) as error:
         raise ValueError(f"cannot load policy {name!r}: {error} (scripted teams: {policy_choices()})") from error
 
 

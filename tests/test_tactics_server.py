@@ -7,6 +7,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -504,14 +505,18 @@ def test_learned_policies_resolve_through_tactics_load_policy(monkeypatch, start
     learned = scripted_team("chaser")
 
     def load_policy(name):
+        if name == "learned-gone":
+            raise FileNotFoundError("models/learned-gone.pt")
         if name != "learned-x":
             raise ValueError(f"no model {name!r}; models: ['learned-x']")
         return learned
 
     monkeypatch.setattr(tactics, "load_policy", load_policy, raising=False)
     assert resolve_policy("learned-x") is learned
-    with pytest.raises(ValueError, match=r"learned-x.*scripted teams.*formation"):
+    with pytest.raises(ValueError, match=r"learned-y.*models: \['learned-x'\]"):
         resolve_policy("learned-y")
+    with pytest.raises(ValueError, match=r"learned-gone\.pt.*scripted teams.*formation"):
+        resolve_policy("learned-gone")
     clients = connect(start_server(resolve_policy("learned-x")))
     assert_tick_served(clients, rollout[2], learned.act(rollout[2]))
 
@@ -536,7 +541,8 @@ def test_other_hosts_need_a_token(start_server, caplog):
 
 def test_command_line_server_serves_and_stops_on_sigterm():
     process = subprocess.Popen([sys.executable, "-m", "tactics.serve", "--policy", "static", "--port", "0",
-                                "--mode", "realtime"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                "--mode", "realtime"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               cwd=Path(__file__).resolve().parents[1])
     try:
         line = process.stdout.readline()
         assert line.startswith("serving static (realtime) on tcp://127.0.0.1:"), line + process.stderr.read()
