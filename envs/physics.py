@@ -141,6 +141,7 @@ class PhysicsWorld:
         for i, nao in enumerate(self.squad.robots):
             self._robot_of_geom[list(nao.geom_ids)] = i
         self._commands: list[Primitive | None] = [None] * r
+        self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.seed(seed)
 
     # --- the World interface ---
@@ -203,6 +204,8 @@ class PhysicsWorld:
         kicker = toucher = NO_ROBOT
         for _ in range(self.control_ticks):
             self.squad.tick()
+            for listener in self.control_tick_listeners:
+                listener(self.data, self.squad.time_s)
             touched = self._ball_toucher()
             if touched != NO_ROBOT:
                 toucher = touched

@@ -11,7 +11,7 @@ import math
 import mujoco
 import numpy as np
 
-from .controller import SensorReading, WholeBodyController
+from .controller import TARGET_RESOLUTION_DECIMALS, SensorReading, WholeBodyController
 from .mujoco_model import FSR_NAMES, robot_prefix
 from .nao_v5 import RobotDescription, nao_v5
 
@@ -94,12 +94,12 @@ class SimulatedNao:
         mujoco.mju_mat2Quat(q, T[:3, :3].flatten())
         d = self.data
         # Rounded like the controller's targets: PlaCo's last bits differ between instances.
-        d.qpos[self.root_qpos] = np.round(np.concatenate([T[:3, 3], q]), 9)  # MuJoCo renormalises q
+        d.qpos[self.root_qpos] = np.round(np.concatenate([T[:3, 3], q]), TARGET_RESOLUTION_DECIMALS)  # renormalised
         angles = controller.joint_angles()
-        d.qpos[self.joint_qpos] = np.round([angles[n] for n in self.desc.joint_names], 9)
+        d.qpos[self.joint_qpos] = np.round([angles[n] for n in self.desc.joint_names], TARGET_RESOLUTION_DECIMALS)
         d.qvel[self.root_dof] = 0.0
         d.qvel[self.joint_dof] = 0.0
-        d.ctrl[self.actuators] = np.round(controller.joint_positions(), 9)
+        d.ctrl[self.actuators] = np.round(controller.joint_positions(), TARGET_RESOLUTION_DECIMALS)
 
 
 def _under(model: mujoco.MjModel, body: int, root: int) -> bool:

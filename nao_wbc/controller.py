@@ -26,6 +26,10 @@ from .primitives import Command, Primitive
 from .urdf import urdf_file
 
 CONTROL_DT_S = 0.01  # 100 Hz: PlaCo at 50 Hz fell, 200 Hz gains nothing (WBC notes)
+# PlaCo sums its tasks in an address-dependent order, so two controllers fed the same inputs differ by ~1e-15
+# rad. Targets are rounded to this grid so a seeded run repeats in one process: at 1e-9 a difference still
+# crossed a rounding edge now and then in an 8-robot match; 1e-6 rad is far below the NAO encoders' 1.7e-3.
+TARGET_RESOLUTION_DECIMALS = 6
 
 
 @dataclass(frozen=True)
@@ -263,9 +267,7 @@ class WholeBodyController:
         else:
             self._solve()
         self._offsets = self._balance_offsets(sensors)
-        # PlaCo sums its tasks in an address-dependent order, so two controllers fed the same inputs
-        # differ by ~1e-15 rad; rounding to 1e-9 rad keeps a seeded run identical in one process.
-        targets = np.round(self.joint_positions() + self._offsets, 9)
+        targets = np.round(self.joint_positions() + self._offsets, TARGET_RESOLUTION_DECIMALS)
         self.stats.ticks += 1
         self.stats.last_tick_s = time.perf_counter() - t0
         self.stats.solve_s += self.stats.last_tick_s

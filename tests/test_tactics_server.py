@@ -440,7 +440,10 @@ def test_client_says_hello_again_after_a_server_restart(start_server, connect, r
     first.stop()
     second = PolicyServer(FORMATION, port=port, team_size=TEAM_SIZE).start()
     try:
-        assert c.act(rollout[1][6]) == FORMATION.act(rollout[1])[6]
+        # The observation sent while reconnecting may reach the new server before the hello (it then gets the
+        # safe STAY); by the next tick the robot is registered again and served by the policy.
+        c.act(rollout[1][6])
+        assert c.act(rollout[2][6]) == FORMATION.act(rollout[2])[6]
         assert c.registrations == 2 and not c.last_command.default
     finally:
         second.stop()

@@ -1,0 +1,136 @@
+"""A full match in the physics world: two named teams decide through the policy server, the body plays it.
+
+`play_match` is what `examples/match.py` runs. Everything that can be wrong with the request (a team name,
+a model file, the port, the HTML path, the length) is checked before the first physics step. Each robot is
+a `PolicyClient` of one in-process `PolicyServer` that holds both teams' policies (the paper's client-server
+loop); in sync mode (the default) the match is lock-step and the same seed replays the same match.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+import envs
+from envs.pettingzoo_env import TEAM_NAMES
+from envs.viewer import LiveViewer, MatchRecorder, check_writable, team_colour_map
+from nao_wbc.mujoco_model import robot_prefix
+
+from .client import PolicyClient, act_all
+from .serve import MODES, PolicyServer, resolve_policy
+
+MAX_MINUTES = 60.0  # a longer request is almost certainly a typo (an hour of physics is ~30 min here)
+RECORD_FPS = 25  # frames per simulated second in the HTML
+
+
+@dataclass
+class MatchRequest:
+    home: str = "mfac"  # blue, attacks +x: a method in models/ or a scripted team
+    away: str = "formation"  # red
+    minutes: float = 2.0  # simulated match length [min]
+    seed: int = 0
+    html: Path | None = Path("match.html")  # None: no recording
+    live: bool = False  # also show the match in a live meshcat viewer
+    mode: str = "sync"  # "sync" (lock-step, deterministic) or "realtime" (deadline per tick)
+    port: int = 0  # 0: any free loopback port
+    team_size: int = 4
+    progress: bool = True
+
+
+def check_request(req: MatchRequest) -> dict:
+    """Resolve both teams and check every argument; raises ValueError saying what is wrong, before any physics."""
+    if not (isinstance(req.minutes, (int, float)) and math.isfinite(req.minutes) and 0 < req.minutes <= MAX_MINUTES):
+        raise ValueError(f"minutes must be in (0, {MAX_MINUTES:g}], got {req.minutes!r}")
+    if req.mode not in MODES:
+        raise ValueError(f"mode must be one of {list(MODES)}, got {req.mode!r}")
+    policies = {TEAM_NAMES[0]: resolve_policy(req.home), TEAM_NAMES[1]: resolve_policy(req.away)}
+    if req.html is not None:
+        check_writable(req.html)
+    return policies
+
+
+def _caption(req: MatchRequest, score, time_s: float) -> str:
+    minutes, seconds = divmod(int(time_s), 60)
+    return f"{req.home} (blue) {score[0]} - {score[1]} {req.away} (red)   {minutes:02d}:{seconds:02d}"
+
+
+def play_match(req: MatchRequest) -> dict:
+    """Play the match; the statistics summary (envs.stats) with the score, and the HTML path if recorded."""
+    policies = check_request(req)
+    server = PolicyServer(policies, port=req.port, mode=req.mode, team_size=req.team_size)
+    server.start()  # binds now: a port in use fails here, before the physics is built
+    try:
+        return _play(req, server)
+    finally:
+        server.stop()
+
+
+def _play(req: MatchRequest, server: PolicyServer) -> dict:
+    n = req.team_size
+    match = envs.make_match("physics", team_size=n, seed=req.seed, match_length_s=60.0 * req.minutes)
+    world = match.world
+    colours = team_colour_map([robot_prefix(i) for i in range(n)], [robot_prefix(i) for i in range(n, 2 * n)])
+    recorder = MatchRecorder(world.model, colours, fps=RECORD_FPS) if req.html is not None else None
+    live = LiveViewer(world.model, colours) if req.live else None
+    clients = [PolicyClient("127.0.0.1", server.port, robot_id=i % n, team=TEAM_NAMES[i // n]) for i in range(2 * n)]
+    for policy in server.policies.values():
+        if callable(getattr(policy, "reset", None)):
+            policy.reset(req.seed)
+
+    def record(data, time_s: float) -> None:
+        caption = _caption(req, match.referee.score[0], time_s)
+        if recorder is not None:
+            recorder.add_frame(data, time_s, caption=caption)
+        if live is not None:
+            live.update(data, time_s, caption=caption)
+
+    world.control_tick_listeners.append(record)
+    try:
+        observation = match.reset(seed=req.seed)
+        ticks = match.referee.match_ticks
+        for _ in tqdm(range(ticks), desc=f"{req.home} v {req.away}", unit="tick", disable=not req.progress,
+                      file=sys.stderr, mininterval=1.0):
+            primitives = act_all(clients, observation[0])
+            tick = match.step(primitives[None])
+            observation = tick.observation
+    finally:
+        for c in clients:
+            c.close()
+        if live is not None:
+            live.close()
+    summary = match.stats.summary(0)
+    summary["score"] = match.referee.score[0].tolist()
+    summary["teams_named"] = [req.home, req.away]
+    summary["default_commands"] = int(sum(c.defaults for c in clients))  # STAY for a late or missing command
+    if recorder is not None:
+        summary["html"] = str(recorder.save_html(req.html))
+    return summary
+
+
+def statistics_table(summary: dict) -> str:
+    """The match statistics as a markdown table (teams) and the robots' mean distance to the ball."""
+    home, away = summary["teams_named"]
+    rows = [("goals", "goals_for", "{}"), ("ball control %", "ball_control_pct", "{:.1f}"),
+            ("passes (completed / attempted)", None, None), ("passing accuracy %", "passing_accuracy_pct", "{:.1f}"),
+            ("shots", "shots", "{}"), ("falls", "falls", "{}")]
+    out = [f"| | {home} (blue) | {away} (red) |", "|---|---|---|"]
+    for label, key, fmt in rows:
+        cells = []
+        for team in summary["teams"]:
+            if key is None:
+                cells.append(f"{team['passes_completed']} / {team['passes_attempted']}")
+            else:
+                v = team[key]
+                cells.append("-" if v is None else fmt.format(v))
+        out.append(f"| {label} | {cells[0]} | {cells[1]} |")
+    d = np.asarray(summary["mean_ball_distance_m"])
+    n = len(d) // 2
+    out.append("")
+    out.append("mean distance to the ball [m], robots 0..{}: blue {} | red {}".format(
+        n - 1, " ".join(f"{x:.2f}" for x in d[:n]), " ".join(f"{x:.2f}" for x in d[n:])))
+    return "\n".join(out)

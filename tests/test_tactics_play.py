@@ -1,0 +1,80 @@
+"""The full match (tactics.play, examples/match.py): physics through the policy server, checked requests."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+import envs
+from tactics.play import MatchRequest, check_request, play_match, statistics_table
+from tactics.scripted import scripted_team
+from tactics.serve import PolicyServer, PortInUseError
+
+
+def _no_physics(monkeypatch):
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the physics was built before the request was checked")
+
+    monkeypatch.setattr(envs, "make_match", forbidden)
+
+
+def test_a_short_physics_match_through_the_server_produces_statistics(tmp_path):
+    html = tmp_path / "match.html"
+    summary = play_match(MatchRequest(home="chaser", away="formation", minutes=20 / 60, html=html, progress=False))
+    assert summary["ticks"] == 100  # 20 s of 0.2 s decision ticks
+    assert len(summary["teams"]) == 2 and len(summary["mean_ball_distance_m"]) == 8
+    control = [t["ball_control_pct"] for t in summary["teams"]]
+    assert sum(control) == pytest.approx(100.0)  # somebody controlled the ball, and the shares add up
+    assert summary["default_commands"] == 0  # lock-step: every robot got the policy's command every tick
+    assert html.exists() and html.stat().st_size > 1_000_000
+    table = statistics_table(summary)
+    assert "chaser (blue)" in table and "formation (red)" in table
+
+
+def test_same_seed_same_match():
+    req = MatchRequest(home="chaser", away="chaser", minutes=0.1, html=None, team_size=2, progress=False)
+    first, second = play_match(req), play_match(req)
+    assert first == second
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"home": "nobody"}, "formation"),  # the error lists the choices
+    ({"minutes": 0}, "minutes must be in"),
+    ({"minutes": float("nan")}, "minutes must be in"),
+    ({"mode": "fast"}, "mode must be one of"),
+])
+def test_bad_requests_fail_before_any_physics(monkeypatch, changes, message):
+    _no_physics(monkeypatch)
+    with pytest.raises(ValueError, match=message):
+        play_match(MatchRequest(html=None, **changes))
+
+
+def test_an_unwritable_recording_fails_before_any_physics(monkeypatch, tmp_path):
+    _no_physics(monkeypatch)
+    with pytest.raises(ValueError, match="does not exist"):
+        check_request(MatchRequest(home="chaser", away="static", html=tmp_path / "no" / "match.html"))
+
+
+def test_a_port_in_use_fails_before_any_physics(monkeypatch):
+    with PolicyServer(scripted_team("static")) as taken:
+        _no_physics(monkeypatch)
+        with pytest.raises(PortInUseError, match="already in use"):
+            play_match(MatchRequest(home="chaser", away="static", html=None, port=taken.port))
+
+
+def _example():
+    """examples/match.py as a module (examples/ is not a package)."""
+    path = Path(__file__).parent.parent / "examples" / "match.py"
+    spec = importlib.util.spec_from_file_location("match_example", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_example_names_a_bad_team_and_lists_the_choices(capsys):
+    with pytest.raises(SystemExit):
+        _example().main(["--home", "nobody", "--html", ""])
+    err = capsys.readouterr().err
+    assert "nobody" in err and "formation" in err
