@@ -1,0 +1,46 @@
+"""Command lines from dataclasses: each field becomes an option whose --help is the field's docstring."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import textwrap
+
+
+def field_docs(cls) -> dict[str, str]:
+    """{field: the string literal written under it} for a dataclass defined in a source file."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs: dict[str, str] = {}
+    for node, after in zip(body, body[1:], strict=False):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(after, ast.Expr) \
+                and isinstance(after.value, ast.Constant) and isinstance(after.value.value, str):
+            docs[node.target.id] = after.value.value.strip()
+    return docs
+
+
+def parser_for(cls, description: str, choices: dict[str, tuple] | None = None) -> argparse.ArgumentParser:
+    """An ArgumentParser with one --option per field of the dataclass cls (bool fields are flags)."""
+    parser = argparse.ArgumentParser(description=description,
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    docs, choices = field_docs(cls), choices or {}
+    for f in dataclasses.fields(cls):
+        name = "--" + f.name.replace("_", "-")
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        default = None if required else (f.default if f.default is not dataclasses.MISSING else f.default_factory())
+        kind = f.type if isinstance(f.type, type) else {"int": int, "float": float, "str": str,
+                                                        "bool": bool}.get(str(f.type), str)
+        if kind is bool:
+            parser.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=docs.get(f.name))
+        else:
+            parser.add_argument(name, type=kind, default=default, required=required, help=docs.get(f.name),
+                                choices=choices.get(f.name))
+    return parser
+
+
+def parse_into(cls, description: str, argv: list[str] | None = None, choices: dict[str, tuple] | None = None):
+    """Parse argv into an instance of the dataclass cls."""
+    args = parser_for(cls, description, choices).parse_args(argv)
+    return cls(**vars(args))

@@ -1,0 +1,193 @@
+"""Evaluate: python -m tactics.evaluate --algo A|all --opponent O --matches 50 --seed K [--json] [--crossplay].
+
+Prints the paper's table (goals for and against, ball control %, passes completed, passing accuracy) plus
+each robot's mean distance to the ball, every number a mean over matches with its 95% confidence interval
+(Student t), as markdown; with --json the last line is one JSON object keyed by algorithm. Matches are
+played side-balanced: half with the evaluated team as blue (which kicks off the match), half as red, since
+blue's opening kick-off is worth about a goal in the tactical world. Each match lasts the env's default
+600 s (3,000 decision ticks). --crossplay adds a matrix: every method and scripted team against every
+other, goal difference of the row team.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as scipy_stats
+
+from envs import make_match
+from envs.referee import MATCH_LENGTH_S
+from tactics.checkpoint import ALGOS
+from tactics.cli import parse_into
+from tactics.scripted import SCRIPTED_TEAMS
+
+METRICS = ("goals_for", "goals_against", "goal_difference", "ball_control", "passes", "passes_attempted",
+           "passing_accuracy")
+JSON_METRICS = ("goals_for", "goals_against", "ball_control", "passes", "passing_accuracy")
+PAPER_TABLE = {"dqn": (2.96, 74.3, 22.34, None), "ppo": (4.32, 82.9, 47.26, None),
+               "hrl": (5.26, 88.2, 52.18, 84.6), "mfac": (5.93, 89.1, 60.72, 92.3)}
+
+
+def _act(policy, obs: np.ndarray) -> np.ndarray:
+    return np.asarray(policy.act(obs), dtype=np.int64)
+
+
+def play_matches(blue, red, num_matches: int, seed: int, team_size: int = 4,
+                 match_length_s: float = MATCH_LENGTH_S) -> list[dict]:
+    """Play num_matches batched matches, blue vs red (policies with act/reset); each match's statistics."""
+    match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
+                       match_length_s=match_length_s)
+    obs = match.reset()
+    n = team_size
+    for policy, offset in ((blue, 0), (red, 1)):
+        if callable(getattr(policy, "reset", None)):
+            policy.reset(seed + offset)
+    primitives = np.empty((num_matches, 2 * n), dtype=np.int64)
+    for _ in range(match.referee.match_ticks):
+        primitives[:, :n] = _act(blue, obs[:, :n].reshape(num_matches * n, -1)).reshape(num_matches, n)
+        primitives[:, n:] = _act(red, obs[:, n:].reshape(num_matches * n, -1)).reshape(num_matches, n)
+        obs = match.step(primitives).observation
+    return [match.stats.summary(m) for m in range(num_matches)]
+
+
+def match_row(summary: dict, side: int, team_size: int = 4) -> dict:
+    """One match from one team's side: the table's numbers, and each of its robots' mean ball distance [m]."""
+    team = summary["teams"][side]
+    row = {"goals_for": team["goals_for"], "goals_against": team["goals_against"],
+           "goal_difference": team["goals_for"] - team["goals_against"], "ball_control": team["ball_control_pct"],
+           "passes": team["passes_completed"], "passes_attempted": team["passes_attempted"],
+           "passing_accuracy": team["passing_accuracy_pct"]}
+    distances = summary["mean_ball_distance_m"][side * team_size:(side + 1) * team_size]
+    row.update({f"distance_R{k}": d for k, d in enumerate(distances)})
+    return row
+
+
+def evaluate_against(make_team, make_opponent, matches: int, seed: int, team_size: int = 4,
+                     match_length_s: float = MATCH_LENGTH_S) -> list[dict]:
+    """Rows of `match_row` for the team made by make_team(): ceil(matches / 2) as blue, the rest as red."""
+    as_blue = math.ceil(matches / 2)
+    rows = []
+    if as_blue:
+        summaries = play_matches(make_team(), make_opponent(), as_blue, seed, team_size, match_length_s)
+        rows += [match_row(s, 0, team_size) for s in summaries]
+    if matches - as_blue:
+        summaries = play_matches(make_opponent(), make_team(), matches - as_blue, seed + 1, team_size,
+                                 match_length_s)
+        rows += [match_row(s, 1, team_size) for s in summaries]
+    return rows
+
+
+def mean_ci95(values) -> dict:
+    """{mean, ci95 (half width, Student t), n} of the values that are not None."""
+    x = np.array([v for v in values if v is not None], dtype=float)
+    if x.size == 0:
+        return {"mean": None, "ci95": None, "n": 0}
+    half = float(scipy_stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else None
+    return {"mean": float(x.mean()), "ci95": half, "n": int(x.size)}
+
+
+def summarise(rows: list[dict]) -> dict:
+    """{metric: mean_ci95} over the rows' every metric."""
+    return {key: mean_ci95([r[key] for r in rows]) for key in rows[0]}
+
+
+def _cell(stat: dict, digits: int = 2, unit: str = "") -> str:
+    if stat["mean"] is None:
+        return "-"
+    ci = f" ± {stat['ci95']:.{digits}f}" if stat["ci95"] is not None else ""
+    return f"{stat['mean']:.{digits}f}{unit}{ci}"
+
+
+def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: int) -> str:
+    """The paper's table as markdown, one row per algorithm, and the per-robot distance table."""
+    lines = [f"Against `{opponent}`, {matches} matches of {MATCH_LENGTH_S:.0f} s each (side-balanced), seed {seed}; "
+             "mean ± 95% CI.", "",
+             "| Method | Goals for | Goals against | Goal difference | Ball control | Passes | Passing accuracy |",
+             "|---|---|---|---|---|---|---|"]
+    for algo, t in tables.items():
+        lines.append(f"| {algo} | {_cell(t['goals_for'])} | {_cell(t['goals_against'])} | "
+                     f"{_cell(t['goal_difference'])} | {_cell(t['ball_control'], 1, '%')} | {_cell(t['passes'])} | "
+                     f"{_cell(t['passing_accuracy'], 1, '%')} |")
+    robots = sorted(k for k in next(iter(tables.values())) if k.startswith("distance_R"))
+    lines += ["", "Mean distance to the ball [m]:", "",
+              "| Method | " + " | ".join(r.replace("distance_", "") for r in robots) + " |",
+              "|---|" + "---|" * len(robots)]
+    for algo, t in tables.items():
+        lines.append(f"| {algo} | " + " | ".join(_cell(t[r], 3) for r in robots) + " |")
+    return "\n".join(lines)
+
+
+def crossplay_matrix(teams: dict, matches: int, seed: int) -> tuple[str, dict]:
+    """Every team against every other (side-balanced); markdown and {row: {column: goal difference stat}}."""
+    names = list(teams)
+    grid: dict[str, dict] = {a: {} for a in names}
+    for i, a in enumerate(names):
+        for b in names[i:]:
+            rows = evaluate_against(teams[a], teams[b], matches, seed)
+            stat = mean_ci95([r["goal_difference"] for r in rows])
+            grid[a][b] = stat
+            grid[b][a] = {**stat, "mean": -stat["mean"]}
+    lines = [f"Goal difference of the row team, {matches} side-balanced matches per pair, seed {seed}:", "",
+             "| | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    for a in names:
+        lines.append(f"| {a} | " + " | ".join(_cell(grid[a][b], 1) for b in names) + " |")
+    return "\n".join(lines), grid
+
+
+@dataclass
+class EvaluateArgs:
+    """What to evaluate."""
+
+    algo: str = "all"
+    """method to evaluate (its shipped model, models/<algo>/), a checkpoint path, or all"""
+    opponent: str = "formation"
+    """scripted team to play"""
+    matches: int = 50
+    """matches per method, half on each side"""
+    seed: int = 0
+    """seeds the matches"""
+    json: bool = False
+    """print one JSON object keyed by algorithm on the last line"""
+    crossplay: bool = False
+    """also play every method and scripted team against every other"""
+    crossplay_matches: int = 10
+    """matches per cross-play pair"""
+    stochastic: bool = False
+    """sample primitives and options instead of taking the most likely"""
+
+
+def evaluate_main(args: EvaluateArgs) -> dict:
+    from tactics.policy import load_policy
+
+    if args.opponent not in SCRIPTED_TEAMS:
+        raise SystemExit(f"unknown opponent {args.opponent!r}; choose one of {list(SCRIPTED_TEAMS)}")
+    algos = list(ALGOS) if args.algo == "all" else [args.algo]
+    try:
+        makers = {a: (lambda a=a: load_policy(a, deterministic=not args.stochastic)) for a in algos}
+        for make in makers.values():
+            make()
+    except (ValueError, OSError) as err:
+        raise SystemExit(f"cannot load {args.algo!r}: {err}") from err
+    tables = {a: summarise(evaluate_against(make, lambda: load_policy(args.opponent), args.matches, args.seed))
+              for a, make in makers.items()}
+    print(results_table(tables, args.opponent, args.matches, args.seed))
+    if args.crossplay:
+        teams = {**makers, **{name: (lambda name=name: load_policy(name)) for name in SCRIPTED_TEAMS}}
+        print()
+        print(crossplay_matrix(teams, args.crossplay_matches, args.seed)[0])
+    result = {a: {k: {"mean": t[k]["mean"], "ci95": t[k]["ci95"]} for k in (*JSON_METRICS, "goal_difference")}
+              for a, t in tables.items()}
+    if args.json:
+        print(json.dumps(result))
+    return tables
+
+
+def main(argv: list[str] | None = None) -> None:
+    evaluate_main(parse_into(EvaluateArgs, __doc__.splitlines()[0], argv))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Building, saving and restoring each method's learner: the SB3 model, its env, and the high level if any."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch as th
+
+from tactics.checkpoint import check_algo, load_checkpoint, save_checkpoint
+from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
+from tactics.options import DELTA_TICKS, OptionVecEnv
+from tactics.sb3_baselines import DQNSettings, PaperPPO, PPOSettings, make_dqn
+from tactics.team_env import FeatureVecEnv, make_soccer_vec_env
+
+
+@dataclass
+class Learner:
+    """One method's training state: algo, the SB3 model (low level for the hierarchy), env, high level."""
+
+    algo: str
+    model: object
+    env: FeatureVecEnv
+    high_level: HighLevel | None
+    hidden: int
+    delta_ticks: int = DELTA_TICKS
+
+    @property
+    def steps(self) -> int:
+        return int(self.model.num_timesteps)
+
+
+def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,
+                  delta_ticks: int = DELTA_TICKS, team_size: int = 4) -> Learner:
+    """A fresh learner for algo on num_matches parallel matches against opponent, fully seeded."""
+    check_algo(algo)
+    th.manual_seed(seed)
+    venv = make_soccer_vec_env(num_matches, opponent, seed, team_size)
+    high = None
+    if algo in HIGH_LEVELS:
+        high = HIGH_LEVELS[algo](HighLevelSettings(hidden=hidden), seed=seed)
+        env = OptionVecEnv(venv, high, delta_ticks=delta_ticks, seed=seed)
+    else:
+        env = FeatureVecEnv(venv)
+    if algo == "dqn":
+        model = make_dqn(env, DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
+    else:
+        model = PaperPPO(env, PPOSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
+    return Learner(algo, model, env, high, hidden, delta_ticks)
+
+
+def learner_state(learner: Learner) -> dict[str, dict]:
+    """Every state_dict a resume needs (weights, optimizers, return statistics, step count)."""
+    model = learner.model
+    state = {"policy": model.policy.state_dict(), "optimizer": model.policy.optimizer.state_dict(),
+             "counters": {"num_timesteps": int(model.num_timesteps), "n_updates": int(model._n_updates)}}
+    if learner.high_level is not None:
+        state["high_level"] = learner.high_level.state_dict()
+        state["high_level_optimizers"] = learner.high_level.optimizer_states()
+    return state
+
+
+def save_learner(path, learner: Learner, metadata: dict) -> None:
+    meta = {"algo": learner.algo, "hidden": learner.hidden, "delta_ticks": learner.delta_ticks,
+            "steps": learner.steps, **metadata}
+    save_checkpoint(path, learner.algo, learner_state(learner), meta)
+
+
+def restore_learner(learner: Learner, path) -> dict:
+    """Load a checkpoint of the same method into a freshly built learner; returns its metadata."""
+    state, metadata = load_checkpoint(path, learner.algo)
+    model = learner.model
+    model.policy.load_state_dict(state["policy"])
+    model.policy.optimizer.load_state_dict(state["optimizer"])
+    model.num_timesteps = int(state["counters"]["num_timesteps"])
+    model._n_updates = int(state["counters"]["n_updates"])
+    if learner.high_level is not None:
+        learner.high_level.load_state_dict(state["high_level"])
+        learner.high_level.load_optimizer_states(state["high_level_optimizers"])
+    return metadata
+
+
+def settings_of(learner: Learner) -> dict:
+    """The hyperparameters a model card and checkpoint record."""
+    if learner.algo == "dqn":
+        out = {"dqn": asdict(DQNSettings(hidden=learner.hidden))}
+    else:
+        out = {"ppo": asdict(learner.model.settings)}
+    if learner.high_level is not None:
+        out["high_level"] = asdict(learner.high_level.settings)
+        out["delta_ticks"] = learner.delta_ticks
+    out["training_reward"] = asdict(learner.env.reward_weights)
+    return out

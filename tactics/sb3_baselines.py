@@ -1,0 +1,252 @@
+"""The paper's PPO and DQN on Stable-Baselines3: separate actor/critic learning rates, returns normalised (eq. 3).
+
+PPO (`PaperPPO`) keeps SB3's rollout loop and writes only its update (`train`), built from
+`clipped_surrogate_loss` and `normalise_returns` so both are tested on hand-worked numbers:
+
+- eq. (3): R_norm = (R - mu) / sigma, with mu, sigma running statistics of every lambda-return seen
+  (`ReturnNormaliser`, stored in the policy's state_dict). The critic predicts normalised returns; the
+  policy hands SB3's rollout loop raw-scale values (V_raw = mu + sigma V) so its bootstrapping on
+  truncation and GAE stay in the reward's scale.
+- eq. (4): A_t = R_norm - V(s_t) (= (R - V_raw) / sigma); no further per-batch advantage normalisation.
+- eqs. (5)-(7): L = -L^CLIP + c1 (V - R_norm)^2 - c2 H, clip epsilon 0.2. Ticks on which the robot was
+  busy (a kick in progress, or fallen: its command is ignored) carry no policy gradient; they still train
+  the critic.
+- The optimizer has two parameter groups: the actor's (policy MLP and action head) at 3e-4 and the
+  critic's (value MLP and value head) at 1e-3; SB3's one-learning-rate schedule is replaced by a per-group
+  constant, and both are logged.
+
+DQN is SB3's own, with the paper's lr 1e-3 and exploration 0.3 decaying (`dqn_settings`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import DQN, PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
+from torch.nn import functional as F
+
+from tactics.features import BUSY_FEATURE
+
+
+@dataclass
+class PPOSettings:
+    """The paper's PPO and the rollout shape used here."""
+
+    actor_lr: float = 3e-4
+    """actor (policy) learning rate, the paper's"""
+    critic_lr: float = 1e-3
+    """critic (value) learning rate, the paper's"""
+    clip_range: float = 0.2
+    """PPO clip epsilon, the paper's"""
+    gamma: float = 0.99
+    """discount per decision tick, the paper's"""
+    gae_lambda: float = 0.95
+    """GAE lambda for the returns R_t"""
+    n_steps: int = 64
+    """decision ticks per rollout, per slot"""
+    batch_size: int = 512
+    """minibatch size in agent-steps"""
+    n_epochs: int = 4
+    """passes over each rollout"""
+    ent_coef: float = 0.001
+    """c2, entropy bonus weight"""
+    normalise_advantages: bool = True
+    """after eq. (4), also scale each minibatch's advantages to mean 0, std 1 (SB3's default)"""
+    vf_coef: float = 0.5
+    """c1, value loss weight"""
+    hidden: int = 64
+    """width of each of the two hidden layers of actor and critic"""
+
+
+def clipped_surrogate_loss(advantages: th.Tensor, ratio: th.Tensor, clip_range: float,
+                           weight: th.Tensor | None = None) -> th.Tensor:
+    """-L^CLIP of eq. (6): minus the (weighted) mean of min(r A, clip(r, 1 - eps, 1 + eps) A); minimise it."""
+    unclipped = advantages * ratio
+    clipped = advantages * th.clamp(ratio, 1.0 - clip_range, 1.0 + clip_range)
+    surrogate = th.min(unclipped, clipped)
+    if weight is None:
+        return -surrogate.mean()
+    return -(surrogate * weight).sum() / weight.sum().clamp_min(1.0)
+
+
+def normalise_returns(returns: np.ndarray, mean: float, std: float) -> np.ndarray:
+    """Eq. (3): (R - mu) / sigma."""
+    return (returns - mean) / std
+
+
+class ReturnNormaliser(nn.Module):
+    """Running mean and standard deviation of returns (parallel Welford), kept as buffers in the state_dict."""
+
+    def __init__(self, epsilon: float = 1e-4):
+        super().__init__()
+        self.register_buffer("mean", th.zeros((), dtype=th.float64))
+        self.register_buffer("var", th.ones((), dtype=th.float64))
+        self.register_buffer("count", th.tensor(epsilon, dtype=th.float64))
+
+    @property
+    def std(self) -> float:
+        return float(th.sqrt(self.var).clamp_min(1e-6))
+
+    def update(self, values: np.ndarray) -> None:
+        x = np.asarray(values, dtype=np.float64).ravel()
+        b_mean, b_var, b_count = x.mean(), x.var(), x.size
+        delta, total = b_mean - float(self.mean), float(self.count) + b_count
+        new_mean = float(self.mean) + delta * b_count / total
+        m2 = float(self.var) * float(self.count) + b_var * b_count + delta**2 * float(self.count) * b_count / total
+        self.mean.fill_(new_mean)
+        self.var.fill_(m2 / total)
+        self.count.fill_(total)
+
+
+class SplitLrPolicy(ActorCriticPolicy):
+    """SB3's actor-critic MLP policy with an actor and a critic parameter group, and a critic that predicts
+    normalised returns (eq. 3): `forward`/`predict_values` give raw-scale values, `evaluate_actions` normalised."""
+
+    def __init__(self, *args, actor_lr: float = 3e-4, critic_lr: float = 1e-3, **kwargs):
+        self.actor_lr, self.critic_lr = actor_lr, critic_lr
+        super().__init__(*args, **kwargs)
+        self.return_normaliser = ReturnNormaliser()
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        actor = [*self.mlp_extractor.policy_net.parameters(), *self.action_net.parameters()]
+        critic = [*self.mlp_extractor.value_net.parameters(), *self.value_net.parameters()]
+        grouped = {id(p) for p in actor + critic}
+        shared = [p for p in self.parameters() if id(p) not in grouped]  # a features extractor, if it has any
+        groups = [{"params": actor + shared, "lr": self.actor_lr, "name": "actor"},
+                  {"params": critic, "lr": self.critic_lr, "name": "critic"}]
+        self.optimizer = self.optimizer_class(groups, **self.optimizer_kwargs)
+
+    def _raw(self, normalised: th.Tensor) -> th.Tensor:
+        rn = self.return_normaliser
+        return normalised * rn.std + float(rn.mean)
+
+    def forward(self, obs: th.Tensor, deterministic: bool = False):
+        actions, values, log_prob = super().forward(obs, deterministic)
+        return actions, self._raw(values), log_prob
+
+    def predict_values(self, obs: th.Tensor) -> th.Tensor:
+        return self._raw(super().predict_values(obs))
+
+
+class NormalisedReturnBuffer(RolloutBuffer):
+    """SB3's rollout buffer, whose returns and advantages are turned into eqs. (3) and (4) after GAE."""
+
+    normaliser: ReturnNormaliser | None = None
+
+    def compute_returns_and_advantage(self, last_values: th.Tensor, dones: np.ndarray) -> None:
+        super().compute_returns_and_advantage(last_values, dones)
+        rn = self.normaliser
+        rn.update(self.returns)
+        mean, std = float(rn.mean), rn.std
+        self.returns = normalise_returns(self.returns, mean, std).astype(np.float32)
+        self.advantages = (self.returns - normalise_returns(self.values, mean, std)).astype(np.float32)
+
+
+class PaperPPO(PPO):
+    """PPO whose update is eqs. (3)-(7) with separate actor and critic learning rates (module docstring)."""
+
+    def __init__(self, env, settings: PPOSettings | None = None, **kwargs):
+        s = settings or PPOSettings()
+        self.settings = s
+        policy_kwargs = {"actor_lr": s.actor_lr, "critic_lr": s.critic_lr,
+                         "net_arch": {"pi": [s.hidden, s.hidden], "vf": [s.hidden, s.hidden]}}
+        super().__init__(SplitLrPolicy, env, learning_rate=s.actor_lr, n_steps=s.n_steps, batch_size=s.batch_size,
+                         n_epochs=s.n_epochs, gamma=s.gamma, gae_lambda=s.gae_lambda, clip_range=s.clip_range,
+                         ent_coef=s.ent_coef, vf_coef=s.vf_coef, normalize_advantage=False,
+                         rollout_buffer_class=NormalisedReturnBuffer, policy_kwargs=policy_kwargs, **kwargs)
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.rollout_buffer.normaliser = self.policy.return_normaliser
+
+    def _update_learning_rate(self, optimizers) -> None:
+        """Each parameter group keeps its own constant rate (SB3 would set one rate on all groups)."""
+        for group in self.policy.optimizer.param_groups:
+            self.logger.record(f"train/learning_rate_{group['name']}", group["lr"])
+
+    def train(self) -> None:
+        """One PPO update on the rollout buffer: n_epochs passes of minibatch steps on eq. (7)."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        clip = self.clip_range(self._current_progress_remaining)
+        logs: dict[str, list[float]] = {"policy_gradient_loss": [], "value_loss": [], "entropy_loss": [],
+                                        "clip_fraction": []}
+        for _ in range(self.n_epochs):
+            for batch in self.rollout_buffer.get(self.batch_size):
+                actions = batch.actions.long().flatten() if isinstance(self.action_space, spaces.Discrete) \
+                    else batch.actions
+                values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, actions)
+                ratio = th.exp(log_prob - batch.old_log_prob)
+                advantages = batch.advantages
+                if self.settings.normalise_advantages and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+                free = 1.0 - batch.observations[:, BUSY_FEATURE]
+                policy_loss = clipped_surrogate_loss(advantages, ratio, clip, free)
+                value_loss = F.mse_loss(batch.returns, values.flatten())
+                entropy_loss = -th.mean(entropy)
+                loss = policy_loss + self.vf_coef * value_loss + self.ent_coef * entropy_loss
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+                for key, value in (("policy_gradient_loss", policy_loss), ("value_loss", value_loss),
+                                   ("entropy_loss", entropy_loss),
+                                   ("clip_fraction", th.mean((th.abs(ratio - 1) > clip).float()))):
+                    logs[key].append(float(value.detach()))
+            self._n_updates += 1
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", float(np.mean(values)))
+        rn = self.policy.return_normaliser
+        self.logger.record("train/return_mean", float(rn.mean))
+        self.logger.record("train/return_std", rn.std)
+
+
+@dataclass
+class DQNSettings:
+    """The paper's DQN and the replay shape used here."""
+
+    learning_rate: float = 1e-3
+    """the paper's"""
+    exploration_initial_eps: float = 0.3
+    """the paper's epsilon, decaying linearly ..."""
+    exploration_final_eps: float = 0.02
+    """... to this ..."""
+    exploration_fraction: float = 0.5
+    """... over this share of the run"""
+    gamma: float = 0.99
+    """discount per decision tick"""
+    buffer_size: int = 200_000
+    """replay transitions"""
+    batch_size: int = 256
+    """replay minibatch"""
+    train_freq: int = 4
+    """vector-env steps between gradient phases"""
+    gradient_steps: int = 4
+    """gradient steps per phase"""
+    target_update_interval: int = 20_000
+    """agent-steps between target network copies"""
+    learning_starts: int = 5_000
+    """agent-steps of random play before learning"""
+    hidden: int = 64
+    """width of each of the two hidden layers"""
+
+
+def dqn_settings_kwargs(s: DQNSettings) -> dict:
+    """SB3 DQN keyword arguments from the settings."""
+    return {"learning_rate": s.learning_rate, "exploration_initial_eps": s.exploration_initial_eps,
+            "exploration_final_eps": s.exploration_final_eps, "exploration_fraction": s.exploration_fraction,
+            "gamma": s.gamma, "buffer_size": s.buffer_size, "batch_size": s.batch_size, "train_freq": s.train_freq,
+            "gradient_steps": s.gradient_steps, "target_update_interval": s.target_update_interval,
+            "learning_starts": s.learning_starts, "policy_kwargs": {"net_arch": [s.hidden, s.hidden]}}
+
+
+def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
+    """SB3 DQN on the (featurised) VecEnv with the paper's settings."""
+    return DQN("MlpPolicy", env, **dqn_settings_kwargs(settings or DQNSettings()), **kwargs)

@@ -1,0 +1,162 @@
+"""The VecEnv a team trains on: envs' SoccerVecEnv against a named opponent, observations turned into features.
+
+One slot per learning robot (`envs.vec_env.SoccerVecEnv`); the policy is shared by all slots. Opponents by
+name: the scripted teams (`tactics.scripted`) or "self" (both teams learn: every robot is a slot). The match
+is watched by `TickRecorder`, so callbacks can log every reward term of every tick.
+
+Training reward (`TrainingReward`, per slot and tick): the env's "shaped" composite (`envs.rewards`: r_goal
++-1, r_close and r_control weighted 0.002 / N) plus two shaping terms computed here from the observations,
+because the env's closeness and control terms alone are too weak to learn from in minutes (PPO against
+formation did not score once in 5 M agent-steps with them alone; with the shaping at a tenth of the
+weights below, PPO learned to stand at the ball and keep it):
+- ball_progress = BALL_PROGRESS_PER_M x (the ball's advance toward the attacked goal this tick) [m], zero on
+  the ticks the referee places the ball (goals, out of play, kick-offs);
+- ball_reach = ball_reach_per_m x (how much nearer the robot walked to where the ball was at the start of
+  the tick) [m], the robot's own: its own motion only, so a kick that sends the ball away costs nothing.
+ball_progress is the difference of a potential (Ng et al. 1999); ball_reach favours going to the ball over
+holding a position away from it. The statistics and every result are the env's, never this reward. (Trials:
+a ball_reach that also counted the ball's motion taught robots to stand at the ball and never kick it.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
+
+from envs import make_match
+from envs.observation import ObservationLayout
+from envs.vec_env import SoccerVecEnv
+from tactics.features import FEATURE_SIZE, robot_features
+from tactics.scripted import SCRIPTED_TEAMS, scripted_team, team_size_of
+
+OPPONENTS = (*SCRIPTED_TEAMS, "self")
+
+
+def check_opponent_name(name: str) -> str:
+    """name if it is a training opponent, else a ValueError listing the choices."""
+    if name not in OPPONENTS:
+        raise ValueError(f"unknown opponent {name!r}; choose one of {list(OPPONENTS)}")
+    return name
+
+
+class TickRecorder:
+    """A SoccerMatch that keeps the last MatchTick it returned (`last_tick`); everything else is the match's."""
+
+    def __init__(self, match):
+        self._match = match
+        self.last_tick = None
+
+    def __getattr__(self, name: str):
+        return getattr(self._match, name)
+
+    def step(self, primitives: np.ndarray):
+        self.last_tick = self._match.step(primitives)
+        return self.last_tick
+
+
+@dataclass(frozen=True)
+class TrainingReward:
+    """Weights of the shaping added to the env's composite for training (module docstring)."""
+
+    ball_progress_per_m: float = 1.0
+    """reward per metre the ball advances toward the attacked goal (whole team)"""
+    ball_reach_per_m: float = 1.0
+    """reward per metre the robot gains on the ball (its own)"""
+
+
+def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
+                  weights: TrainingReward) -> dict[str, np.ndarray]:
+    """(M,) ball_progress and ball_reach between two observations of the same slots; restarted (M,) bool
+    marks ticks where the referee moved the ball (their shaping is zero)."""
+    lay = ObservationLayout(team_size_of(raw))
+    ball0, ball1 = prev_raw[:, lay.ball], raw[:, lay.ball]
+    was = np.hypot(prev_raw[:, 0] - ball0[:, 0], prev_raw[:, 1] - ball0[:, 1])
+    now = np.hypot(raw[:, 0] - ball0[:, 0], raw[:, 1] - ball0[:, 1])  # to where the ball was: own motion only
+    live = ~restarted
+    return {"ball_progress": np.where(live, weights.ball_progress_per_m * (ball1[:, 0] - ball0[:, 0]), 0.0),
+            "ball_reach": np.where(live, weights.ball_reach_per_m * (was - now), 0.0)}
+
+
+def feature_space(size: int = FEATURE_SIZE) -> gymnasium.spaces.Box:
+    return gymnasium.spaces.Box(-np.inf, np.inf, (size,), dtype=np.float32)
+
+
+class FeatureVecEnv(VecEnvWrapper):
+    """Slots see `tactics.features.robot_features` of their observation (terminal observations too)."""
+
+    def __init__(self, venv: SoccerVecEnv, reward: TrainingReward | None = None,
+                 observation_space: gymnasium.spaces.Box | None = None):
+        super().__init__(venv, observation_space=observation_space or feature_space())
+        self.soccer = venv
+        self.reward_weights = reward or TrainingReward()
+        self.raw_obs: np.ndarray | None = None
+        self.last_terms: dict[str, np.ndarray] = {}
+
+    def reset(self) -> np.ndarray:
+        self.raw_obs = self.venv.reset()
+        return self.observe(self.raw_obs)
+
+    def observe(self, raw_obs: np.ndarray) -> np.ndarray:
+        """What the policy sees of (M, D) raw observations."""
+        return robot_features(raw_obs)
+
+    def _step_match(self):
+        """Step the wrapped env: (previous raw obs, new raw obs, the tick's last raw obs (terminal ones where a
+        match ended), env rewards, dones, infos, ended (M,) bool)."""
+        prev = self.raw_obs
+        obs, env_rewards, dones, infos = self.venv.step_wait()
+        ended = np.array(["terminal_observation" in info for info in infos])
+        last = obs.copy()
+        if ended.any():
+            last[ended] = np.stack([infos[i]["terminal_observation"] for i in np.nonzero(ended)[0]])
+        return prev, obs, last, env_rewards, dones, infos, ended
+
+    def _hand_out(self, obs: np.ndarray, rewards: np.ndarray, dones: np.ndarray, infos: list, ended: np.ndarray):
+        """Keep the raw obs; return what the policy sees (terminal observations turned too)."""
+        self.raw_obs = obs
+        for i in np.nonzero(ended)[0]:
+            infos[i]["terminal_observation"] = self.observe(infos[i]["terminal_observation"][None])[0]
+        return self.observe(obs), rewards, dones, infos
+
+    def step_wait(self):
+        prev, obs, last, env_rewards, dones, infos, ended = self._step_match()
+        return self._hand_out(obs, self._training_reward(prev, last, env_rewards), dones, infos, ended)
+
+    def _training_reward(self, prev: np.ndarray, last: np.ndarray, env_rewards: np.ndarray) -> np.ndarray:
+        tick = self.match.last_tick
+        per_slot = self.learners_per_match
+        restarted = np.repeat((tick.scorer >= 0) | tick.out_of_play, per_slot)
+        shaping = shaping_terms(prev, last, restarted, self.reward_weights)
+        self.last_terms = {f"r_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.terms.items()}
+        self.last_terms.update({f"shaped_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.composite_parts.items()})
+        self.last_terms.update(shaping)
+        return (env_rewards + shaping["ball_progress"] + shaping["ball_reach"]).astype(np.float32)
+
+    @property
+    def match(self) -> TickRecorder:
+        return self.soccer.match
+
+    @property
+    def learners_per_match(self) -> int:
+        return self.soccer.num_envs // self.soccer.match.num_matches
+
+
+def opponent_policy(name: str):
+    """The policy object for a training opponent name (None for self-play)."""
+    return None if check_opponent_name(name) == "self" else scripted_team(name)
+
+
+def make_soccer_vec_env(num_matches: int, opponent: str, seed: int, team_size: int = 4,
+                        reward: str = "shaped") -> SoccerVecEnv:
+    """envs' SoccerVecEnv over num_matches matches against the named opponent, its match tick-recorded."""
+    match = TickRecorder(make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
+                                    reward=reward))
+    return SoccerVecEnv(match, opponent_policy(opponent), seed)
+
+
+def make_team_env(num_matches: int, opponent: str, seed: int, team_size: int = 4) -> FeatureVecEnv:
+    """The featurised training VecEnv (module docstring)."""
+    return FeatureVecEnv(make_soccer_vec_env(num_matches, opponent, seed, team_size))

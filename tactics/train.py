@@ -1,0 +1,235 @@
+"""Train one method: python -m tactics.train --algo {dqn,ppo,hrl,ac,mfac} --opponent O --steps N --seed K --out DIR.
+
+Steps are agent-steps (one robot's decision tick; B matches x N learning robots per batched tick). The run
+writes DIR/checkpoint.pt every --checkpoint-every steps (atomic), DIR/model.pt at the end, TensorBoard
+logs in DIR/tb (every reward term, match statistics, losses, periodic evaluation), DIR/eval.jsonl (one line
+per evaluation, with training wall time) and DIR/run.json. --resume continues from DIR/checkpoint.pt:
+step count, weights, optimizers and return statistics come back (DQN's replay buffer does not: it refills),
+so a killed run loses at most one checkpoint interval. The hierarchy's schedule: for the first
+--warmup-fraction of the steps the options are drawn uniformly and the high level does not learn (the low
+level learns to follow options and play); then both levels learn together, the high level once per low
+level PPO rollout, on the option periods that rollout completed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+
+from tactics.checkpoint import ALGOS
+from tactics.cli import parse_into
+from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
+from tactics.team_env import OPPONENTS, check_opponent_name
+
+STAT_KEYS = ("goals_for", "goals_against", "ball_control_pct", "passes_attempted", "passes_completed", "shots")
+
+
+@dataclass
+class TrainArgs:
+    """What a training run is."""
+
+    algo: str
+    """method to train"""
+    opponent: str = "formation"
+    """who the learning team (blue) plays; self: both teams are the learner"""
+    steps: int = 5_000_000
+    """agent-steps to train for (total, counting any resumed part)"""
+    seed: int = 0
+    """seeds the networks, exploration and the matches"""
+    out: str = "runs/train"
+    """run directory: checkpoints, TensorBoard logs, evaluation log"""
+    resume: bool = False
+    """continue the run in --out from its checkpoint"""
+    matches: int = 64
+    """matches played in parallel"""
+    checkpoint_every: int = 1_000_000
+    """agent-steps between checkpoints"""
+    eval_every: int = 2_000_000
+    """agent-steps between evaluations against the opponent (0: none)"""
+    eval_matches: int = 8
+    """matches per evaluation, half on each side"""
+    hidden: int = 64
+    """hidden layer width of every network"""
+    warmup_fraction: float = 0.1
+    """hierarchy only: share of the steps with uniform options and no high-level learning"""
+    log_every: int = 64
+    """batched ticks between TensorBoard points of the reward terms"""
+    progress: bool = True
+    """show a progress bar"""
+    threads: int = 1
+    """torch CPU threads"""
+
+
+class RewardTermLogger(BaseCallback):
+    """Logs the mean per tick of every reward term (env terms, composite parts, shaping) and, at each full
+    time, the match statistics of the learning team."""
+
+    def __init__(self, env, every: int):
+        super().__init__()
+        self.env, self.every = env, every
+        self._sums: dict[str, float] = {}
+        self._count = 0
+
+    def _on_step(self) -> bool:
+        for key, value in self.env.last_terms.items():
+            self._sums[key] = self._sums.get(key, 0.0) + float(np.mean(value))
+        self._count += 1
+        rewards = self.locals.get("rewards")
+        if rewards is not None:
+            self._sums["training_reward"] = self._sums.get("training_reward", 0.0) + float(np.mean(rewards))
+            self._sums["training_reward_std"] = self._sums.get("training_reward_std", 0.0) + float(np.std(rewards))
+        self._log_statistics(self.locals.get("infos", []))
+        if self._count >= self.every:
+            for key, total in self._sums.items():
+                self.logger.record(f"reward/{key}", total / self._count)
+            self._sums, self._count = {}, 0
+            self.logger.dump(self.num_timesteps)
+        return True
+
+    def _log_statistics(self, infos) -> None:
+        stats = [i["statistics"] for i in infos[:: self.env.learners_per_match] if "statistics" in i]
+        if not stats:
+            return
+        for key in STAT_KEYS:
+            self.logger.record(f"match/{key}", float(np.mean([s["teams"][0][key] for s in stats])))
+        per_robot = np.mean([s["reward_total"][: self.env.learners_per_match] for s in stats], axis=0)
+        for k, total in enumerate(per_robot[:4]):
+            self.logger.record(f"match/reward_R{k}", float(total))
+
+
+class HighLevelTrainer(BaseCallback):
+    """The hierarchy's schedule: after the warm-up, one high-level update per low-level rollout."""
+
+    def __init__(self, learner: Learner, warmup_steps: int, seed: int):
+        super().__init__()
+        self.learner, self.warmup_steps = learner, warmup_steps
+        self.rng = np.random.default_rng(seed + 1)
+
+    def _on_step(self) -> bool:
+        self.learner.env.explore_uniform = self.num_timesteps < self.warmup_steps
+        return True
+
+    def _on_rollout_end(self) -> None:
+        batch = self.learner.env.take_batch()
+        if batch is None or self.num_timesteps < self.warmup_steps:
+            return
+        for key, value in self.learner.high_level.update(batch, self.rng).items():
+            self.logger.record(f"high_level/{key}", value)
+        self.logger.record("high_level/option_return", float(batch["option_return"].mean()))
+
+
+class Checkpointer(BaseCallback):
+    """Saves the learner every `every` agent-steps, atomically."""
+
+    def __init__(self, learner: Learner, path: Path, every: int, metadata: dict):
+        super().__init__()
+        self.learner, self.path, self.every, self.metadata = learner, path, every, metadata
+        self._next = None
+
+    def _on_step(self) -> bool:
+        if self._next is None:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+        if self.num_timesteps >= self._next:
+            save_learner(self.path, self.learner, self.metadata)
+            self._next += self.every
+        return True
+
+
+class Evaluator(BaseCallback):
+    """Every `every` agent-steps: side-balanced matches against the opponent; logs and appends to eval.jsonl."""
+
+    def __init__(self, learner: Learner, opponent: str, every: int, matches: int, path: Path, seed: int,
+                 clock: dict):
+        super().__init__()
+        self.learner, self.opponent, self.every, self.matches = learner, opponent, every, matches
+        self.path, self.seed, self.clock = path, seed, clock
+        self._next = None
+
+    def _on_step(self) -> bool:
+        if self._next is None:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+        if self.num_timesteps >= self._next:
+            self.evaluate()
+            self._next += self.every
+        return True
+
+    def evaluate(self) -> dict:
+        from tactics.evaluate import evaluate_against, summarise
+        from tactics.methods import learner_state
+        from tactics.policy import load_policy, policy_from_checkpoint
+
+        started = time.perf_counter()
+        meta = {"algo": self.learner.algo, "hidden": self.learner.hidden, "delta_ticks": self.learner.delta_ticks}
+        policy = policy_from_checkpoint(learner_state(self.learner), meta)
+        foe = self.opponent if self.opponent != "self" else "formation"
+        rows = evaluate_against(lambda: policy, lambda: load_policy(foe), self.matches, self.seed)
+        table = summarise(rows)
+        spent = time.perf_counter() - started
+        self.clock["eval_s"] += spent
+        record = {"steps": self.num_timesteps, "opponent": foe,
+                  "train_wall_s": time.perf_counter() - self.clock["start"] - self.clock["eval_s"],
+                  **{k: table[k] for k in ("goal_difference", "goals_for", "goals_against", "ball_control")}}
+        with open(self.path, "a") as f:
+            f.write(json.dumps(record) + "\n")
+        for key in ("goal_difference", "goals_for", "goals_against", "ball_control"):
+            self.logger.record(f"eval/{key}", table[key]["mean"])
+        return record
+
+
+def run_metadata(args: TrainArgs, learner: Learner) -> dict:
+    return {"train_args": asdict(args), "settings": settings_of(learner), "command": " ".join(sys.argv)}
+
+
+def train(args: TrainArgs) -> Learner:
+    """Run (or resume) one training run as args say; returns the trained learner."""
+    check_opponent_name(args.opponent)
+    th.set_num_threads(args.threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden)
+    checkpoint = out / "checkpoint.pt"
+    previous_wall_s = 0.0
+    if args.resume:
+        meta = restore_learner(learner, checkpoint)
+        previous_wall_s = float(meta.get("train_wall_s", 0.0))
+        learner.env.soccer.seed(args.seed + learner.steps)  # fresh matches, reproducible from the step count
+    learner.model.set_logger(configure(str(out / "tb"), ["tensorboard", "csv"]))
+    clock = {"start": time.perf_counter() - previous_wall_s, "eval_s": 0.0}
+    metadata = run_metadata(args, learner)
+    callbacks = [RewardTermLogger(learner.env, args.log_every),
+                 Checkpointer(learner, checkpoint, args.checkpoint_every, metadata)]
+    if learner.high_level is not None:
+        callbacks.append(HighLevelTrainer(learner, int(args.warmup_fraction * args.steps), args.seed))
+    if args.eval_every > 0:
+        callbacks.append(Evaluator(learner, args.opponent, args.eval_every, args.eval_matches, out / "eval.jsonl",
+                                   args.seed + 1000, clock))
+    remaining = max(0, args.steps - learner.steps)
+    if remaining:
+        learner.model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=not args.resume,
+                            progress_bar=args.progress)
+    wall_s = time.perf_counter() - clock["start"]
+    metadata.update({"train_wall_s": wall_s - clock["eval_s"], "eval_wall_s": clock["eval_s"]})
+    save_learner(checkpoint, learner, metadata)
+    save_learner(out / "model.pt", learner, metadata)
+    (out / "run.json").write_text(json.dumps({**metadata, "steps": learner.steps}, indent=2))
+    return learner
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_into(TrainArgs, __doc__.splitlines()[0], argv, choices={"algo": ALGOS, "opponent": OPPONENTS})
+    learner = train(args)
+    print(f"trained {args.algo} for {learner.steps} agent-steps; model at {Path(args.out) / 'model.pt'}")
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    main()

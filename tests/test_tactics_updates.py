@@ -1,0 +1,149 @@
+"""Each method's update on cases worked by hand: Delta-step TD, mean action, PPO clipping, learning rates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+
+from envs import make_match
+from tactics.hierarchy import (
+    MeanFieldActorCritic,
+    QActorCritic,
+    SMDPActorCritic,
+    delta_step_td_target,
+    discounted_option_return,
+    mean_option,
+)
+from tactics.options import OPTION_COUNT, neighbour_mean_option, one_hot
+from tactics.sb3_baselines import PaperPPO, PPOSettings, ReturnNormaliser, clipped_surrogate_loss, normalise_returns
+from tactics.team_env import make_team_env
+
+
+def test_delta_step_td_target_by_hand():
+    # rewards 1, 0, 2 over a 3-tick option, gamma 0.5: R = 1 + 0 + 0.25 * 2 = 1.5; gamma^3 = 0.125; V' = 4
+    assert discounted_option_return([1.0, 0.0, 2.0], 0.5) == pytest.approx(1.5)
+    target = delta_step_td_target(th.tensor([1.5]), th.tensor([0.125]), th.tensor([4.0]))
+    assert float(target) == pytest.approx(2.0)
+
+
+def _constant_critic(module: th.nn.Sequential, value: float) -> None:
+    head = module[-1]
+    th.nn.init.zeros_(head.weight)
+    th.nn.init.constant_(head.bias, value)
+
+
+def test_smdp_td_error_uses_the_option_discount():
+    high = SMDPActorCritic(seed=0)
+    _constant_critic(high.critic, 3.0)  # V = 3 everywhere
+    batch = {"state": th.zeros(2, 40), "next_state": th.zeros(2, 40),
+             "option_return": th.tensor([1.0, -1.0]), "discount": th.tensor([0.5, 0.25])}
+    delta = high.td_error(batch)
+    # delta = R + gamma^k V' - V = 1 + 1.5 - 3 and -1 + 0.75 - 3
+    assert delta.detach().numpy() == pytest.approx([-0.5, -3.25])
+
+
+def test_q_critic_target_is_the_policy_weighted_q():
+    high = QActorCritic(seed=0)
+    _constant_critic(high.critic, 2.0)  # Q(s, o) = 2 for every option, so V(s') = 2 whatever pi
+    batch = {"next_state": th.zeros(1, 40), "mean_now": th.zeros(1, OPTION_COUNT)}
+    assert float(high.next_state_value(batch)) == pytest.approx(2.0)
+
+
+def test_option_return_accumulated_by_the_env_is_the_discounted_sum():
+    from tactics.methods import build_learner
+
+    learner = build_learner("hrl", "static", seed=3, num_matches=2)
+    env, gamma = learner.env, learner.env.gamma
+    env.reset()
+    team_rewards = []
+    for _ in range(env.delta_ticks):
+        _, rewards, _, _ = env.step(np.zeros(env.num_envs, dtype=np.int64))
+        team_rewards.append(rewards - env.last_terms["option_following"])
+    batch = env.take_batch()
+    expected = [discounted_option_return(np.array(team_rewards)[:, s], gamma) for s in range(env.num_envs)]
+    assert batch["option_return"] == pytest.approx(expected, abs=1e-6)
+    assert batch["discount"] == pytest.approx(np.full(env.num_envs, gamma ** env.delta_ticks))
+
+
+def test_mean_action_of_neighbours_by_hand():
+    obs = make_match("tactical", team_size=4, num_matches=1, seed=0).reset()[0, :4]
+    options = np.array([0, 0, 3, 7])
+    mean = neighbour_mean_option(options, obs)
+    third = 1.0 / 3.0
+    expected0 = np.zeros(8)
+    expected0[[0, 3, 7]] = third  # robot 0's neighbours hold options 0, 3, 7
+    expected2 = np.zeros(8)
+    expected2[0], expected2[7] = 2 * third, third  # robot 2's hold 0, 0, 7
+    assert mean[0] == pytest.approx(expected0)
+    assert mean[2] == pytest.approx(expected2)
+    assert mean_option(np.array([0, 3, 7])) == pytest.approx(expected0)
+
+
+@pytest.mark.parametrize("team_size", [2, 6])
+def test_mean_action_size_does_not_depend_on_team_size(team_size):
+    obs = make_match("tactical", team_size=team_size, num_matches=2, seed=0).reset()[:, :team_size]
+    obs = obs.reshape(2 * team_size, -1)
+    mean = neighbour_mean_option(np.arange(2 * team_size) % OPTION_COUNT, obs)
+    assert mean.shape == (2 * team_size, OPTION_COUNT)
+    assert mean.sum(axis=1) == pytest.approx(np.ones(2 * team_size))
+    own = np.arange(2 * team_size) % OPTION_COUNT
+    if team_size == 2:  # the one neighbour is the teammate: exactly its option, never the robot's own
+        assert mean == pytest.approx(one_hot(own.reshape(-1, 2)[:, ::-1].ravel()))
+
+
+def test_mean_field_actor_and_critic_read_the_mean_option():
+    high = MeanFieldActorCritic(seed=0)
+    state = th.zeros(1, 40)
+    a, b = th.zeros(1, OPTION_COUNT), th.zeros(1, OPTION_COUNT)
+    a[0, 0], b[0, 5] = 1.0, 1.0
+    assert not th.allclose(high.logits(state, a), high.logits(state, b))
+    assert not th.allclose(high.q_values(state, a), high.q_values(state, b))
+    plain = QActorCritic(seed=0)
+    assert th.allclose(plain.logits(state, a), plain.logits(state, b))  # AC ignores it
+
+
+def test_clipped_surrogate_sign_and_clipping_by_hand():
+    eps = 0.2
+    adv = th.tensor([1.0, -1.0, 1.0, -1.0])
+    ratio = th.tensor([1.5, 0.5, 0.5, 1.5])
+    # min(r A, clip(r) A): 1.2 (clipped), -0.8 (clipped), 0.5, -1.5 -> loss = -mean
+    per_sample = [clipped_surrogate_loss(adv[i:i + 1], ratio[i:i + 1], eps).item() for i in range(4)]
+    assert per_sample == pytest.approx([-1.2, 0.8, -0.5, 1.5])
+    r = th.tensor([1.1, 1.3], requires_grad=True)
+    clipped_surrogate_loss(th.tensor([1.0, 1.0]), r, eps).backward()
+    # inside the clip range a positive advantage pushes the ratio up (loss falls); beyond 1 + eps no gradient
+    assert r.grad.numpy() == pytest.approx([-0.5, 0.0])
+
+
+def test_busy_ticks_carry_no_policy_gradient():
+    r = th.tensor([1.1, 1.1], requires_grad=True)
+    clipped_surrogate_loss(th.tensor([1.0, -1.0]), r, 0.2, weight=th.tensor([1.0, 0.0])).backward()
+    assert r.grad.numpy() == pytest.approx([-1.0, 0.0])
+
+
+def test_returns_normalised_as_eq3():
+    assert normalise_returns(np.array([1.0, 2.0, 3.0]), 2.0, 1.0) == pytest.approx([-1.0, 0.0, 1.0])
+    rn = ReturnNormaliser(epsilon=1e-12)
+    rn.update(np.array([1.0, 2.0]))
+    rn.update(np.array([3.0, 4.0]))
+    assert float(rn.mean) == pytest.approx(2.5)
+    assert rn.std == pytest.approx(np.std([1.0, 2.0, 3.0, 4.0]))
+
+
+def test_ppo_actor_and_critic_have_their_own_learning_rates():
+    th.manual_seed(0)
+    model = PaperPPO(make_team_env(2, "static", seed=0), PPOSettings(n_steps=32, batch_size=64, n_epochs=1), seed=0)
+    groups = {g["name"]: g for g in model.policy.optimizer.param_groups}
+    assert groups["actor"]["lr"] == pytest.approx(3e-4) and groups["critic"]["lr"] == pytest.approx(1e-3)
+    actor0 = model.policy.action_net.weight.detach().clone()
+    critic0 = model.policy.value_net.weight.detach().clone()
+    model.learn(32 * model.env.num_envs)  # one rollout, one update of one minibatch step per batch
+    groups = {g["name"]: g for g in model.policy.optimizer.param_groups}
+    assert groups["actor"]["lr"] == pytest.approx(3e-4) and groups["critic"]["lr"] == pytest.approx(1e-3)
+    # Adam's steps move each weight by at most about its rate; the critic's moved further than the actor can
+    actor_step = (model.policy.action_net.weight - actor0).abs().max().item()
+    critic_step = (model.policy.value_net.weight - critic0).abs().max().item()
+    steps = model._n_updates * (32 * model.env.num_envs // 64)
+    assert actor_step <= 3e-4 * steps * 1.01
+    assert critic_step > 3e-4 * steps * 1.01
