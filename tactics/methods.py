@@ -30,8 +30,10 @@ class Learner:
 
 
 def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,
-                  delta_ticks: int = DELTA_TICKS, team_size: int = 4) -> Learner:
-    """A fresh learner for algo on num_matches parallel matches against opponent, fully seeded."""
+                  delta_ticks: int = DELTA_TICKS, team_size: int = 4, ppo: PPOSettings | None = None,
+                  dqn: DQNSettings | None = None) -> Learner:
+    """A fresh learner for algo on num_matches parallel matches against opponent, fully seeded (ppo, dqn:
+    settings other than the defaults, for small test runs)."""
     check_algo(algo)
     th.manual_seed(seed)
     venv = make_soccer_vec_env(num_matches, opponent, seed, team_size)
@@ -42,9 +44,11 @@ def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden:
     else:
         env = FeatureVecEnv(venv)
     if algo == "dqn":
-        model = make_dqn(env, DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
+        model = make_dqn(env, dqn or DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
     else:
-        model = PaperPPO(env, PPOSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
+        settings = ppo or PPOSettings(hidden=hidden)
+        settings.batch_size = min(settings.batch_size, settings.n_steps * env.num_envs)
+        model = PaperPPO(env, settings, seed=seed, device="cpu", verbose=0)
     return Learner(algo, model, env, high, hidden, delta_ticks)
 
 

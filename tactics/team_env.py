@@ -1,8 +1,10 @@
 """The VecEnv a team trains on: envs' SoccerVecEnv against a named opponent, observations turned into features.
 
 One slot per learning robot (`envs.vec_env.SoccerVecEnv`); the policy is shared by all slots. Opponents by
-name: the scripted teams (`tactics.scripted`) or "self" (both teams learn: every robot is a slot). The match
-is watched by `TickRecorder`, so callbacks can log every reward term of every tick.
+name: the scripted teams (`tactics.scripted`), "mixed" (the B matches shared round-robin between static,
+chaser and formation: match b plays the (b mod 3)-th, so every rollout has easy and hard opponents), or
+"self" (both teams learn: every robot is a slot). The match is watched by `TickRecorder`, so callbacks can
+log every reward term of every tick.
 
 Training reward (`TrainingReward`, per slot and tick): the env's "shaped" composite (`envs.rewards`: r_goal
 +-1, r_close and r_control weighted 0.002 / N) plus two shaping terms computed here from the observations,
@@ -32,7 +34,7 @@ from envs.vec_env import SoccerVecEnv
 from tactics.features import FEATURE_SIZE, robot_features
 from tactics.scripted import SCRIPTED_TEAMS, scripted_team, team_size_of
 
-OPPONENTS = (*SCRIPTED_TEAMS, "self")
+OPPONENTS = (*SCRIPTED_TEAMS, "mixed", "self")
 
 
 def check_opponent_name(name: str) -> str:
@@ -144,9 +146,33 @@ class FeatureVecEnv(VecEnvWrapper):
         return self.soccer.num_envs // self.soccer.match.num_matches
 
 
+class MixedOpponents:
+    """Scripted teams taking turns over the matches: match b plays teams[b % len(teams)] (module docstring)."""
+
+    def __init__(self, names: tuple[str, ...] = tuple(SCRIPTED_TEAMS)):
+        self.teams = [scripted_team(name) for name in names]
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        n = team_size_of(observations)
+        rows = observations.reshape(-1, n, observations.shape[1])
+        out = np.empty((rows.shape[0], n), dtype=np.int64)
+        turn = np.arange(rows.shape[0]) % len(self.teams)
+        for k, team in enumerate(self.teams):
+            mine = turn == k
+            if mine.any():
+                out[mine] = team.act(rows[mine].reshape(-1, observations.shape[1])).reshape(-1, n)
+        return out.reshape(-1)
+
+
 def opponent_policy(name: str):
     """The policy object for a training opponent name (None for self-play)."""
-    return None if check_opponent_name(name) == "self" else scripted_team(name)
+    name = check_opponent_name(name)
+    if name == "self":
+        return None
+    return MixedOpponents() if name == "mixed" else scripted_team(name)
 
 
 def make_soccer_vec_env(num_matches: int, opponent: str, seed: int, team_size: int = 4,

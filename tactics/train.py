@@ -28,6 +28,7 @@ from stable_baselines3.common.logger import configure
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into
 from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
+from tactics.scripted import SCRIPTED_TEAMS
 from tactics.team_env import OPPONENTS, check_opponent_name
 
 STAT_KEYS = ("goals_for", "goals_against", "ball_control_pct", "passes_attempted", "passes_completed", "shots")
@@ -40,7 +41,8 @@ class TrainArgs:
     algo: str
     """method to train"""
     opponent: str = "formation"
-    """who the learning team (blue) plays; self: both teams are the learner"""
+    """who the learning team (blue) plays; mixed: static, chaser and formation over the matches; self: both
+    teams are the learner (evaluation is then against formation)"""
     steps: int = 5_000_000
     """agent-steps to train for (total, counting any resumed part)"""
     seed: int = 0
@@ -170,7 +172,7 @@ class Evaluator(BaseCallback):
         started = time.perf_counter()
         meta = {"algo": self.learner.algo, "hidden": self.learner.hidden, "delta_ticks": self.learner.delta_ticks}
         policy = policy_from_checkpoint(learner_state(self.learner), meta)
-        foe = self.opponent if self.opponent != "self" else "formation"
+        foe = self.opponent if self.opponent in SCRIPTED_TEAMS else "formation"
         rows = evaluate_against(lambda: policy, lambda: load_policy(foe), self.matches, self.seed)
         table = summarise(rows)
         spent = time.perf_counter() - started

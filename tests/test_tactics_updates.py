@@ -59,7 +59,7 @@ def test_option_return_accumulated_by_the_env_is_the_discounted_sum():
     team_rewards = []
     for _ in range(env.delta_ticks):
         _, rewards, _, _ = env.step(np.zeros(env.num_envs, dtype=np.int64))
-        team_rewards.append(rewards - env.last_terms["option_following"])
+        team_rewards.append(rewards - env.last_terms["option_following"] + env.last_terms["ball_reach"])
     batch = env.take_batch()
     expected = [discounted_option_return(np.array(team_rewards)[:, s], gamma) for s in range(env.num_envs)]
     assert batch["option_return"] == pytest.approx(expected, abs=1e-6)

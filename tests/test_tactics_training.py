@@ -1,0 +1,110 @@
+"""Tiny training runs: each method beats random play on a small scenario; same seed, same weights; --resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+
+from envs import make_match
+from tactics.checkpoint import load_checkpoint
+from tactics.methods import build_learner, learner_state, restore_learner
+from tactics.policy import policy_from_checkpoint
+from tactics.sb3_baselines import DQNSettings, PPOSettings
+from tactics.team_env import TrainingReward, shaping_terms
+from tactics.train import TrainArgs, train
+
+SMALL = {"opponent": "static", "num_matches": 8, "team_size": 2}  # 2 v 2 against robots that stand still
+TINY_PPO = PPOSettings(n_steps=32, batch_size=256, n_epochs=4)
+TINY_DQN = DQNSettings(learning_starts=500, buffer_size=20_000, batch_size=64, train_freq=1, gradient_steps=1,
+                       target_update_interval=1_000, exploration_fraction=0.3)
+STEPS = 30_000
+
+
+class RandomTeam:
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, obs):
+        return self.rng.integers(0, 5, len(obs))
+
+    def reset(self, seed=None):
+        pass
+
+
+def scenario_reward(policy, seed: int = 7, matches: int = 8, ticks: int = 150) -> float:
+    """Ball progress plus ball reach (`tactics.team_env.shaping_terms`) earned by blue in the small scenario."""
+    n = SMALL["team_size"]
+    match = make_match("tactical", team_size=n, num_matches=matches, seed=seed)
+    obs = match.reset()
+    policy.reset(seed)
+    total = 0.0
+    for _ in range(ticks):
+        prev = obs[:, :n].reshape(matches * n, -1).copy()
+        primitives = np.full((matches, 2 * n), 4, dtype=np.int64)
+        primitives[:, :n] = policy.act(prev).reshape(matches, n)
+        tick = match.step(primitives)
+        obs = tick.observation
+        restarted = (tick.scorer >= 0) | tick.out_of_play
+        terms = shaping_terms(prev, obs[:, :n].reshape(matches * n, -1), np.repeat(restarted, n), TrainingReward())
+        total += float((terms["ball_progress"] + terms["ball_reach"]).sum() + 3.0 * (tick.scorer == 0).sum())
+    return total / matches
+
+
+def tiny_learner(algo: str, seed: int = 0):
+    learner = build_learner(algo, SMALL["opponent"], seed, SMALL["num_matches"], team_size=SMALL["team_size"],
+                            ppo=PPOSettings(**vars(TINY_PPO)), dqn=DQNSettings(**vars(TINY_DQN)))
+    if learner.high_level is not None:
+        from tactics.train import HighLevelTrainer
+
+        return learner, [HighLevelTrainer(learner, warmup_steps=2_000, seed=seed)]
+    return learner, []
+
+
+def as_policy(learner):
+    meta = {"algo": learner.algo, "hidden": learner.hidden, "delta_ticks": learner.delta_ticks}
+    return policy_from_checkpoint(learner_state(learner), meta)
+
+
+@pytest.mark.parametrize("algo", ["dqn", "ppo", "hrl", "ac", "mfac"])
+def test_tiny_run_beats_random_play(algo):
+    th.manual_seed(0)
+    learner, callbacks = tiny_learner(algo)
+    learner.model.learn(STEPS, callback=callbacks or None)
+    learned = scenario_reward(as_policy(learner))
+    random = scenario_reward(RandomTeam(0))
+    assert learned > random + 1.0, (learned, random)
+
+
+def test_same_seed_gives_the_same_weights():
+    weights = []
+    for _ in range(2):
+        learner, callbacks = tiny_learner("mfac", seed=3)
+        learner.model.learn(3_000, callback=callbacks)
+        weights.append({**learner.model.policy.state_dict(),
+                        **{"high." + k: v for k, v in learner.high_level.state_dict().items()}})
+    assert weights[0].keys() == weights[1].keys()
+    assert all(th.equal(weights[0][k], weights[1][k]) for k in weights[0])
+    other, callbacks = tiny_learner("mfac", seed=4)
+    other.model.learn(3_000, callback=callbacks)
+    assert not th.equal(other.model.policy.action_net.weight, weights[0]["action_net.weight"])
+
+
+def test_resume_restores_the_step_count_and_weights(tmp_path):
+    args = TrainArgs(algo="hrl", opponent="static", steps=4_096, seed=0, out=str(tmp_path / "run"), matches=4,
+                     checkpoint_every=2_048, eval_every=0, progress=False)
+    train(args)
+    state, meta = load_checkpoint(tmp_path / "run" / "checkpoint.pt", "hrl")
+    assert state["counters"]["num_timesteps"] == 4_096 and meta["steps"] == 4_096
+    fresh = build_learner("hrl", "static", seed=0, num_matches=4)
+    restore_learner(fresh, tmp_path / "run" / "checkpoint.pt")
+    assert fresh.steps == 4_096
+    assert all(th.equal(v, state["policy"][k]) for k, v in fresh.model.policy.state_dict().items())
+    assert all(th.equal(v, state["high_level"][k]) for k, v in fresh.high_level.state_dict().items())
+    resumed = train(TrainArgs(**{**vars(args), "steps": 6_144, "resume": True}))
+    assert resumed.steps == 6_144
+    run = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert run["steps"] == 6_144 and run["train_args"]["resume"] is True
+    assert (tmp_path / "run" / "tb" / "progress.csv").read_text().count("reward/r_goal") >= 1
