@@ -101,9 +101,10 @@ def _cell(stat: dict, digits: int = 2, unit: str = "") -> str:
     return f"{stat['mean']:.{digits}f}{unit}{ci}"
 
 
-def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: int) -> str:
+def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: int,
+                  match_length_s: float = MATCH_LENGTH_S) -> str:
     """The paper's table as markdown, one row per algorithm, and the per-robot distance table."""
-    lines = [f"Against `{opponent}`, {matches} matches of {MATCH_LENGTH_S:.0f} s each (side-balanced), seed {seed}; "
+    lines = [f"Against `{opponent}`, {matches} matches of {match_length_s:.0f} s each (side-balanced), seed {seed}; "
              "mean ± 95% CI.", "",
              "| Method | Goals for | Goals against | Goal difference | Ball control | Passes | Passing accuracy |",
              "|---|---|---|---|---|---|---|"]
@@ -120,13 +121,14 @@ def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: in
     return "\n".join(lines)
 
 
-def crossplay_matrix(teams: dict, matches: int, seed: int) -> tuple[str, dict]:
+def crossplay_matrix(teams: dict, matches: int, seed: int,
+                     match_length_s: float = MATCH_LENGTH_S) -> tuple[str, dict]:
     """Every team against every other (side-balanced); markdown and {row: {column: goal difference stat}}."""
     names = list(teams)
     grid: dict[str, dict] = {a: {} for a in names}
     for i, a in enumerate(names):
         for b in names[i:]:
-            rows = evaluate_against(teams[a], teams[b], matches, seed)
+            rows = evaluate_against(teams[a], teams[b], matches, seed, match_length_s=match_length_s)
             stat = mean_ci95([r["goal_difference"] for r in rows])
             grid[a][b] = stat
             grid[b][a] = {**stat, "mean": -stat["mean"]}
@@ -157,6 +159,8 @@ class EvaluateArgs:
     """matches per cross-play pair"""
     stochastic: bool = False
     """sample primitives and options instead of taking the most likely"""
+    match_length_s: float = MATCH_LENGTH_S
+    """length of each match [s] (the default is the env's; shorter only for quick checks)"""
 
 
 def evaluate_main(args: EvaluateArgs) -> dict:
@@ -171,15 +175,14 @@ def evaluate_main(args: EvaluateArgs) -> dict:
             make()
     except (ValueError, OSError) as err:
         raise SystemExit(f"cannot load {args.algo!r}: {err}") from err
-    tables = {a: summarise(evaluate_against(make, lambda: load_policy(args.opponent), args.matches, args.seed))
-              for a, make in makers.items()}
-    print(results_table(tables, args.opponent, args.matches, args.seed))
+    tables = {a: summarise(evaluate_against(make, lambda: load_policy(args.opponent), args.matches, args.seed,
+                                            match_length_s=args.match_length_s)) for a, make in makers.items()}
+    print(results_table(tables, args.opponent, args.matches, args.seed, args.match_length_s))
     if args.crossplay:
         teams = {**makers, **{name: (lambda name=name: load_policy(name)) for name in SCRIPTED_TEAMS}}
         print()
-        print(crossplay_matrix(teams, args.crossplay_matches, args.seed)[0])
-    result = {a: {k: {"mean": t[k]["mean"], "ci95": t[k]["ci95"]} for k in (*JSON_METRICS, "goal_difference")}
-              for a, t in tables.items()}
+        print(crossplay_matrix(teams, args.crossplay_matches, args.seed, args.match_length_s)[0])
+    result = {a: {k: {"mean": t[k]["mean"], "ci95": t[k]["ci95"]} for k in t} for a, t in tables.items()}
     if args.json:
         print(json.dumps(result))
     return tables

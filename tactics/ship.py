@@ -1,0 +1,96 @@
+"""Ship a trained run: python -m tactics.ship --run runs/ppo [--evaluation results/evaluation.json].
+
+Copies the run's model to models/<algo>/<algo>.pt (checked to load with weights_only), its training log
+(tb/progress.csv) and evaluation log (eval.jsonl) to results/runs/<algo>/, and writes the model card
+models/<algo>/MODEL_CARD.md from the run's own record (run.json: command, steps, wall time, seed,
+settings) and, when given, the evaluation JSON that `python -m tactics.evaluate --json` printed.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from tactics.checkpoint import load_checkpoint
+from tactics.cli import parse_into
+from tactics.policy import MODELS_DIR
+
+RESULTS_DIR = MODELS_DIR.parent / "results"
+METHOD_NAMES = {"dqn": "DQN", "ppo": "PPO", "hrl": "HRL (SMDP actor-critic over options)",
+                "ac": "AC (plain actor-critic over options)", "mfac": "MF-AC (mean-field actor-critic over options)"}
+
+
+def _evaluation_lines(algo: str, evaluation: dict | None, source: str) -> list[str]:
+    if not evaluation or algo not in evaluation:
+        return ["Not evaluated yet: run `python -m tactics.evaluate --algo " + algo + " --matches 50`."]
+    e = evaluation[algo]
+
+    def cell(key: str, unit: str = "") -> str:
+        stat = e[key]
+        return f"{stat['mean']:.2f}{unit} ± {stat['ci95']:.2f}" if stat["mean"] is not None and stat["ci95"] else "-"
+
+    return [f"From `{source}` ({evaluation.get('_setup', 'see RESULTS.md')}):", "",
+            "| goals for | goals against | goal difference | ball control | passes | passing accuracy |",
+            "|---|---|---|---|---|---|",
+            f"| {cell('goals_for')} | {cell('goals_against')} | {cell('goal_difference')} | "
+            f"{cell('ball_control', '%')} | {cell('passes')} | {cell('passing_accuracy', '%')} |"]
+
+
+def model_card(algo: str, run: dict, evaluation: dict | None, source: str) -> str:
+    args = run["train_args"]
+    lines = [f"# {METHOD_NAMES[algo]}: model card", "",
+             f"Weights: `models/{algo}/{algo}.pt`, a `tactics.checkpoint` file (state_dicts and JSON metadata; "
+             "loads with `torch.load(weights_only=True)`). Use: `tactics.load_policy(\"" + algo + "\")`.", "",
+             "## Training", "",
+             f"- command: `{run['command'] or 'python -m tactics.train'}`",
+             f"- agent-steps: {run['steps']:,d} ({args['matches']} matches in parallel, 4 learning robots each, "
+             "one shared parameter set)",
+             f"- opponent: `{args['opponent']}`; seed {args['seed']}",
+             f"- wall time: {run['train_wall_s'] / 60:.1f} min of training on one core of this 2-core machine "
+             f"(plus {run.get('eval_wall_s', 0.0) / 60:.1f} min of periodic evaluation), taskset to one core, "
+             "one torch thread",
+             "- observation: `tactics.features` (40 robot-centred numbers from the env's team-frame observation); "
+             "reward: `tactics.team_env.TrainingReward` (the env's shaped composite plus ball progress and ball "
+             "reach); statistics are always the env's",
+             "", "Settings:", "", "```json", json.dumps(run["settings"], indent=2), "```", "",
+             "## Evaluation", "", *_evaluation_lines(algo, evaluation, source), ""]
+    return "\n".join(lines)
+
+
+@dataclass
+class ShipArgs:
+    """Which run to ship."""
+
+    run: str
+    """the run directory (python -m tactics.train --out)"""
+    evaluation: str = ""
+    """evaluation JSON file (the --json line of python -m tactics.evaluate), for the model card"""
+
+
+def ship(args: ShipArgs) -> Path:
+    run_dir = Path(args.run)
+    run = json.loads((run_dir / "run.json").read_text())
+    algo = run["train_args"]["algo"]
+    load_checkpoint(run_dir / "model.pt", algo)  # refuses anything that is not a clean checkpoint of algo
+    target = MODELS_DIR / algo
+    target.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(run_dir / "model.pt", target / f"{algo}.pt")
+    logs = RESULTS_DIR / "runs" / algo
+    (logs / "tb").mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(run_dir / "tb" / "progress.csv", logs / "tb" / "progress.csv")
+    if (run_dir / "eval.jsonl").is_file():
+        shutil.copyfile(run_dir / "eval.jsonl", logs / "eval.jsonl")
+    (logs / "run.json").write_text(json.dumps(run, indent=2))
+    evaluation = json.loads(Path(args.evaluation).read_text()) if args.evaluation else None
+    (target / "MODEL_CARD.md").write_text(model_card(algo, run, evaluation, args.evaluation))
+    return target
+
+
+def main(argv: list[str] | None = None) -> None:
+    print(ship(parse_into(ShipArgs, __doc__.splitlines()[0], argv)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+"""Evaluation: confidence intervals, side-balanced rows, the table and JSON of the shipped models, cross-play."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tactics.checkpoint import ALGOS
+from tactics.evaluate import (
+    JSON_METRICS,
+    EvaluateArgs,
+    crossplay_matrix,
+    evaluate_against,
+    evaluate_main,
+    match_row,
+    mean_ci95,
+)
+from tactics.policy import load_policy, shipped_policy_path
+from tactics.scripted import scripted_team
+
+
+def test_confidence_interval_by_hand():
+    # mean 2, sample std 1, n = 4: half width t(0.975, 3) * 1 / 2 = 3.182 / 2
+    stat = mean_ci95([1.0, 2.0, 3.0, 2.0 + 0.0] + [None])
+    assert stat["n"] == 4 and stat["mean"] == pytest.approx(2.0)
+    assert stat["ci95"] == pytest.approx(3.1824463 * np.std([1, 2, 3, 2], ddof=1) / 2, rel=1e-6)
+    assert mean_ci95([None])["mean"] is None
+
+
+def test_match_row_reads_the_team_it_is_asked_for():
+    summary = {"teams": [{"goals_for": 3, "goals_against": 1, "ball_control_pct": 60.0, "passes_completed": 4,
+                          "passes_attempted": 5, "passing_accuracy_pct": 80.0},
+                         {"goals_for": 1, "goals_against": 3, "ball_control_pct": 40.0, "passes_completed": 0,
+                          "passes_attempted": 0, "passing_accuracy_pct": None}],
+               "mean_ball_distance_m": [1.0, 2.0, 3.0, 4.0]}
+    blue, red = match_row(summary, 0, team_size=2), match_row(summary, 1, team_size=2)
+    assert blue["goal_difference"] == 2 and red["goal_difference"] == -2
+    assert red["passing_accuracy"] is None and blue["passes"] == 4
+    assert (blue["distance_R0"], red["distance_R1"]) == (1.0, 4.0)
+
+
+def test_side_balanced_evaluation_cancels_the_kick_off_advantage():
+    rows = evaluate_against(lambda: scripted_team("chaser"), lambda: scripted_team("chaser"), 16, seed=0)
+    gd = [r["goal_difference"] for r in rows]
+    # the same team against itself: as blue (opening kick-off) it leads, as red it trails
+    assert len(rows) == 16 and np.mean(gd[:8]) > 0 > np.mean(gd[8:])
+
+
+def test_crossplay_matrix_is_antisymmetric():
+    teams = {name: (lambda name=name: scripted_team(name)) for name in ("static", "chaser")}
+    text, grid = crossplay_matrix(teams, 2, seed=0, match_length_s=60.0)
+    assert grid["chaser"]["static"]["mean"] == -grid["static"]["chaser"]["mean"] > 0
+    assert "| chaser |" in text
+
+
+@pytest.mark.skipif(not all(shipped_policy_path(a).is_file() for a in ALGOS), reason="models not trained yet")
+def test_shipped_models_produce_the_table(capsys):
+    evaluate_main(EvaluateArgs(algo="all", opponent="chaser", matches=2, seed=0, json=True, match_length_s=20.0))
+    out = capsys.readouterr().out
+    assert "| Method | Goals for |" in out and "Mean distance to the ball" in out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert set(result) == set(ALGOS)
+    for algo in ALGOS:
+        assert all(set(result[algo][k]) == {"mean", "ci95"} for k in JSON_METRICS)
+        assert result[algo]["goals_for"]["mean"] >= 0
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_shipped_policy_acts_for_any_batch(algo):
+    if not shipped_policy_path(algo).is_file():
+        pytest.skip("models not trained yet")
+    from envs import make_match
+
+    policy = load_policy(algo)
+    obs = make_match("tactical", team_size=4, num_matches=3, seed=0).reset()
+    actions = policy.act(obs[:, :4].reshape(12, -1))
+    assert actions.shape == (12,) and actions.dtype == np.int64 and set(actions) <= set(range(5))
+
+
+def test_evaluate_rejects_unknown_opponent_and_algo():
+    with pytest.raises(SystemExit, match=r"unknown opponent 'barcelona'; choose one of \['static'"):
+        evaluate_main(EvaluateArgs(algo="ppo", opponent="barcelona"))
+    with pytest.raises(SystemExit, match="neither a scripted team"):
+        evaluate_main(EvaluateArgs(algo="sac", opponent="static"))
