@@ -20,8 +20,10 @@ R_i = sum_{k<Delta} gamma^k r_{t_i + k}, the team's training reward over the opt
   joint action it values. V(s') = sum_o pi(o | s', mean_i) Q(s', o, mean_i) (eq. 17): the next actor input
   is this period's mean. Input sizes: 40 + 8, whatever the team size.
 
-Actor and critic have their own Adam optimisers (alpha = 3e-4, beta = 1e-3, as the paper's PPO), an entropy
-bonus, and the actor's weights (delta or Q - V) are normalised per batch.
+Actor and critic have their own Adam optimisers (alpha = 3e-4, beta = 1e-3, as the paper's PPO: it gives
+none for the high level; 1e-3 and 3e-3 made the option policy swing in trials), an entropy bonus, two
+passes over each batch in minibatches of 256, and the actor's weights (delta or Q - V) are normalised per
+minibatch.
 """
 
 from __future__ import annotations
@@ -50,8 +52,10 @@ class HighLevelSettings:
     """entropy bonus on the option policy"""
     hidden: int = 64
     """width of each of the two hidden layers"""
-    minibatch: int = 1024
+    minibatch: int = 256
     """transitions per gradient step"""
+    epochs: int = 2
+    """passes over each batch of option periods"""
 
 
 def delta_step_td_target(option_return: th.Tensor, discount: th.Tensor, next_value: th.Tensor) -> th.Tensor:
@@ -105,15 +109,16 @@ class HighLevel(nn.Module):
         return np.minimum((np.cumsum(p, axis=1) < u).sum(axis=1), OPTION_COUNT - 1)
 
     def update(self, batch: dict[str, np.ndarray], rng: np.random.Generator) -> dict[str, float]:
-        """One pass over the batch in shuffled minibatches; returns the mean of each logged loss."""
+        """`epochs` passes over the batch in shuffled minibatches; returns the mean of each logged loss."""
         t = {k: as_tensor(v) for k, v in batch.items()}
         t["option"] = t["option"].long()
-        order = rng.permutation(len(batch["option"]))
         logs: dict[str, list[float]] = {}
-        for start in range(0, len(order), self.settings.minibatch):
-            idx = th.as_tensor(order[start: start + self.settings.minibatch])
-            for key, value in self.update_minibatch({k: v[idx] for k, v in t.items()}).items():
-                logs.setdefault(key, []).append(value)
+        for _ in range(self.settings.epochs):
+            order = rng.permutation(len(batch["option"]))
+            for start in range(0, len(order), self.settings.minibatch):
+                idx = th.as_tensor(order[start: start + self.settings.minibatch])
+                for key, value in self.update_minibatch({k: v[idx] for k, v in t.items()}).items():
+                    logs.setdefault(key, []).append(value)
         return {k: float(np.mean(v)) for k, v in logs.items()}
 
     def update_minibatch(self, b: dict[str, th.Tensor]) -> dict[str, float]:

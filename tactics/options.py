@@ -8,13 +8,15 @@ next decision or full time.
 How the option enters the low level (PPO over primitives, every tick):
 - observation: the robot features (`tactics.features`) followed by `option_encoding`: the option one-hot (8)
   and the option direction in the body frame (cos, sin of the direction minus the heading), 10 numbers;
-- reward: the training reward (`tactics.team_env.TrainingReward`) without its ball_reach term, plus
-  OPTION_FOLLOW_PER_TICK x `option_following` (how far the robot moved along the option direction this
-  tick, as a share of a full walk step, in [-1, 1]): about what ball_reach pays for walking at the ball.
-  Going to the ball is the high level's business; getting the ball forward and scoring is both levels'.
+- reward: the training reward (`tactics.team_env.TrainingReward`) plus OPTION_FOLLOW_PER_TICK x
+  `option_following` (how far the robot moved along the option direction this tick, as a share of a full
+  walk step, in [-1, 1]): 0.02 a tick, 40% of what ball_reach pays for walking straight at the ball, so
+  the option steers but does not override the ball. (Trials that took ball_reach away from the low level,
+  leaving going to the ball to the high level alone, learned far slower: a robot turns 45 degrees in about
+  one option period, so one option's own effect on the return is small against the state's.)
 
-The high level sees the robot features of the decision tick and earns the whole training reward (with
-ball_reach, without the option-following bonus) summed over the option, discounted per tick:
+The high level sees the robot features of the decision tick and earns the training reward (without the
+option-following bonus) summed over the option, discounted per tick:
 R = sum_k gamma^k r_{t+k}, then bootstraps with gamma^k at the next decision (`tactics.hierarchy`).
 """
 
@@ -35,7 +37,7 @@ OPTION_ANGLES_RAD = np.arange(OPTION_COUNT) * (2.0 * math.pi / OPTION_COUNT)
 OPTION_ENCODING_SIZE = OPTION_COUNT + 2
 LOW_LEVEL_INPUT_SIZE = FEATURE_SIZE + OPTION_ENCODING_SIZE
 DELTA_TICKS = 5  # the high level decides every 5 decision ticks (1 s)
-OPTION_FOLLOW_PER_TICK = 0.05  # low-level reward for a full walk step along the option
+OPTION_FOLLOW_PER_TICK = 0.02  # low-level reward for a full walk step along the option
 
 
 def one_hot(options: np.ndarray, count: int = OPTION_COUNT) -> np.ndarray:
@@ -149,11 +151,12 @@ class OptionVecEnv(FeatureVecEnv):
         op["option_return"] += op["discount"] * team_reward
         op["discount"] *= self.gamma
         op["ticks"] += 1
-        rewards = (team_reward - self.last_terms["ball_reach"] + OPTION_FOLLOW_PER_TICK * follow).astype(np.float32)
+        rewards = (team_reward + OPTION_FOLLOW_PER_TICK * follow).astype(np.float32)
+        terminal = self.observe(last) if ended.any() else None  # with the options held until full time
         if op["ticks"] >= self.delta_ticks or ended.any():
             self._close(last)
             self._decide(obs, op["mean_now"])
-        return self._hand_out(obs, rewards, dones, infos, ended)
+        return self._hand_out(obs, last, rewards, dones, infos, ended, terminal)
 
     def _close(self, last_raw: np.ndarray) -> None:
         op, b = self._open, self.batch

@@ -116,16 +116,20 @@ class FeatureVecEnv(VecEnvWrapper):
             last[ended] = np.stack([infos[i]["terminal_observation"] for i in np.nonzero(ended)[0]])
         return prev, obs, last, env_rewards, dones, infos, ended
 
-    def _hand_out(self, obs: np.ndarray, rewards: np.ndarray, dones: np.ndarray, infos: list, ended: np.ndarray):
-        """Keep the raw obs; return what the policy sees (terminal observations turned too)."""
+    def _hand_out(self, obs: np.ndarray, last: np.ndarray, rewards: np.ndarray, dones: np.ndarray, infos: list,
+                  ended: np.ndarray, last_seen: np.ndarray | None = None):
+        """Keep the raw obs; return what the policy sees. Terminal observations become what the policy saw of
+        the tick's last observations (last_seen, else `observe(last)`)."""
         self.raw_obs = obs
-        for i in np.nonzero(ended)[0]:
-            infos[i]["terminal_observation"] = self.observe(infos[i]["terminal_observation"][None])[0]
+        if ended.any():
+            seen = last_seen if last_seen is not None else self.observe(last)
+            for i in np.nonzero(ended)[0]:
+                infos[i]["terminal_observation"] = seen[i]
         return self.observe(obs), rewards, dones, infos
 
     def step_wait(self):
         prev, obs, last, env_rewards, dones, infos, ended = self._step_match()
-        return self._hand_out(obs, self._training_reward(prev, last, env_rewards), dones, infos, ended)
+        return self._hand_out(obs, last, self._training_reward(prev, last, env_rewards), dones, infos, ended)
 
     def _training_reward(self, prev: np.ndarray, last: np.ndarray, env_rewards: np.ndarray) -> np.ndarray:
         tick = self.match.last_tick

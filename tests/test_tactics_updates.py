@@ -59,7 +59,7 @@ def test_option_return_accumulated_by_the_env_is_the_discounted_sum():
     team_rewards = []
     for _ in range(env.delta_ticks):
         _, rewards, _, _ = env.step(np.zeros(env.num_envs, dtype=np.int64))
-        team_rewards.append(rewards - env.last_terms["option_following"] + env.last_terms["ball_reach"])
+        team_rewards.append(rewards - env.last_terms["option_following"])
     batch = env.take_batch()
     expected = [discounted_option_return(np.array(team_rewards)[:, s], gamma) for s in range(env.num_envs)]
     assert batch["option_return"] == pytest.approx(expected, abs=1e-6)
@@ -147,3 +147,22 @@ def test_ppo_actor_and_critic_have_their_own_learning_rates():
     steps = model._n_updates * (32 * model.env.num_envs // 64)
     assert actor_step <= 3e-4 * steps * 1.01
     assert critic_step > 3e-4 * steps * 1.01
+
+
+def test_full_time_hands_sb3_the_terminal_observation_with_the_option_held():
+    from tactics.methods import build_learner
+    from tactics.options import LOW_LEVEL_INPUT_SIZE
+
+    learner = build_learner("mfac", "static", seed=0, num_matches=2, team_size=1)
+    env = learner.env
+    env.soccer.match.referee.match_ticks = 7  # full time after 7 ticks (a period and a bit)
+    env.reset()
+    for _ in range(6):
+        env.step(np.zeros(env.num_envs, dtype=np.int64))
+    held = env.options.copy()
+    _, _, dones, infos = env.step(np.zeros(env.num_envs, dtype=np.int64))
+    assert dones.all()
+    terminal = np.stack([info["terminal_observation"] for info in infos])
+    assert terminal.shape == (env.num_envs, LOW_LEVEL_INPUT_SIZE)
+    assert np.array_equal(terminal[:, 40:48].argmax(axis=1), held)
+    assert len(env.take_batch()["option"]) == 2 * env.num_envs  # one full period, one cut short by full time
