@@ -111,3 +111,14 @@ def test_resume_restores_the_step_count_and_weights(tmp_path):
     run = json.loads((tmp_path / "run" / "run.json").read_text())
     assert run["steps"] == 6_144 and run["train_args"]["resume"] is True
     assert (tmp_path / "run" / "tb" / "progress.csv").read_text().count("reward/r_goal") >= 1
+
+
+@pytest.mark.parametrize("algo", ["ppo", "mfac"])
+def test_self_play_makes_every_robot_a_learner(algo):
+    learner = build_learner(algo, "self", seed=0, num_matches=2, ppo=PPOSettings(**vars(TINY_PPO)))
+    assert learner.env.num_envs == 2 * 8 and learner.env.learners_per_match == 8
+    learner.model.learn(1_024)
+    assert learner.steps >= 1_024
+    if learner.high_level is not None:  # option periods of both teams' 16 robots were collected, 64 ticks' worth
+        batch = learner.env.take_batch()
+        assert len(batch["option"]) == (1_024 // 16 // learner.delta_ticks) * 16
