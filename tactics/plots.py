@@ -6,7 +6,8 @@ and evaluation (the JSON that `python -m tactics.evaluate --json` printed last, 
 - ac_vs_mfac.png: the same, AC against MF-AC;
 - reward_std_variance.png: standard deviation and variance of the reward over training, DQN against PPO
   (over a sliding window of logged points);
-- robot_rewards.png: each robot's (R0-R3) reward per match over training, per method;
+- robot_rewards.png: each robot's (R0-R3) own training reward per match over training, per method (runs
+  logged before that existed show the env's reward, which the team shares);
 - defender_distance.png: each robot's mean distance to the ball in evaluation, per method.
 """
 
@@ -36,11 +37,25 @@ def read_progress(path: Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else np.nan for r in rows]) for k in keys}
 
 
+def agent_steps(progress: dict[str, np.ndarray]) -> np.ndarray:
+    """The agent-step count of every row: tactics' own time/agent_steps, else SB3's time/total_timesteps,
+    rows with neither interpolated between their neighbours (rows are written in training order)."""
+    rows = len(next(iter(progress.values()))) if progress else 0
+    x = np.full(rows, np.nan)
+    for key in ("time/total_timesteps", "time/agent_steps"):
+        if key in progress:
+            x = np.where(np.isfinite(progress[key]), progress[key], x)
+    known = np.isfinite(x)
+    if known.sum() < 2:
+        return x
+    return np.interp(np.arange(rows), np.nonzero(known)[0], x[known])
+
+
 def series(progress: dict[str, np.ndarray], key: str) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, values) where key was logged."""
-    if key not in progress or "time/total_timesteps" not in progress:
+    """(agent-steps, values) of the rows where key was logged."""
+    if key not in progress:
         return np.array([]), np.array([])
-    x, y = progress["time/total_timesteps"], progress[key]
+    x, y = agent_steps(progress), progress[key]
     ok = np.isfinite(x) & np.isfinite(y)
     return x[ok], y[ok]
 
@@ -88,12 +103,14 @@ def _robot_plot(runs: dict, path: Path) -> None:
     algos = [a for a in LABELS if a in runs]
     fig, axes = plt.subplots(1, max(1, len(algos)), figsize=(3.2 * max(1, len(algos)), 3.5), squeeze=False)
     for ax, algo in zip(axes[0], algos, strict=False):
+        own = "match/training_reward_R0" in runs[algo]
+        key = "match/training_reward_R{k}" if own else "match/reward_R{k}"
         for k in range(4):
-            x, y = series(runs[algo], f"match/reward_R{k}")
+            x, y = series(runs[algo], key.format(k=k))
             ax.plot(x, y, marker=".", label=f"R{k}")
-        ax.set(title=LABELS[algo], xlabel="agent-steps")
+        ax.set(title=LABELS[algo] + ("" if own else " (team reward only)"), xlabel="agent-steps")
         ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("env reward per match")
+    axes[0][0].set_ylabel("each robot's training reward per match")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

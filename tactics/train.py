@@ -73,13 +73,14 @@ class TrainArgs:
 
 class RewardTermLogger(BaseCallback):
     """Logs the mean per tick of every reward term (env terms, composite parts, shaping) and, at each full
-    time, the match statistics of the learning team."""
+    time, the match statistics of the learning team and each of its robots' (R0..) training reward total."""
 
     def __init__(self, env, every: int):
         super().__init__()
         self.env, self.every = env, every
         self._sums: dict[str, float] = {}
         self._count = 0
+        self._robot_totals = np.zeros(env.num_envs)
 
     def _on_step(self) -> bool:
         for key, value in self.env.last_terms.items():
@@ -89,10 +90,12 @@ class RewardTermLogger(BaseCallback):
         if rewards is not None:
             self._sums["training_reward"] = self._sums.get("training_reward", 0.0) + float(np.mean(rewards))
             self._sums["training_reward_std"] = self._sums.get("training_reward_std", 0.0) + float(np.std(rewards))
+            self._robot_totals += rewards
         self._log_statistics(self.locals.get("infos", []))
         if self._count >= self.every:
             for key, total in self._sums.items():
                 self.logger.record(f"reward/{key}", total / self._count)
+            self.logger.record("time/agent_steps", self.num_timesteps)
             self._sums, self._count = {}, 0
             self.logger.dump(self.num_timesteps)
         return True
@@ -104,8 +107,13 @@ class RewardTermLogger(BaseCallback):
         for key in STAT_KEYS:
             self.logger.record(f"match/{key}", float(np.mean([s["teams"][0][key] for s in stats])))
         per_robot = np.mean([s["reward_total"][: self.env.learners_per_match] for s in stats], axis=0)
-        for k, total in enumerate(per_robot[:4]):
-            self.logger.record(f"match/reward_R{k}", float(total))
+        distances = np.mean([s["mean_ball_distance_m"][: self.env.learners_per_match] for s in stats], axis=0)
+        training = self._robot_totals.reshape(-1, self.env.learners_per_match).mean(axis=0)
+        for k in range(min(4, len(per_robot))):
+            self.logger.record(f"match/reward_R{k}", float(per_robot[k]))  # the env's, shared by the team
+            self.logger.record(f"match/training_reward_R{k}", float(training[k]))  # the robot's own
+            self.logger.record(f"match/ball_distance_R{k}", float(distances[k]))
+        self._robot_totals[:] = 0.0
 
 
 class HighLevelTrainer(BaseCallback):
