@@ -1,6 +1,6 @@
-"""Plots: python -m tactics.plots [--runs runs] [--results results/evaluation.json] [--out docs/plots].
+"""Plots: python -m tactics.plots [--runs results/training] [--results results/evaluation.json] [--out docs/plots].
 
-PNGs of the paper's figures from our training logs (each run's tb/progress.csv, written by tactics.train)
+PNGs of the paper's figures from the training logs (each run's tb/progress.csv, written by tactics.train)
 and evaluation (the JSON that `python -m tactics.evaluate --json` printed last, saved to a file):
 - long_term_reward.png: long-term average training reward per tick over training, DQN, PPO, HRL;
 - ac_vs_mfac.png: the same, AC against MF-AC;
@@ -136,8 +136,9 @@ def _distance_plot(results: dict, path: Path) -> None:
 class PlotArgs:
     """Where the logs are and where the PNGs go."""
 
-    runs: str = "runs"
-    """directory holding one run directory per method (runs/<algo>/tb/progress.csv)"""
+    runs: str = "results/training"
+    """directory holding one run directory per method (<runs>/<algo>/tb/progress.csv): the shipped runs' logs
+    (tactics.ship copies them there), or runs/ for your own"""
     results: str = "results/evaluation.json"
     """evaluation JSON with per-robot distances (tactics.evaluate --json, saved)"""
     out: str = "docs/plots"
@@ -169,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
     for path in written:
         print(path)
     if not written:
-        raise SystemExit("nothing to plot: no runs/<algo>/tb/progress.csv and no results JSON found")
+        raise SystemExit("nothing to plot: no <runs>/<algo>/tb/progress.csv and no results JSON found")
 
 
 if __name__ == "__main__":

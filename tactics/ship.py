@@ -1,7 +1,7 @@
 """Ship a trained run: python -m tactics.ship --run runs/ppo [--evaluation results/evaluation.json].
 
 Copies the run's model to models/<algo>/<algo>.pt (checked to load with weights_only), its training log
-(tb/progress.csv) and evaluation log (eval.jsonl) to results/runs/<algo>/, and writes the model card
+(tb/progress.csv) and evaluation log (eval.jsonl) to results/training/<algo>/, and writes the model card
 models/<algo>/MODEL_CARD.md from the run's own record (run.json: command, steps, wall time, seed,
 settings) and, when given, the evaluation JSON that `python -m tactics.evaluate --json` printed.
 """
@@ -38,13 +38,20 @@ def _evaluation_lines(algo: str, evaluation: dict | None, source: str) -> list[s
             f"{cell('ball_control', '%')} | {cell('passes')} | {cell('passing_accuracy', '%')} |"]
 
 
+def training_command(run: dict) -> str:
+    """The command as a person types it (older runs recorded the script path for `python -m tactics.train`)."""
+    command = run.get("command") or "python -m tactics.train"
+    first, _, rest = command.partition(" ")
+    return f"python -m tactics.train {rest}" if first.endswith("tactics/train.py") else command
+
+
 def model_card(algo: str, run: dict, evaluation: dict | None, source: str) -> str:
     args = run["train_args"]
     lines = [f"# {METHOD_NAMES[algo]}: model card", "",
              f"Weights: `models/{algo}/{algo}.pt`, a `tactics.checkpoint` file (state_dicts and JSON metadata; "
              "loads with `torch.load(weights_only=True)`). Use: `tactics.load_policy(\"" + algo + "\")`.", "",
              "## Training", "",
-             f"- command: `{run['command'] or 'python -m tactics.train'}`",
+             f"- command: `taskset -c 1 {training_command(run)}`",
              f"- agent-steps: {run['steps']:,d} ({args['matches']} matches in parallel, 4 learning robots each, "
              "one shared parameter set)",
              f"- opponent: `{args['opponent']}`; seed {args['seed']}",
@@ -77,7 +84,7 @@ def ship(args: ShipArgs) -> Path:
     target = MODELS_DIR / algo
     target.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(run_dir / "model.pt", target / f"{algo}.pt")
-    logs = RESULTS_DIR / "runs" / algo
+    logs = RESULTS_DIR / "training" / algo
     (logs / "tb").mkdir(parents=True, exist_ok=True)
     shutil.copyfile(run_dir / "tb" / "progress.csv", logs / "tb" / "progress.csv")
     if (run_dir / "eval.jsonl").is_file():

@@ -196,7 +196,8 @@ class Evaluator(BaseCallback):
 
 
 def run_metadata(args: TrainArgs, learner: Learner) -> dict:
-    return {"train_args": asdict(args), "settings": settings_of(learner), "command": " ".join(sys.argv)}
+    return {"train_args": asdict(args), "settings": settings_of(learner),
+            "command": "python -m tactics.train " + " ".join(sys.argv[1:])}
 
 
 def train(args: TrainArgs) -> Learner:
