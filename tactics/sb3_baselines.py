@@ -224,14 +224,14 @@ class DQNSettings:
     """discount per decision tick"""
     buffer_size: int = 200_000
     """replay transitions"""
-    batch_size: int = 256
+    batch_size: int = 512
     """replay minibatch"""
     train_freq: int = 4
     """vector-env steps between gradient phases"""
-    gradient_steps: int = 4
-    """gradient steps per phase"""
-    target_update_interval: int = 20_000
-    """agent-steps between target network copies"""
+    gradient_steps: int = 8
+    """gradient steps per phase (each transition is replayed about 4 times)"""
+    target_update_interval: int = 250_000
+    """agent-steps between target network copies (about 2,000 gradient steps with 256 slots)"""
     learning_starts: int = 5_000
     """agent-steps of random play before learning"""
     hidden: int = 64
