@@ -131,7 +131,8 @@ def crossplay_matrix(teams: dict, matches: int, seed: int,
             rows = evaluate_against(teams[a], teams[b], matches, seed, match_length_s=match_length_s)
             stat = mean_ci95([r["goal_difference"] for r in rows])
             grid[a][b] = stat
-            grid[b][a] = {**stat, "mean": -stat["mean"]}
+            if b != a:
+                grid[b][a] = {**stat, "mean": -stat["mean"]}
     lines = [f"Goal difference of the row team, {matches} side-balanced matches per pair, seed {seed}:", "",
              "| | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     for a in names:

@@ -29,10 +29,20 @@ from tactics.cli import parse_into  # noqa: E402
 LABELS = {"dqn": "DQN", "ppo": "PPO", "hrl": "HRL", "ac": "AC", "mfac": "MF-AC"}
 
 
+def progress_parts(tb_dir: Path) -> list[Path]:
+    """A run's CSV logs in training order: the parts kept at resumes (`tactics.train.keep_earlier_log`), then
+    progress.csv."""
+    return [*sorted(tb_dir.glob("progress.resumed_at_*.csv")), tb_dir / "progress.csv"]
+
+
 def read_progress(path: Path) -> dict[str, np.ndarray]:
-    """Columns of an SB3 progress.csv as float arrays (missing cells NaN)."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    """Columns of an SB3 progress.csv, and of the parts before it if the run was resumed, as float arrays
+    (missing cells NaN)."""
+    rows = []
+    for part in progress_parts(path.parent):
+        if part.is_file():
+            with open(part, newline="") as f:
+                rows += list(csv.DictReader(f))
     keys = {k for r in rows for k in r}
     return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else np.nan for r in rows]) for k in keys}
 

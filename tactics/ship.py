@@ -15,6 +15,7 @@ from pathlib import Path
 
 from tactics.checkpoint import load_checkpoint
 from tactics.cli import parse_into
+from tactics.plots import progress_parts
 from tactics.policy import MODELS_DIR
 
 RESULTS_DIR = MODELS_DIR.parent / "results"
@@ -22,16 +23,18 @@ METHOD_NAMES = {"dqn": "DQN", "ppo": "PPO", "hrl": "HRL (SMDP actor-critic over 
                 "ac": "AC (plain actor-critic over options)", "mfac": "MF-AC (mean-field actor-critic over options)"}
 
 
-def _evaluation_lines(algo: str, evaluation: dict | None, source: str) -> list[str]:
+def _evaluation_lines(algo: str, evaluation: dict | None, source: str, setup: str) -> list[str]:
     if not evaluation or algo not in evaluation:
         return ["Not evaluated yet: run `python -m tactics.evaluate --algo " + algo + " --matches 50`."]
     e = evaluation[algo]
 
     def cell(key: str, unit: str = "") -> str:
         stat = e[key]
-        return f"{stat['mean']:.2f}{unit} ± {stat['ci95']:.2f}" if stat["mean"] is not None and stat["ci95"] else "-"
+        if stat["mean"] is None or stat["ci95"] is None:
+            return "-"
+        return f"{stat['mean']:.2f}{unit} ± {stat['ci95']:.2f}"
 
-    return [f"From `{source}` ({evaluation.get('_setup', 'see RESULTS.md')}):", "",
+    return [f"From `{source}`, {setup} (mean ± 95% CI; RESULTS.md has the rest):", "",
             "| goals for | goals against | goal difference | ball control | passes | passing accuracy |",
             "|---|---|---|---|---|---|",
             f"| {cell('goals_for')} | {cell('goals_against')} | {cell('goal_difference')} | "
@@ -45,7 +48,7 @@ def training_command(run: dict) -> str:
     return f"python -m tactics.train {rest}" if first.endswith("tactics/train.py") else command
 
 
-def model_card(algo: str, run: dict, evaluation: dict | None, source: str) -> str:
+def model_card(algo: str, run: dict, evaluation: dict | None, source: str, setup: str = "", note: str = "") -> str:
     args = run["train_args"]
     lines = [f"# {METHOD_NAMES[algo]}: model card", "",
              f"Weights: `models/{algo}/{algo}.pt`, a `tactics.checkpoint` file (state_dicts and JSON metadata; "
@@ -61,8 +64,9 @@ def model_card(algo: str, run: dict, evaluation: dict | None, source: str) -> st
              "- observation: `tactics.features` (40 robot-centred numbers from the env's team-frame observation); "
              "reward: `tactics.team_env.TrainingReward` (the env's shaped composite plus ball progress and ball "
              "reach); statistics are always the env's",
+             *([f"- note: {note}"] if note else []),
              "", "Settings:", "", "```json", json.dumps(run["settings"], indent=2), "```", "",
-             "## Evaluation", "", *_evaluation_lines(algo, evaluation, source), ""]
+             "## Evaluation", "", *_evaluation_lines(algo, evaluation, source, setup), ""]
     return "\n".join(lines)
 
 
@@ -74,6 +78,11 @@ class ShipArgs:
     """the run directory (python -m tactics.train --out)"""
     evaluation: str = ""
     """evaluation JSON file (the --json line of python -m tactics.evaluate), for the model card"""
+    setup: str = ("against formation, 50 side-balanced matches of 600 s, seed 0: python -m tactics.evaluate "
+                  "--algo all --opponent formation --matches 50 --seed 0 --json")
+    """how that evaluation was run, for the model card"""
+    note: str = ""
+    """a line about the training that run.json does not tell (e.g. an earlier part of a resumed run)"""
 
 
 def ship(args: ShipArgs) -> Path:
@@ -86,12 +95,15 @@ def ship(args: ShipArgs) -> Path:
     shutil.copyfile(run_dir / "model.pt", target / f"{algo}.pt")
     logs = RESULTS_DIR / "training" / algo
     (logs / "tb").mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(run_dir / "tb" / "progress.csv", logs / "tb" / "progress.csv")
+    for part in progress_parts(run_dir / "tb"):
+        if part.is_file():
+            shutil.copyfile(part, logs / "tb" / part.name)
     if (run_dir / "eval.jsonl").is_file():
         shutil.copyfile(run_dir / "eval.jsonl", logs / "eval.jsonl")
     (logs / "run.json").write_text(json.dumps(run, indent=2))
     evaluation = json.loads(Path(args.evaluation).read_text()) if args.evaluation else None
-    (target / "MODEL_CARD.md").write_text(model_card(algo, run, evaluation, args.evaluation))
+    (target / "MODEL_CARD.md").write_text(model_card(algo, run, evaluation, args.evaluation, args.setup,
+                                                                args.note))
     return target
 
 

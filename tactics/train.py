@@ -195,6 +195,14 @@ class Evaluator(BaseCallback):
         return record
 
 
+def keep_earlier_log(tb_dir: Path, steps: int) -> None:
+    """SB3's CSV logger starts progress.csv afresh: on a resume, keep the earlier part as
+    progress.resumed_at_<steps>.csv (`tactics.plots` reads the parts in order)."""
+    current = tb_dir / "progress.csv"
+    if steps and current.is_file():
+        current.rename(tb_dir / f"progress.resumed_at_{steps:012d}.csv")
+
+
 def run_metadata(args: TrainArgs, learner: Learner) -> dict:
     return {"train_args": asdict(args), "settings": settings_of(learner),
             "command": "python -m tactics.train " + " ".join(sys.argv[1:])}
@@ -213,6 +221,7 @@ def train(args: TrainArgs) -> Learner:
         meta = restore_learner(learner, checkpoint)
         previous_wall_s = float(meta.get("train_wall_s", 0.0))
         learner.env.soccer.seed(args.seed + learner.steps)  # fresh matches, reproducible from the step count
+    keep_earlier_log(out / "tb", learner.steps)
     learner.model.set_logger(configure(str(out / "tb"), ["tensorboard", "csv"]))
     clock = {"start": time.perf_counter() - previous_wall_s, "eval_s": 0.0}
     metadata = run_metadata(args, learner)

@@ -41,11 +41,13 @@ def test_match_row_reads_the_team_it_is_asked_for():
     assert (blue["distance_R0"], red["distance_R1"]) == (1.0, 4.0)
 
 
-def test_side_balanced_evaluation_cancels_the_kick_off_advantage():
-    rows = evaluate_against(lambda: scripted_team("chaser"), lambda: scripted_team("chaser"), 16, seed=0)
-    gd = [r["goal_difference"] for r in rows]
-    # the same team against itself: as blue (opening kick-off) it leads, as red it trails
-    assert len(rows) == 16 and np.mean(gd[:8]) > 0 > np.mean(gd[8:])
+def test_side_balanced_rows_are_always_the_evaluated_teams():
+    rows = evaluate_against(lambda: scripted_team("static"), lambda: scripted_team("chaser"), 4, seed=0,
+                            match_length_s=120.0)
+    gd = np.array([r["goal_difference"] for r in rows])
+    # 2 matches as blue, 2 as red: a team that stands still loses on both sides, seen from its own side
+    assert len(rows) == 4 and (gd[:2] < 0).all() and (gd[2:] < 0).all()
+    assert all(r["ball_control"] < 50.0 for r in rows)
 
 
 def test_crossplay_matrix_is_antisymmetric():
@@ -53,6 +55,10 @@ def test_crossplay_matrix_is_antisymmetric():
     text, grid = crossplay_matrix(teams, 2, seed=0, match_length_s=60.0)
     assert grid["chaser"]["static"]["mean"] == -grid["static"]["chaser"]["mean"] > 0
     assert "| chaser |" in text
+    _, again = crossplay_matrix({"chaser": teams["chaser"]}, 2, seed=0, match_length_s=120.0)
+    same = evaluate_against(teams["chaser"], teams["chaser"], 2, seed=0, match_length_s=120.0)
+    measured = np.mean([r["goal_difference"] for r in same])
+    assert measured != 0 and again["chaser"]["chaser"]["mean"] == pytest.approx(measured)  # the diagonal keeps its sign
 
 
 @pytest.mark.skipif(not all(shipped_policy_path(a).is_file() for a in ALGOS), reason="models not trained yet")

@@ -111,6 +111,7 @@ def test_resume_restores_the_step_count_and_weights(tmp_path):
     run = json.loads((tmp_path / "run" / "run.json").read_text())
     assert run["steps"] == 6_144 and run["train_args"]["resume"] is True
     assert (tmp_path / "run" / "tb" / "progress.csv").read_text().count("reward/r_goal") >= 1
+    assert (tmp_path / "run" / "tb" / "progress.resumed_at_000000004096.csv").is_file()  # the log before the resume
 
 
 @pytest.mark.parametrize("algo", ["ppo", "mfac"])
