@@ -136,7 +136,7 @@ def _distance_plot(results: dict, path: Path) -> None:
         ax.bar(np.arange(4) + i * width, means, width, yerr=errs, label=LABELS[algo])
     ax.set_xticks(np.arange(4) + 0.4 - width / 2, [f"R{k}" for k in range(4)])
     ax.set(ylabel="mean distance to ball [m]", title="Each robot's distance to the ball (evaluation)")
-    ax.legend()
+    ax.legend(loc="lower center", ncol=len(algos), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
