@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as scipy_stats
 
-from envs import make_match
+from envs import WORLDS, make_match
 from envs.referee import MATCH_LENGTH_S
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into
@@ -36,8 +36,13 @@ def _act(policy, obs: np.ndarray) -> np.ndarray:
 
 
 def play_matches(blue, red, num_matches: int, seed: int, team_size: int = 4,
-                 match_length_s: float = MATCH_LENGTH_S) -> list[dict]:
-    """Play num_matches batched matches, blue vs red (policies with act/reset); each match's statistics."""
+                 match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
+    """Play num_matches batched matches, blue vs red (policies with act/reset); each match's statistics.
+    world "physics" plays them one after another in MuJoCo (`tactics.transfer`)."""
+    if world == "physics":
+        from tactics.transfer import play_physics_matches
+
+        return play_physics_matches(blue, red, num_matches, seed, team_size, match_length_s)
     match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
                        match_length_s=match_length_s)
     obs = match.reset()
@@ -66,16 +71,16 @@ def match_row(summary: dict, side: int, team_size: int = 4) -> dict:
 
 
 def evaluate_against(make_team, make_opponent, matches: int, seed: int, team_size: int = 4,
-                     match_length_s: float = MATCH_LENGTH_S) -> list[dict]:
+                     match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
     """Rows of `match_row` for the team made by make_team(): ceil(matches / 2) as blue, the rest as red."""
     as_blue = math.ceil(matches / 2)
     rows = []
     if as_blue:
-        summaries = play_matches(make_team(), make_opponent(), as_blue, seed, team_size, match_length_s)
+        summaries = play_matches(make_team(), make_opponent(), as_blue, seed, team_size, match_length_s, world)
         rows += [match_row(s, 0, team_size) for s in summaries]
     if matches - as_blue:
         summaries = play_matches(make_opponent(), make_team(), matches - as_blue, seed + 1, team_size,
-                                 match_length_s)
+                                 match_length_s, world)
         rows += [match_row(s, 1, team_size) for s in summaries]
     return rows
 
@@ -162,6 +167,9 @@ class EvaluateArgs:
     """sample primitives and options instead of taking the most likely"""
     match_length_s: float = MATCH_LENGTH_S
     """length of each match [s] (the default is the env's; shorter only for quick checks)"""
+    world: str = "tactical"
+    """tactical (batched, fast) or physics (MuJoCo, 8 NAOs: about 21 s per simulated minute; use fewer, shorter
+    matches, e.g. --matches 4 --match-length-s 60)"""
 
 
 def evaluate_main(args: EvaluateArgs) -> dict:
@@ -169,6 +177,8 @@ def evaluate_main(args: EvaluateArgs) -> dict:
 
     if args.opponent not in SCRIPTED_TEAMS:
         raise SystemExit(f"unknown opponent {args.opponent!r}; choose one of {list(SCRIPTED_TEAMS)}")
+    if args.world not in WORLDS:
+        raise SystemExit(f"unknown world {args.world!r}; choose one of {list(WORLDS)}")
     algos = list(ALGOS) if args.algo == "all" else [args.algo]
     try:
         makers = {a: (lambda a=a: load_policy(a, deterministic=not args.stochastic)) for a in algos}
@@ -177,7 +187,9 @@ def evaluate_main(args: EvaluateArgs) -> dict:
     except (ValueError, OSError) as err:
         raise SystemExit(f"cannot load {args.algo!r}: {err}") from err
     tables = {a: summarise(evaluate_against(make, lambda: load_policy(args.opponent), args.matches, args.seed,
-                                            match_length_s=args.match_length_s)) for a, make in makers.items()}
+                                            match_length_s=args.match_length_s, world=args.world))
+              for a, make in makers.items()}
+    print(f"World: {args.world}.")
     print(results_table(tables, args.opponent, args.matches, args.seed, args.match_length_s))
     if args.crossplay:
         teams = {**makers, **{name: (lambda name=name: load_policy(name)) for name in SCRIPTED_TEAMS}}

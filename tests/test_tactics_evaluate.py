@@ -90,3 +90,18 @@ def test_evaluate_rejects_unknown_opponent_and_algo():
         evaluate_main(EvaluateArgs(algo="ppo", opponent="barcelona"))
     with pytest.raises(SystemExit, match="neither a scripted team"):
         evaluate_main(EvaluateArgs(algo="sac", opponent="static"))
+
+
+def test_the_physics_world_evaluates_side_balanced_with_the_same_rows():
+    """Two short physics matches (one per side): the same table rows as the tactical world, from MuJoCo."""
+    rows = evaluate_against(lambda: scripted_team("chaser"), lambda: scripted_team("static"), 2, 0,
+                            match_length_s=4.0, world="physics")
+    tactical = evaluate_against(lambda: scripted_team("chaser"), lambda: scripted_team("static"), 2, 0,
+                                match_length_s=4.0)
+    assert len(rows) == 2 and set(rows[0]) == set(tactical[0])
+    assert all(0.0 <= r["ball_control"] <= 100.0 for r in rows if r["ball_control"] is not None)
+
+
+def test_evaluate_rejects_an_unknown_world():
+    with pytest.raises(SystemExit, match="unknown world"):
+        evaluate_main(EvaluateArgs(algo="ppo", world="webots"))
