@@ -34,16 +34,22 @@ from tqdm import tqdm
 from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.nao_v5 import FOOT_LENGTH_M
+from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import REFEREE_PENALTY_S, Squad
 
-from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, validate_calibration, write_calibration
+from .calibration import (
+    DEFAULT_CALIBRATION_PATH,
+    ROBOT_RADIUS_M,
+    Calibration,
+    validate_calibration,
+    write_calibration,
+)
 from .tactical import DECISION_TICK_S
 
 KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
 BALL_STILL_MPS = 0.01  # a rolling ball slower than this has stopped
 BALL_MOVING_MPS = 0.05  # the first tick the ball moves faster than this is the foot's contact
-ROBOT_RADIUS_M = 0.275 / 2  # half the NAO V5's width (Aldebaran datasheet): its footprint on the pitch
 REACH_GAPS_M = (0.0, 0.03, 0.06, 0.09, 0.12)  # ball's gap ahead of the toe, for the reach experiment
 CONE_OFFSETS_M = (0.0, 0.03, 0.06, 0.09)  # ball's lateral offset outward of the kicking foot
 
@@ -68,10 +74,6 @@ class Measurements:
     restitutions: list[float] = field(default_factory=list)
     contact_ticks: int = 0
     collision_falls: int = 0
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _run(squad: Squad, seconds: float, each_tick=None) -> None:
@@ -102,7 +104,7 @@ def measure_turn_rate(primitive: Primitive) -> float:
 
     def track() -> None:
         y = nao.yaw_rad()
-        turned[0] += _wrap(y - prev[0])
+        turned[0] += wrap_rad(y - prev[0])
         prev[0] = y
 
     _run(squad, 7.0, track)
@@ -139,7 +141,7 @@ def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickR
             break
     travel = float(np.linalg.norm(squad.ball_xy(0) - start))
     return KickRecord(busy_s=busy_s or t, contact_s=contact_s or math.nan, launch_speed_mps=v0,
-                      direction_error_rad=_wrap(v_dir - yaw), travel_m=travel,
+                      direction_error_rad=wrap_rad(v_dir - yaw), travel_m=travel,
                       ball_from_torso_m=float(np.linalg.norm(rel)), ball_bearing_rad=math.atan2(rel @ side, rel @ fwd))
 
 

@@ -15,6 +15,7 @@ DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
 CALIBRATION_SCHEMA_VERSION = 1
 
 _KICK = KickSettings()
+ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,7 @@ class Calibration:
     kick_direction_std_rad: float = math.radians(1.3)  # launch direction about the heading
     ball_rolling_decel_mps2: float = 0.5  # the rolling ball slows by this much
     ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
-    robot_radius_m: float = 0.14  # footprint: no two overlap; the ball bounces off it
+    robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
     fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
     fall_recovery_s: float = REFEREE_PENALTY_S  # a fallen robot lies this long, then stands where it fell
     ball_radius_m: float = BALL_RADIUS_M

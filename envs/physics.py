@@ -233,12 +233,9 @@ class PhysicsWorld:
 
     def _ball_toucher(self) -> int:
         """The robot in contact with the ball now (the first found), or NO_ROBOT."""
-        d = self.data
-        for k in range(d.ncon):
-            g1, g2 = d.contact.geom1[k], d.contact.geom2[k]
-            if g1 == self._ball_geom or g2 == self._ball_geom:
-                robot = self._robot_of_geom[g2 if g1 == self._ball_geom else g1]
-                if robot != NO_ROBOT:
-                    return int(robot)
-        return NO_ROBOT
+        g1, g2 = self.data.contact.geom1, self.data.contact.geom2  # arrays over this step's contacts
+        other = np.where(g1 == self._ball_geom, g2, np.where(g2 == self._ball_geom, g1, -1))
+        robots = self._robot_of_geom[other[other >= 0]]
+        robots = robots[robots != NO_ROBOT]
+        return int(robots[0]) if robots.size else NO_ROBOT
 

@@ -22,6 +22,7 @@ import placo
 
 from .kick import KickMotion, KickSettings
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
+from .planar import rot_z, yaw_rad
 from .primitives import Command, Primitive
 from .urdf import urdf_file
 
@@ -289,7 +290,7 @@ class WholeBodyController:
         com = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
         com[2] = self.settings.com_height_m
         yaw = _mean_yaw(T_left, T_right)
-        self.tasks.update_tasks(T_left, T_right, com, _rot_z(yaw))
+        self.tasks.update_tasks(T_left, T_right, com, rot_z(yaw))
         self._T_left, self._T_right = T_left, T_right
 
     def _settled(self, sensors: SensorReading) -> bool:
@@ -409,7 +410,7 @@ class WholeBodyController:
         kick = self.kick
         com, T_kick = kick.targets(self.kick_t)
         T_left, T_right = (T_kick, kick.T_support) if kick.kick_left else (kick.T_support, T_kick)
-        self.tasks.update_tasks(T_left, T_right, com, _rot_z(_yaw(kick.T_support)))
+        self.tasks.update_tasks(T_left, T_right, com, rot_z(yaw_rad(kick.T_support)))
         self._solve()
         self.robot.ensure_on_floor()
         self.kick_t += CONTROL_DT_S
@@ -455,7 +456,7 @@ class WholeBodyController:
         T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
         T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
         T_mid = np.eye(4)
-        T_mid[:3, :3] = _rot_z(_mean_yaw(T_left, T_right))
+        T_mid[:3, :3] = rot_z(_mean_yaw(T_left, T_right))
         T_mid[:3, 3] = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
         T_mid[2, 3] = 0.0
         return np.linalg.inv(T_mid) @ self.robot.get_T_world_fbase()
@@ -465,16 +466,8 @@ class WholeBodyController:
         return {n: self.robot.get_joint(n) for n in self.desc.joint_names}
 
 
-def _yaw(T: np.ndarray) -> float:
-    return math.atan2(T[1, 0], T[0, 0])
-
-
 def _mean_yaw(T_a: np.ndarray, T_b: np.ndarray) -> float:
-    ya, yb = _yaw(T_a), _yaw(T_b)
+    ya, yb = yaw_rad(T_a), yaw_rad(T_b)
     return ya + 0.5 * math.atan2(math.sin(yb - ya), math.cos(yb - ya))
 
-
-def _rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 

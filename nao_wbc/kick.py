@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .planar import rot_z, wrap_rad, yaw_rad
+
 
 @dataclass(frozen=True)
 class KickSettings:
@@ -64,7 +66,7 @@ class KickMotion:
         up = np.array([0.0, 0.0, 1.0])
         start = T_kick[:3, 3]
         k0 = T_support[:3, 3] + ((start - T_support[:3, 3]) @ side) * side  # beside the support foot
-        self._yaw0, self._yaw_support = _yaw(T_kick), _yaw(T_support)
+        self._yaw0, self._yaw_support = yaw_rad(T_kick), yaw_rad(T_support)
         mid = 0.5 * (T_support[:3, 3] + k0)
         # (time at which the keyframe is reached, CoM target, kicking-foot position)
         t = np.cumsum([0.0, s.shift_s, s.lift_s, s.swing_s, s.retract_s, s.lower_s, s.unshift_s])
@@ -93,16 +95,8 @@ class KickMotion:
         T = np.eye(4)
         yaw = self._yaw_support
         if i <= 1:  # turns to the support foot's heading while lifting
-            yaw = self._yaw0 + (u if i == 1 else 0.0) * _wrap(self._yaw_support - self._yaw0)
-        c, s = np.cos(yaw), np.sin(yaw)
-        T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+            yaw = self._yaw0 + (u if i == 1 else 0.0) * wrap_rad(self._yaw_support - self._yaw0)
+        T[:3, :3] = rot_z(yaw)
         T[:3, 3] = self._foot[i] + u * (self._foot[i + 1] - self._foot[i])
         return com, T
 
-
-def _yaw(T: np.ndarray) -> float:
-    return float(np.arctan2(T[1, 0], T[0, 0]))
-
-
-def _wrap(a: float) -> float:
-    return float((a + np.pi) % (2.0 * np.pi) - np.pi)

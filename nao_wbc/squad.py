@@ -60,9 +60,9 @@ class Squad:
 
     def tick(self) -> None:
         """One control period: every standing robot senses and acts, then physics runs 10 ms."""
-        for nao, ctrl, rec in zip(self.robots, self.controllers, self.records, strict=True):
+        for i, (nao, ctrl, rec) in enumerate(zip(self.robots, self.controllers, self.records, strict=True)):
             if rec.penalty_left_s > 0:
-                self._serve_penalty(nao, ctrl, rec)
+                self._serve_penalty(i, rec)
                 continue
             nao.apply(ctrl.step(nao.read_sensors()))
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
@@ -76,12 +76,13 @@ class Squad:
                 rec.falls += 1
                 rec.penalty_left_s = REFEREE_PENALTY_S
 
-    def _serve_penalty(self, nao: SimulatedNao, ctrl: WholeBodyController, rec: RobotRecord) -> None:
+    def _serve_penalty(self, i: int, rec: RobotRecord) -> None:
         rec.penalty_left_s -= CONTROL_DT_S
         if rec.penalty_left_s > 0:
             return
+        nao = self.robots[i]
         x, y = nao.position_xy()
-        self.stand_robot(self.robots.index(nao), float(x), float(y), nao.yaw_rad())
+        self.stand_robot(i, float(x), float(y), nao.yaw_rad())
 
     def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (penalty over)."""

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from .controller import CONTROL_DT_S
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M
+from .planar import wrap_rad
 from .primitives import Command, Primitive
 from .squad import Squad
 
@@ -43,10 +44,6 @@ class KickTrack:
     travels_m: list[float] = field(default_factory=list)
     errors_rad: list[float] = field(default_factory=list)
     durations_s: list[float] = field(default_factory=list)
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
@@ -71,7 +68,7 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
     elif track.phase == "rolling" and (squad.ball_speed_mps(i) < 0.01 or track.timer_s > BALL_ROLL_S):
         d = squad.ball_xy(i) - track.start_xy
         track.travels_m.append(float(np.linalg.norm(d)))
-        track.errors_rad.append(abs(_wrap(math.atan2(d[1], d[0]) - track.facing_rad)))
+        track.errors_rad.append(abs(wrap_rad(math.atan2(d[1], d[0]) - track.facing_rad)))
         track.left = not track.left
         track.phase, track.timer_s = "place", 0.0
 
@@ -119,7 +116,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         squad.tick()
         for i, nao in enumerate(squad.robots):
             y = nao.yaw_rad()
-            yaw_total[i] += _wrap(y - prev_yaw[i])
+            yaw_total[i] += wrap_rad(y - prev_yaw[i])
             prev_yaw[i] = y
         closest_m = min(closest_m, _closest_pair_m(squad))
     wall = time.perf_counter() - t0

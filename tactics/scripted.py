@@ -8,13 +8,12 @@ which fixes roles (robot 0 keeps goal).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from envs.calibration import Calibration, load_calibration
 from envs.field import Field, field_for_team_size
 from envs.observation import ObservationLayout
+from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Primitive
 
 WALK, LEFT, RIGHT, KICK, STAY = (int(p) for p in Primitive)
@@ -32,10 +31,6 @@ def team_size_of(observations: np.ndarray) -> int:
     if (d - 5) % 6 or d < 11:
         raise ValueError(f"observation length {d} is not 6N + 5 for a team size N >= 1")
     return (d - 5) // 6
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class _View:
@@ -56,7 +51,7 @@ class _View:
 def steer(view: _View, target_xy: np.ndarray) -> np.ndarray:
     """Turn toward target_xy (M, 2) until it is within STEER_TOLERANCE_RAD, then walk; stay when there."""
     to = target_xy - view.me
-    error = _wrap(np.arctan2(to[:, 1], to[:, 0]) - view.heading)
+    error = wrap_rad(np.arctan2(to[:, 1], to[:, 0]) - view.heading)
     action = np.where(np.abs(error) > STEER_TOLERANCE_RAD, np.where(error > 0, LEFT, RIGHT), WALK)
     return np.where(np.hypot(to[:, 0], to[:, 1]) < ARRIVED_M, STAY, action)
 
@@ -64,7 +59,7 @@ def steer(view: _View, target_xy: np.ndarray) -> np.ndarray:
 def face(view: _View, target_xy: np.ndarray) -> np.ndarray:
     """Turn toward target_xy in place; stay once it is within STEER_TOLERANCE_RAD."""
     to = target_xy - view.me
-    error = _wrap(np.arctan2(to[:, 1], to[:, 0]) - view.heading)
+    error = wrap_rad(np.arctan2(to[:, 1], to[:, 0]) - view.heading)
     return np.where(np.abs(error) > STEER_TOLERANCE_RAD, np.where(error > 0, LEFT, RIGHT), STAY)
 
 
@@ -81,8 +76,8 @@ def kick_toward(view: _View, aim_xy: np.ndarray, calibration: Calibration) -> np
     behind = view.ball - u * (reach_m + 0.05)
     around = view.ball - u * 0.2 + perp * 0.45
     target = np.where((along > -0.1)[:, None], around, behind)
-    aim_error = _wrap(np.arctan2(u[:, 1], u[:, 0]) - view.heading)
-    to_ball = _wrap(np.arctan2(-rel[:, 1], -rel[:, 0]) - view.heading)
+    aim_error = wrap_rad(np.arctan2(u[:, 1], u[:, 0]) - view.heading)
+    to_ball = wrap_rad(np.arctan2(-rel[:, 1], -rel[:, 0]) - view.heading)
     in_front = np.abs(to_ball) < calibration.kick_cone_rad
     kick = (dist <= reach_m) & in_front & (np.abs(aim_error) < AIM_TOLERANCE_RAD)
     lined_up = (along < -0.1) & (np.abs(aim_error) < 2 * AIM_TOLERANCE_RAD) & (dist < 2 * reach_m)
