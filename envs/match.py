@@ -25,6 +25,8 @@ class MatchTick:
     scorer: np.ndarray  # (B,) team that scored, -1 if none
     out_of_play: np.ndarray  # (B,) bool
     full_time: np.ndarray  # (B,) bool: the clock ran out (the episode is truncated)
+    pass_completed_by: np.ndarray  # (B,) team whose pass a teammate received this tick (envs.stats), -1 if none
+    pass_intercepted_from: np.ndarray  # (B,) team whose pass an opponent took this tick, -1 if none
 
 
 class SoccerMatch:
@@ -79,7 +81,8 @@ class SoccerMatch:
         terms = reward_terms(self.team_size, dist, goal_dist, controller, scorer)
         reward, parts = self._composite(terms, self.team_size)
         self.stats.record(dist, controller, events.kicker, shot, scorer, out, events.fell, reward)
-        return MatchTick(obs, reward, terms, parts, scorer, out, self.referee.full_time.copy())
+        return MatchTick(obs, reward, terms, parts, scorer, out, self.referee.full_time.copy(),
+                         self.stats.pass_completed_by.copy(), self.stats.pass_intercepted_from.copy())
 
     def _shots(self, kicker: np.ndarray) -> np.ndarray:
         kicked = kicker >= 0

@@ -58,6 +58,8 @@ class MatchStatistics:
             arr[mask] = 0
         self.pending_kicker[mask] = NO_ROBOT
         self.pending_left_kicker[mask] = False
+        self.pass_completed_by = np.full(b, -1)  # this tick's events: team that completed a pass, else -1
+        self.pass_intercepted_from = np.full(b, -1)  # team whose pass an opponent took this tick, else -1
 
     def record(self, ball_distance_m: np.ndarray, controller: np.ndarray, kicker: np.ndarray, shot: np.ndarray,
                scorer: np.ndarray, out_of_play: np.ndarray, fell: np.ndarray, reward: np.ndarray) -> None:
@@ -83,6 +85,8 @@ class MatchStatistics:
         same_team = other & (controller // n == k // n)
         np.add.at(self.passes_completed, (np.nonzero(same_team)[0], k[same_team] // n), 1)
         intercepted = other & ~same_team
+        self.pass_completed_by = np.where(same_team, k // n, -1)
+        self.pass_intercepted_from = np.where(intercepted, k // n, -1)
         np.add.at(self.interceptions, (np.nonzero(intercepted)[0], 1 - k[intercepted] // n), 1)
         self.pending_left_kicker |= pending & (controller != k)
         back_to_kicker = pending & (controller == k) & self.pending_left_kicker & ~other

@@ -10,7 +10,7 @@ from tactics.checkpoint import check_algo, load_checkpoint, save_checkpoint
 from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
 from tactics.options import DELTA_TICKS, OptionVecEnv
 from tactics.sb3_baselines import DQNSettings, PaperPPO, PPOSettings, make_dqn
-from tactics.team_env import FeatureVecEnv, make_soccer_vec_env
+from tactics.team_env import FeatureVecEnv, TrainingReward, make_soccer_vec_env
 
 
 @dataclass
@@ -31,18 +31,18 @@ class Learner:
 
 def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,
                   delta_ticks: int = DELTA_TICKS, team_size: int = 4, ppo: PPOSettings | None = None,
-                  dqn: DQNSettings | None = None) -> Learner:
+                  dqn: DQNSettings | None = None, reward: TrainingReward | None = None) -> Learner:
     """A fresh learner for algo on num_matches parallel matches against opponent, fully seeded (ppo, dqn:
-    settings other than the defaults, for small test runs)."""
+    settings other than the defaults, for small test runs; reward: the training reward's weights)."""
     check_algo(algo)
     th.manual_seed(seed)
     venv = make_soccer_vec_env(num_matches, opponent, seed, team_size)
     high = None
     if algo in HIGH_LEVELS:
         high = HIGH_LEVELS[algo](HighLevelSettings(hidden=hidden), seed=seed)
-        env = OptionVecEnv(venv, high, delta_ticks=delta_ticks, seed=seed)
+        env = OptionVecEnv(venv, high, delta_ticks=delta_ticks, seed=seed, reward=reward)
     else:
-        env = FeatureVecEnv(venv)
+        env = FeatureVecEnv(venv, reward)
     if algo == "dqn":
         model = make_dqn(env, dqn or DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
     else:

@@ -236,6 +236,12 @@ class DQNSettings:
     """agent-steps of random play before learning"""
     hidden: int = 64
     """width of each of the two hidden layers"""
+    n_steps: int = 1
+    """TD target over this many decision ticks (SB3's n-step replay); 1 is the classic one-step target"""
+    double_q: bool = False
+    """Double DQN target (van Hasselt et al. 2016): the online net picks the next action, the target net values it"""
+    busy_all_actions: bool = False
+    """on ticks where the robot is busy (kicking, fallen) train every action's Q toward the target (`q_loss`)"""
 
 
 def dqn_settings_kwargs(s: DQNSettings) -> dict:
@@ -244,9 +250,64 @@ def dqn_settings_kwargs(s: DQNSettings) -> dict:
             "exploration_final_eps": s.exploration_final_eps, "exploration_fraction": s.exploration_fraction,
             "gamma": s.gamma, "buffer_size": s.buffer_size, "batch_size": s.batch_size, "train_freq": s.train_freq,
             "gradient_steps": s.gradient_steps, "target_update_interval": s.target_update_interval,
-            "learning_starts": s.learning_starts, "policy_kwargs": {"net_arch": [s.hidden, s.hidden]}}
+            "learning_starts": s.learning_starts, "n_steps": s.n_steps,
+            "policy_kwargs": {"net_arch": [s.hidden, s.hidden]}}
+
+
+def double_q_target(rewards: th.Tensor, dones: th.Tensor, discounts, next_q_online: th.Tensor,
+                    next_q_target: th.Tensor) -> th.Tensor:
+    """(B, 1) r + (1 - done) discount Q_target(s', argmax_a Q_online(s', a))."""
+    choice = next_q_online.argmax(dim=1, keepdim=True)
+    return rewards + (1 - dones) * discounts * th.gather(next_q_target, 1, choice)
+
+
+def q_loss(q_values: th.Tensor, actions: th.Tensor, target: th.Tensor, busy: th.Tensor | None) -> th.Tensor:
+    """Huber loss of Q(s, a) against the target; on busy rows (busy (B,) 1.0) every action's Q is trained,
+    since a busy robot's command is ignored and all its actions share one value."""
+    taken = th.gather(q_values, 1, actions.long())
+    if busy is None:
+        return F.smooth_l1_loss(taken, target)
+    free_loss = F.smooth_l1_loss(taken, target, reduction="none")[:, 0]
+    busy_loss = F.smooth_l1_loss(q_values, target.expand_as(q_values), reduction="none").mean(dim=1)
+    return th.where(busy > 0.5, busy_loss, free_loss).mean()
+
+
+class SoccerDQN(DQN):
+    """SB3's DQN, its update changed only as DQNSettings says: the Double DQN target (`double_q_target`) and
+    busy ticks training every action (`q_loss`). Exploration, replay and target copies are SB3's."""
+
+    def __init__(self, *args, double_q: bool = False, busy_all_actions: bool = False, **kwargs):
+        self.double_q, self.busy_all_actions = double_q, busy_all_actions
+        super().__init__(*args, **kwargs)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        losses = []
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            with th.no_grad():
+                next_target = self.q_net_target(data.next_observations)
+                if self.double_q:
+                    target = double_q_target(data.rewards, data.dones, discounts, self.q_net(data.next_observations),
+                                             next_target)
+                else:
+                    target = data.rewards + (1 - data.dones) * discounts * next_target.max(dim=1, keepdim=True)[0]
+            busy = data.observations[:, BUSY_FEATURE] if self.busy_all_actions else None
+            loss = q_loss(self.q_net(data.observations), data.actions, target, busy)
+            losses.append(loss.item())
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", np.mean(losses))
 
 
 def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
     """SB3 DQN on the (featurised) VecEnv with the paper's settings."""
-    return DQN("MlpPolicy", env, **dqn_settings_kwargs(settings or DQNSettings()), **kwargs)
+    s = settings or DQNSettings()
+    return SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
+                     **dqn_settings_kwargs(s), **kwargs)

@@ -15,6 +15,10 @@ weights below, PPO learned to stand at the ball and keep it):
   the ticks the referee places the ball (goals, out of play, kick-offs);
 - ball_reach = ball_reach_per_m x (how much nearer the robot walked to where the ball was at the start of
   the tick) [m], the robot's own: its own motion only, so a kick that sends the ball away costs nothing.
+- pass_completed = TrainingReward.pass_completed to each robot of a team on the tick a teammate receives its
+  pass, and -pass_intercepted on the tick an opponent takes it (the events of `envs.stats`, so the reward
+  counts exactly the passes the results table counts). Both are 0 unless a run asks for them
+  (`python -m tactics.train --pass-reward R --interception-penalty P`).
 ball_progress is the difference of a potential (Ng et al. 1999); ball_reach favours going to the ball over
 holding a position away from it. The statistics and every result are the env's, never this reward. (Trials:
 a ball_reach that also counted the ball's motion taught robots to stand at the ball and never kick it.)
@@ -67,6 +71,19 @@ class TrainingReward:
     """reward per metre the ball advances toward the attacked goal (whole team)"""
     ball_reach_per_m: float = 1.0
     """reward per metre the robot gains on the ball (its own)"""
+    pass_completed: float = 0.0
+    """reward to the whole team when a teammate receives its pass (envs.stats' definition)"""
+    pass_intercepted: float = 0.0
+    """penalty to the whole team when an opponent takes its pass"""
+
+
+def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
+    """(B * L,) pass_completed and pass_intercepted for the slots, slot_team (L,) the team of each of a
+    match's L learning robots."""
+    done = tick.pass_completed_by[:, None] == slot_team[None]
+    lost = tick.pass_intercepted_from[:, None] == slot_team[None]
+    return {"pass_completed": (weights.pass_completed * done).reshape(-1),
+            "pass_intercepted": (-weights.pass_intercepted * lost).reshape(-1)}
 
 
 def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
@@ -136,10 +153,11 @@ class FeatureVecEnv(VecEnvWrapper):
         per_slot = self.learners_per_match
         restarted = np.repeat((tick.scorer >= 0) | tick.out_of_play, per_slot)
         shaping = shaping_terms(prev, last, restarted, self.reward_weights)
+        shaping.update(pass_terms(tick, np.arange(per_slot) // self.match.team_size, self.reward_weights))
         self.last_terms = {f"r_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.terms.items()}
         self.last_terms.update({f"shaped_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.composite_parts.items()})
         self.last_terms.update(shaping)
-        return (env_rewards + shaping["ball_progress"] + shaping["ball_reach"]).astype(np.float32)
+        return (env_rewards + sum(shaping.values())).astype(np.float32)
 
     @property
     def match(self) -> TickRecorder:

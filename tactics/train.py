@@ -29,7 +29,7 @@ from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into
 from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
 from tactics.scripted import SCRIPTED_TEAMS
-from tactics.team_env import OPPONENTS, check_opponent_name
+from tactics.team_env import OPPONENTS, TrainingReward, check_opponent_name
 
 STAT_KEYS = ("goals_for", "goals_against", "ball_control_pct", "passes_attempted", "passes_completed", "shots")
 
@@ -61,6 +61,10 @@ class TrainArgs:
     """matches per evaluation, half on each side"""
     hidden: int = 64
     """hidden layer width of every network"""
+    pass_reward: float = TrainingReward.pass_completed
+    """training reward to the team for each completed pass (tactics.team_env.TrainingReward)"""
+    interception_penalty: float = TrainingReward.pass_intercepted
+    """training penalty to the team for each of its passes an opponent takes"""
     warmup_fraction: float = 0.1
     """hierarchy only: share of the steps with uniform options and no high-level learning"""
     log_every: int = 64
@@ -214,7 +218,8 @@ def train(args: TrainArgs) -> Learner:
     th.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden)
+    reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty)
+    learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden, reward=reward)
     checkpoint = out / "checkpoint.pt"
     previous_wall_s = 0.0
     if args.resume:

@@ -77,3 +77,15 @@ def test_shot_is_a_kick_aimed_between_the_posts():
     v = np.array([[1.0, 0.0], [1.0, 1.0], [-1.0, 0.0], [1.0, 0.0]])
     team = np.array([0, 0, 1, -1])
     assert is_shot(xy, v, team, 3.0, 0.75).tolist() == [True, False, True, False]
+
+
+def test_pass_events_name_the_team_on_the_tick_the_pass_is_resolved():
+    s = MatchStatistics(1, N)
+    completed, intercepted = [], []
+    for controller, kicker in ((0, NO_ROBOT), (0, 0), (NO_ROBOT, NO_ROBOT), (1, NO_ROBOT),  # 0 to 1
+                               (1, 1), (NO_ROBOT, NO_ROBOT), (3, NO_ROBOT)):  # 1's pass, red 3 takes it
+        tick(s, controller, kicker=kicker)
+        completed.append(int(s.pass_completed_by[0]))
+        intercepted.append(int(s.pass_intercepted_from[0]))
+    assert completed == [-1, -1, -1, 0, -1, -1, -1]
+    assert intercepted == [-1, -1, -1, -1, -1, -1, 0]

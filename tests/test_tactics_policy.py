@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_ANGLES_RAD, option_encoding, option_following
 from tactics.policy import HierarchicalPolicy, load_policy, policy_from_checkpoint
 from tactics.scripted import FormationTeam
-from tactics.team_env import MixedOpponents, TrainingReward, shaping_terms
+from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, shaping_terms
 
 
 def _one_robot_obs(me_xy, heading_rad, ball_xy, team_size: int = 4) -> np.ndarray:
@@ -69,6 +70,14 @@ def test_ball_reach_counts_the_robots_own_motion_only():
     kick = shaping_terms(before, kicked, none, w)
     assert kick["ball_reach"][0] == 0.0 and kick["ball_progress"][0] == pytest.approx(w.ball_progress_per_m)
     assert shaping_terms(before, kicked, np.ones(1, dtype=bool), w)["ball_progress"][0] == 0.0
+
+
+def test_pass_reward_goes_to_the_passing_team_and_the_penalty_to_the_intercepted_one():
+    tick = SimpleNamespace(pass_completed_by=np.array([0, 1, -1]), pass_intercepted_from=np.array([-1, -1, 1]))
+    w = TrainingReward(pass_completed=0.5, pass_intercepted=0.25)
+    terms = pass_terms(tick, np.array([0, 0, 1, 1]), w)  # self-play: 2 blue, then 2 red slots per match
+    assert terms["pass_completed"].tolist() == [0.5, 0.5, 0, 0, 0, 0, 0.5, 0.5, 0, 0, 0, 0]
+    assert terms["pass_intercepted"].tolist() == [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -0.25, -0.25]
 
 
 def test_hierarchical_policy_holds_options_for_delta_ticks_and_resets():

@@ -16,7 +16,15 @@ from tactics.hierarchy import (
     mean_option,
 )
 from tactics.options import OPTION_COUNT, neighbour_mean_option, one_hot
-from tactics.sb3_baselines import PaperPPO, PPOSettings, ReturnNormaliser, clipped_surrogate_loss, normalise_returns
+from tactics.sb3_baselines import (
+    PaperPPO,
+    PPOSettings,
+    ReturnNormaliser,
+    clipped_surrogate_loss,
+    double_q_target,
+    normalise_returns,
+    q_loss,
+)
 from tactics.team_env import make_team_env
 
 
@@ -166,3 +174,19 @@ def test_full_time_hands_sb3_the_terminal_observation_with_the_option_held():
     assert terminal.shape == (env.num_envs, LOW_LEVEL_INPUT_SIZE)
     assert np.array_equal(terminal[:, 40:48].argmax(axis=1), held)
     assert len(env.take_batch()["option"]) == 2 * env.num_envs  # one full period, one cut short by full time
+
+
+def test_double_q_target_values_the_online_choice_with_the_target_net():
+    online = th.tensor([[1.0, 3.0, 2.0], [5.0, 0.0, 0.0]])
+    target_net = th.tensor([[10.0, 4.0, 20.0], [1.0, 9.0, 9.0]])
+    target = double_q_target(th.tensor([[0.5], [1.0]]), th.tensor([[0.0], [1.0]]), 0.9, online, target_net)
+    # row 0: online picks action 1, valued 4 by the target net (plain DQN would take 20); row 1 is terminal
+    assert target[:, 0].tolist() == pytest.approx([0.5 + 0.9 * 4.0, 1.0])
+
+
+def test_busy_rows_train_every_action_free_rows_only_the_taken_one():
+    q = th.zeros((2, 3), requires_grad=True)
+    q_loss(q, th.tensor([[1], [1]]), th.tensor([[0.5], [0.5]]), th.tensor([0.0, 1.0])).backward()
+    grad = q.grad.numpy()
+    assert grad[0].tolist() == pytest.approx([0.0, -0.25, 0.0])  # free: d/dq of mean Huber over 2 rows
+    assert grad[1].tolist() == pytest.approx([-0.25 / 3] * 3)  # busy: all three actions, averaged
