@@ -15,7 +15,16 @@ PPO (`PaperPPO`) keeps SB3's rollout loop and writes only its update (`train`), 
   critic's (value MLP and value head) at 1e-3; SB3's one-learning-rate schedule is replaced by a per-group
   constant, and both are logged.
 
-DQN is SB3's own, with the paper's lr 1e-3 and exploration 0.3 decaying (`dqn_settings`).
+DQN is SB3's, with the paper's lr 1e-3 and exploration 0.3 decaying (`DQNSettings`). `SoccerDQN` can change
+its update in ways DQNSettings names, all off by default (the shipped model uses none; RESULTS.md has the
+trials, none of which made DQN beat `chaser`):
+- busy_all_actions: busy ticks (kicking, fallen: the command is ignored) train every action's Q toward the
+  target, since all share one value; trained only on the action the robot happened to hold, the others
+  drift, and the max over them overvalues every state a kick (9 busy ticks) or a fall leads into;
+- double_q: the Double DQN target (van Hasselt et al. 2016), against the overestimate a plain max
+  compounds where a robot turning beside the ball lands in almost the state it left;
+- action_gap_alpha: advantage learning (Bellemare et al. 2016), for the small action gaps of 0.2 s ticks;
+- n_steps: SB3's n-step targets.
 """
 
 from __future__ import annotations
@@ -242,6 +251,8 @@ class DQNSettings:
     """Double DQN target (van Hasselt et al. 2016): the online net picks the next action, the target net values it"""
     busy_all_actions: bool = False
     """on ticks where the robot is busy (kicking, fallen) train every action's Q toward the target (`q_loss`)"""
+    action_gap_alpha: float = 0.0
+    """advantage learning (Bellemare et al. 2016): alpha of `advantage_learning_target`; 0 is plain DQN"""
 
 
 def dqn_settings_kwargs(s: DQNSettings) -> dict:
@@ -272,12 +283,23 @@ def q_loss(q_values: th.Tensor, actions: th.Tensor, target: th.Tensor, busy: th.
     return th.where(busy > 0.5, busy_loss, free_loss).mean()
 
 
+def advantage_learning_target(target: th.Tensor, q_target_now: th.Tensor, actions: th.Tensor,
+                              alpha: float) -> th.Tensor:
+    """Bellemare et al. (2016) advantage learning: the TD target minus alpha (max_b Q(s, b) - Q(s, a)), both
+    by the target network (q_target_now (B, A) at s). It widens the gap between the best action and the rest
+    by about 1 / (1 - alpha): at 0.2 s decision ticks doing the right thing one tick later costs little, so
+    plain Q-learning's action gaps are small next to its errors, and its greedy policy dithers."""
+    gap = q_target_now.max(dim=1, keepdim=True)[0] - th.gather(q_target_now, 1, actions.long())
+    return target - alpha * gap
+
+
 class SoccerDQN(DQN):
     """SB3's DQN, its update changed only as DQNSettings says: the Double DQN target (`double_q_target`) and
     busy ticks training every action (`q_loss`). Exploration, replay and target copies are SB3's."""
 
-    def __init__(self, *args, double_q: bool = False, busy_all_actions: bool = False, **kwargs):
-        self.double_q, self.busy_all_actions = double_q, busy_all_actions
+    def __init__(self, *args, double_q: bool = False, busy_all_actions: bool = False, action_gap_alpha: float = 0.0,
+                 **kwargs):
+        self.double_q, self.busy_all_actions, self.action_gap_alpha = double_q, busy_all_actions, action_gap_alpha
         super().__init__(*args, **kwargs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
@@ -294,6 +316,11 @@ class SoccerDQN(DQN):
                                              next_target)
                 else:
                     target = data.rewards + (1 - data.dones) * discounts * next_target.max(dim=1, keepdim=True)[0]
+                if self.action_gap_alpha:  # busy rows keep the plain target: their actions share one value
+                    widened = advantage_learning_target(target, self.q_net_target(data.observations), data.actions,
+                                                        self.action_gap_alpha)
+                    free = (data.observations[:, BUSY_FEATURE] < 0.5)[:, None]
+                    target = th.where(free, widened, target)
             busy = data.observations[:, BUSY_FEATURE] if self.busy_all_actions else None
             loss = q_loss(self.q_net(data.observations), data.actions, target, busy)
             losses.append(loss.item())
@@ -310,4 +337,4 @@ def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
     """SB3 DQN on the (featurised) VecEnv with the paper's settings."""
     s = settings or DQNSettings()
     return SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
-                     **dqn_settings_kwargs(s), **kwargs)
+                     action_gap_alpha=s.action_gap_alpha, **dqn_settings_kwargs(s), **kwargs)

@@ -20,6 +20,7 @@ from tactics.sb3_baselines import (
     PaperPPO,
     PPOSettings,
     ReturnNormaliser,
+    advantage_learning_target,
     clipped_surrogate_loss,
     double_q_target,
     normalise_returns,
@@ -190,3 +191,9 @@ def test_busy_rows_train_every_action_free_rows_only_the_taken_one():
     grad = q.grad.numpy()
     assert grad[0].tolist() == pytest.approx([0.0, -0.25, 0.0])  # free: d/dq of mean Huber over 2 rows
     assert grad[1].tolist() == pytest.approx([-0.25 / 3] * 3)  # busy: all three actions, averaged
+
+
+def test_advantage_learning_lowers_the_target_of_actions_below_the_best_by_alpha_times_the_gap():
+    q_now = th.tensor([[2.0, 1.5, 1.0], [2.0, 1.5, 1.0]])  # the target net's Q at s
+    target = advantage_learning_target(th.tensor([[3.0], [3.0]]), q_now, th.tensor([[0], [2]]), 0.9)
+    assert target[:, 0].tolist() == pytest.approx([3.0, 3.0 - 0.9 * 1.0])  # the best action keeps its target
