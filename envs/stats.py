@@ -53,13 +53,13 @@ class MatchStatistics:
             self.reward_total = np.zeros((b, r))
             self.pending_kicker = np.full(b, NO_ROBOT)
             self.pending_left_kicker = np.zeros(b, dtype=bool)
+            self.pass_completed_by = np.full(b, -1)  # the last tick's events: team that completed a pass, else -1
+            self.pass_intercepted_from = np.full(b, -1)  # team whose pass an opponent took that tick, else -1
         for arr in (self.ticks, self.goals, self.control_ticks, self.passes_attempted, self.passes_completed,
                     self.interceptions, self.shots, self.falls, self.ball_distance_sum_m, self.reward_total):
             arr[mask] = 0
         self.pending_kicker[mask] = NO_ROBOT
         self.pending_left_kicker[mask] = False
-        self.pass_completed_by = np.full(b, -1)  # this tick's events: team that completed a pass, else -1
-        self.pass_intercepted_from = np.full(b, -1)  # team whose pass an opponent took this tick, else -1
 
     def record(self, ball_distance_m: np.ndarray, controller: np.ndarray, kicker: np.ndarray, shot: np.ndarray,
                scorer: np.ndarray, out_of_play: np.ndarray, fell: np.ndarray, reward: np.ndarray) -> None:

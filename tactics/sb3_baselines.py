@@ -273,14 +273,14 @@ def double_q_target(rewards: th.Tensor, dones: th.Tensor, discounts, next_q_onli
 
 
 def q_loss(q_values: th.Tensor, actions: th.Tensor, target: th.Tensor, busy: th.Tensor | None) -> th.Tensor:
-    """Huber loss of Q(s, a) against the target; on busy rows (busy (B,) 1.0) every action's Q is trained,
+    """Huber loss of Q(s, a) against the target; on busy rows (busy (B,) bool) every action's Q is trained,
     since a busy robot's command is ignored and all its actions share one value."""
     taken = th.gather(q_values, 1, actions.long())
     if busy is None:
         return F.smooth_l1_loss(taken, target)
     free_loss = F.smooth_l1_loss(taken, target, reduction="none")[:, 0]
     busy_loss = F.smooth_l1_loss(q_values, target.expand_as(q_values), reduction="none").mean(dim=1)
-    return th.where(busy > 0.5, busy_loss, free_loss).mean()
+    return th.where(busy, busy_loss, free_loss).mean()
 
 
 def advantage_learning_target(target: th.Tensor, q_target_now: th.Tensor, actions: th.Tensor,
@@ -294,8 +294,9 @@ def advantage_learning_target(target: th.Tensor, q_target_now: th.Tensor, action
 
 
 class SoccerDQN(DQN):
-    """SB3's DQN, its update changed only as DQNSettings says: the Double DQN target (`double_q_target`) and
-    busy ticks training every action (`q_loss`). Exploration, replay and target copies are SB3's."""
+    """SB3's DQN, its update changed only as DQNSettings says (module docstring): the Double DQN target
+    (`double_q_target`), busy ticks training every action (`q_loss`), advantage learning
+    (`advantage_learning_target`). Exploration, replay, n-step targets and target copies are SB3's."""
 
     def __init__(self, *args, double_q: bool = False, busy_all_actions: bool = False, action_gap_alpha: float = 0.0,
                  **kwargs):
@@ -309,6 +310,7 @@ class SoccerDQN(DQN):
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
+            busy = data.observations[:, BUSY_FEATURE] > 0.5
             with th.no_grad():
                 next_target = self.q_net_target(data.next_observations)
                 if self.double_q:
@@ -319,10 +321,8 @@ class SoccerDQN(DQN):
                 if self.action_gap_alpha:  # busy rows keep the plain target: their actions share one value
                     widened = advantage_learning_target(target, self.q_net_target(data.observations), data.actions,
                                                         self.action_gap_alpha)
-                    free = (data.observations[:, BUSY_FEATURE] < 0.5)[:, None]
-                    target = th.where(free, widened, target)
-            busy = data.observations[:, BUSY_FEATURE] if self.busy_all_actions else None
-            loss = q_loss(self.q_net(data.observations), data.actions, target, busy)
+                    target = th.where(busy[:, None], target, widened)
+            loss = q_loss(self.q_net(data.observations), data.actions, target, busy if self.busy_all_actions else None)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()
             loss.backward()

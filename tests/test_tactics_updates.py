@@ -187,7 +187,7 @@ def test_double_q_target_values_the_online_choice_with_the_target_net():
 
 def test_busy_rows_train_every_action_free_rows_only_the_taken_one():
     q = th.zeros((2, 3), requires_grad=True)
-    q_loss(q, th.tensor([[1], [1]]), th.tensor([[0.5], [0.5]]), th.tensor([0.0, 1.0])).backward()
+    q_loss(q, th.tensor([[1], [1]]), th.tensor([[0.5], [0.5]]), th.tensor([False, True])).backward()
     grad = q.grad.numpy()
     assert grad[0].tolist() == pytest.approx([0.0, -0.25, 0.0])  # free: d/dq of mean Huber over 2 rows
     assert grad[1].tolist() == pytest.approx([-0.25 / 3] * 3)  # busy: all three actions, averaged
