@@ -23,10 +23,18 @@ class Learner:
     high_level: HighLevel | None
     hidden: int
     delta_ticks: int = DELTA_TICKS
+    decision_ticks: int = 1
+    """decision ticks one step of the SB3 model spans (DQN holds each choice this long; 1 for the others)"""
 
     @property
     def steps(self) -> int:
-        return int(self.model.num_timesteps)
+        """Agent-steps: one robot's decision tick, whatever the model counts."""
+        return int(self.model.num_timesteps) * self.decision_ticks
+
+    def policy_metadata(self) -> dict:
+        """What `tactics.policy.policy_from_checkpoint` needs besides the weights."""
+        return {"algo": self.algo, "hidden": self.hidden, "delta_ticks": self.delta_ticks,
+                "decision_ticks": self.decision_ticks}
 
 
 def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,
@@ -37,19 +45,20 @@ def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden:
     check_algo(algo)
     th.manual_seed(seed)
     venv = make_soccer_vec_env(num_matches, opponent, seed, team_size)
-    high = None
+    high, decision_ticks = None, 1
     if algo in HIGH_LEVELS:
         high = HIGH_LEVELS[algo](HighLevelSettings(hidden=hidden), seed=seed)
         env = OptionVecEnv(venv, high, delta_ticks=delta_ticks, seed=seed, reward=reward)
     else:
         env = FeatureVecEnv(venv, reward)
     if algo == "dqn":
-        model = make_dqn(env, dqn or DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
+        dqn = dqn or DQNSettings(hidden=hidden)
+        model, decision_ticks = make_dqn(env, dqn, seed=seed, device="cpu", verbose=0), dqn.decision_ticks
     else:
         settings = ppo or PPOSettings(hidden=hidden)
         settings.batch_size = min(settings.batch_size, settings.n_steps * env.num_envs)
         model = PaperPPO(env, settings, seed=seed, device="cpu", verbose=0)
-    return Learner(algo, model, env, high, hidden, delta_ticks)
+    return Learner(algo, model, env, high, hidden, delta_ticks, decision_ticks)
 
 
 def learner_state(learner: Learner) -> dict[str, dict]:
@@ -64,8 +73,7 @@ def learner_state(learner: Learner) -> dict[str, dict]:
 
 
 def save_learner(path, learner: Learner, metadata: dict) -> None:
-    meta = {"algo": learner.algo, "hidden": learner.hidden, "delta_ticks": learner.delta_ticks,
-            "steps": learner.steps, **metadata}
+    meta = {**learner.policy_metadata(), "steps": learner.steps, **metadata}
     save_checkpoint(path, learner.algo, learner_state(learner), meta)
 
 
@@ -85,10 +93,7 @@ def restore_learner(learner: Learner, path) -> dict:
 
 def settings_of(learner: Learner) -> dict:
     """The hyperparameters a model card and checkpoint record."""
-    if learner.algo == "dqn":
-        out = {"dqn": asdict(DQNSettings(hidden=learner.hidden))}
-    else:
-        out = {"ppo": asdict(learner.model.settings)}
+    out = {"dqn" if learner.algo == "dqn" else "ppo": asdict(learner.model.settings)}
     if learner.high_level is not None:
         out["high_level"] = asdict(learner.high_level.settings)
         out["delta_ticks"] = learner.delta_ticks

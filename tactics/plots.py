@@ -48,13 +48,14 @@ def read_progress(path: Path) -> dict[str, np.ndarray]:
 
 
 def agent_steps(progress: dict[str, np.ndarray]) -> np.ndarray:
-    """The agent-step count of every row: tactics' own time/agent_steps, else SB3's time/total_timesteps,
-    rows with neither interpolated between their neighbours (rows are written in training order)."""
+    """The agent-step count of every row: tactics' own time/agent_steps where the log has it (SB3's
+    time/total_timesteps counts DQN's held choices, not ticks), else SB3's; rows without one are interpolated
+    between their neighbours (rows are written in training order)."""
     rows = len(next(iter(progress.values()))) if progress else 0
     x = np.full(rows, np.nan)
-    for key in ("time/total_timesteps", "time/agent_steps"):
-        if key in progress:
-            x = np.where(np.isfinite(progress[key]), progress[key], x)
+    key = "time/agent_steps" if "time/agent_steps" in progress else "time/total_timesteps"
+    if key in progress:
+        x = np.asarray(progress[key], dtype=float)
     known = np.isfinite(x)
     if known.sum() < 2:
         return x

@@ -46,19 +46,27 @@ def dqn_policy(hidden: int) -> DQNPolicy:
 
 
 class FeaturePolicy:
-    """A flat learned policy (DQN or PPO): features, then the SB3 network's action."""
+    """A flat learned policy (DQN or PPO): features, then the SB3 network's action, chosen every hold_ticks
+    calls and held in between, as it was trained (DQN's `DQNSettings.decision_ticks`)."""
 
-    def __init__(self, network, name: str, deterministic: bool = True):
+    def __init__(self, network, name: str, deterministic: bool = True, hold_ticks: int = 1):
         self.network, self.name, self.deterministic = network.eval(), name, deterministic
+        self.hold_ticks = hold_ticks
+        self.reset()
 
     def reset(self, seed: int | None = None) -> None:
         if seed is not None:
             th.manual_seed(seed)
+        self.ticks, self.held = 0, None
 
     @th.no_grad()
     def act(self, observations: np.ndarray) -> np.ndarray:
-        features = th.as_tensor(robot_features(observations))
-        return self.network._predict(features, deterministic=self.deterministic).numpy().astype(np.int64)
+        if self.held is None or len(self.held) != len(observations) or self.ticks % self.hold_ticks == 0:
+            features = th.as_tensor(robot_features(observations))
+            self.held = self.network._predict(features, deterministic=self.deterministic).numpy().astype(np.int64)
+            self.ticks = 0
+        self.ticks += 1
+        return self.held.copy()
 
 
 class HierarchicalPolicy:
@@ -94,7 +102,7 @@ def policy_from_checkpoint(state: dict, metadata: dict, deterministic: bool = Tr
     if algo == "dqn":
         net = dqn_policy(hidden)
         net.load_state_dict(state["policy"])
-        return FeaturePolicy(net.q_net, algo, deterministic=True)
+        return FeaturePolicy(net.q_net, algo, deterministic=True, hold_ticks=metadata.get("decision_ticks", 1))
     if algo == "ppo":
         net = ppo_policy(hidden)
         net.load_state_dict(state["policy"])

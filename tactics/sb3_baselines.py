@@ -15,16 +15,19 @@ PPO (`PaperPPO`) keeps SB3's rollout loop and writes only its update (`train`), 
   critic's (value MLP and value head) at 1e-3; SB3's one-learning-rate schedule is replaced by a per-group
   constant, and both are logged.
 
-DQN is SB3's, with the paper's lr 1e-3 and exploration 0.3 decaying (`DQNSettings`). `SoccerDQN` can change
-its update in ways DQNSettings names, all off by default (the shipped model uses none; RESULTS.md has the
-trials, none of which made DQN beat `chaser`):
+DQN is SB3's, with the paper's lr 1e-3 and exploration 0.3 decaying (`DQNSettings`), and three changes
+that together made it beat `chaser` (RESULTS.md has the trials; each can be turned off in DQNSettings):
+- decision_ticks 3: each choice is held for 3 decision ticks (0.6 s), DQN's frame skip (Mnih et al. 2015),
+  through `tactics.team_env.HeldActionVecEnv`; the target discounts gamma^3 per choice. At 0.2 s a choice
+  made one tick late costs about 1% of the value, so one-tick action gaps are smaller than the network's
+  errors and the greedy policy dithers between turns and standing; held choices widen the gaps threefold.
 - busy_all_actions: busy ticks (kicking, fallen: the command is ignored) train every action's Q toward the
   target, since all share one value; trained only on the action the robot happened to hold, the others
   drift, and the max over them overvalues every state a kick (9 busy ticks) or a fall leads into;
 - double_q: the Double DQN target (van Hasselt et al. 2016), against the overestimate a plain max
-  compounds where a robot turning beside the ball lands in almost the state it left;
-- action_gap_alpha: advantage learning (Bellemare et al. 2016), for the small action gaps of 0.2 s ticks;
-- n_steps: SB3's n-step targets.
+  compounds where a robot turning beside the ball lands in almost the state it left.
+Also available, off: action_gap_alpha (advantage learning, Bellemare et al. 2016) and n_steps (SB3's
+n-step targets); neither helped in the trials.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from tactics.features import BUSY_FEATURE
+from tactics.team_env import HeldActionVecEnv
 
 
 @dataclass
@@ -247,22 +251,25 @@ class DQNSettings:
     """width of each of the two hidden layers"""
     n_steps: int = 1
     """TD target over this many decision ticks (SB3's n-step replay); 1 is the classic one-step target"""
-    double_q: bool = False
+    double_q: bool = True
     """Double DQN target (van Hasselt et al. 2016): the online net picks the next action, the target net values it"""
-    busy_all_actions: bool = False
+    busy_all_actions: bool = True
     """on ticks where the robot is busy (kicking, fallen) train every action's Q toward the target (`q_loss`)"""
     action_gap_alpha: float = 0.0
     """advantage learning (Bellemare et al. 2016): alpha of `advantage_learning_target`; 0 is plain DQN"""
+    decision_ticks: int = 3
+    """each choice is held for this many decision ticks (`tactics.team_env.HeldActionVecEnv`); the target then
+    discounts gamma ** decision_ticks per step"""
 
 
 def dqn_settings_kwargs(s: DQNSettings) -> dict:
     """SB3 DQN keyword arguments from the settings."""
     return {"learning_rate": s.learning_rate, "exploration_initial_eps": s.exploration_initial_eps,
             "exploration_final_eps": s.exploration_final_eps, "exploration_fraction": s.exploration_fraction,
-            "gamma": s.gamma, "buffer_size": s.buffer_size, "batch_size": s.batch_size, "train_freq": s.train_freq,
-            "gradient_steps": s.gradient_steps, "target_update_interval": s.target_update_interval,
-            "learning_starts": s.learning_starts, "n_steps": s.n_steps,
-            "policy_kwargs": {"net_arch": [s.hidden, s.hidden]}}
+            "gamma": s.gamma**s.decision_ticks, "buffer_size": s.buffer_size, "batch_size": s.batch_size,
+            "train_freq": s.train_freq, "gradient_steps": s.gradient_steps,
+            "target_update_interval": s.target_update_interval, "learning_starts": s.learning_starts,
+            "n_steps": s.n_steps, "policy_kwargs": {"net_arch": [s.hidden, s.hidden]}}
 
 
 def double_q_target(rewards: th.Tensor, dones: th.Tensor, discounts, next_q_online: th.Tensor,
@@ -334,7 +341,11 @@ class SoccerDQN(DQN):
 
 
 def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
-    """SB3 DQN on the (featurised) VecEnv with the paper's settings."""
+    """SB3 DQN on the (featurised) VecEnv with the paper's settings, holding each choice as settings say."""
     s = settings or DQNSettings()
-    return SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
-                     action_gap_alpha=s.action_gap_alpha, **dqn_settings_kwargs(s), **kwargs)
+    if s.decision_ticks > 1:
+        env = HeldActionVecEnv(env, s.decision_ticks, s.gamma)
+    model = SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
+                      action_gap_alpha=s.action_gap_alpha, **dqn_settings_kwargs(s), **kwargs)
+    model.settings = s
+    return model

@@ -99,6 +99,39 @@ def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
             "ball_reach": np.where(live, weights.ball_reach_per_m * (was - now), 0.0)}
 
 
+class HeldActionVecEnv(VecEnvWrapper):
+    """Each slot's action held for `ticks` decision ticks (DQN's action repeat, the frame skip of Mnih et al.
+    2015): one step here is `ticks` steps of the wrapped env, rewarded sum_i gamma^i r_i over the held ticks.
+    A match that ends inside a hold ends the transition there (its reward, terminal observation and statistics
+    are the full-time tick's); the rest of the hold plays on in the next match, whose observation comes back."""
+
+    def __init__(self, venv, ticks: int, gamma: float):
+        if ticks < 1:
+            raise ValueError(f"an action is held for at least 1 tick, not {ticks}")
+        super().__init__(venv)
+        self.ticks, self.gamma = ticks, gamma
+        self._actions = None
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self):
+        total = np.zeros(self.num_envs, dtype=np.float32)
+        playing = np.ones(self.num_envs, dtype=bool)  # not yet at full time in this hold
+        ended_infos: list[dict | None] = [None] * self.num_envs
+        for i in range(self.ticks):
+            obs, rewards, dones, infos = self.venv.step(self._actions)
+            total += np.where(playing, self.gamma**i * rewards, 0.0).astype(np.float32)
+            for slot in np.nonzero(dones & playing)[0]:
+                ended_infos[slot] = infos[slot]
+            playing &= ~dones
+        infos = [ended if ended is not None else info for ended, info in zip(ended_infos, infos, strict=True)]
+        return obs, total, ~playing, infos
+
+
 def feature_space(size: int = FEATURE_SIZE) -> gymnasium.spaces.Box:
     return gymnasium.spaces.Box(-np.inf, np.inf, (size,), dtype=np.float32)
 

@@ -77,14 +77,16 @@ class TrainArgs:
 
 class RewardTermLogger(BaseCallback):
     """Logs the mean per tick of every reward term (env terms, composite parts, shaping) and, at each full
-    time, the match statistics of the learning team and each of its robots' (R0..) training reward total."""
+    time, the match statistics of the learning team and each of its robots' (R0..) training reward total.
+    Where a model step spans several ticks (DQN's held choices) the training reward, summed over them, is
+    logged per tick (divided by their number) and the terms are those of the step's last tick."""
 
-    def __init__(self, env, every: int):
+    def __init__(self, learner: Learner, every: int):
         super().__init__()
-        self.env, self.every = env, every
+        self.learner, self.env, self.every = learner, learner.env, every
         self._sums: dict[str, float] = {}
         self._count = 0
-        self._robot_totals = np.zeros(env.num_envs)
+        self._robot_totals = np.zeros(learner.env.num_envs)
 
     def _on_step(self) -> bool:
         for key, value in self.env.last_terms.items():
@@ -92,16 +94,17 @@ class RewardTermLogger(BaseCallback):
         self._count += 1
         rewards = self.locals.get("rewards")
         if rewards is not None:
-            self._sums["training_reward"] = self._sums.get("training_reward", 0.0) + float(np.mean(rewards))
-            self._sums["training_reward_std"] = self._sums.get("training_reward_std", 0.0) + float(np.std(rewards))
+            per_tick = rewards / self.learner.decision_ticks
+            self._sums["training_reward"] = self._sums.get("training_reward", 0.0) + float(np.mean(per_tick))
+            self._sums["training_reward_std"] = self._sums.get("training_reward_std", 0.0) + float(np.std(per_tick))
             self._robot_totals += rewards
         self._log_statistics(self.locals.get("infos", []))
         if self._count >= self.every:
             for key, total in self._sums.items():
                 self.logger.record(f"reward/{key}", total / self._count)
-            self.logger.record("time/agent_steps", self.num_timesteps)
+            self.logger.record("time/agent_steps", self.learner.steps)
             self._sums, self._count = {}, 0
-            self.logger.dump(self.num_timesteps)
+            self.logger.dump(self.learner.steps)
         return True
 
     def _log_statistics(self, infos) -> None:
@@ -151,8 +154,8 @@ class Checkpointer(BaseCallback):
 
     def _on_step(self) -> bool:
         if self._next is None:
-            self._next = (self.num_timesteps // self.every + 1) * self.every
-        if self.num_timesteps >= self._next:
+            self._next = (self.learner.steps // self.every + 1) * self.every
+        if self.learner.steps >= self._next:
             save_learner(self.path, self.learner, self.metadata)
             self._next += self.every
         return True
@@ -170,8 +173,8 @@ class Evaluator(BaseCallback):
 
     def _on_step(self) -> bool:
         if self._next is None:
-            self._next = (self.num_timesteps // self.every + 1) * self.every
-        if self.num_timesteps >= self._next:
+            self._next = (self.learner.steps // self.every + 1) * self.every
+        if self.learner.steps >= self._next:
             self.evaluate()
             self._next += self.every
         return True
@@ -182,14 +185,13 @@ class Evaluator(BaseCallback):
         from tactics.policy import load_policy, policy_from_checkpoint
 
         started = time.perf_counter()
-        meta = {"algo": self.learner.algo, "hidden": self.learner.hidden, "delta_ticks": self.learner.delta_ticks}
-        policy = policy_from_checkpoint(learner_state(self.learner), meta)
+        policy = policy_from_checkpoint(learner_state(self.learner), self.learner.policy_metadata())
         foe = self.opponent if self.opponent in SCRIPTED_TEAMS else "formation"
         rows = evaluate_against(lambda: policy, lambda: load_policy(foe), self.matches, self.seed)
         table = summarise(rows)
         spent = time.perf_counter() - started
         self.clock["eval_s"] += spent
-        record = {"steps": self.num_timesteps, "opponent": foe,
+        record = {"steps": self.learner.steps, "opponent": foe,
                   "train_wall_s": time.perf_counter() - self.clock["start"] - self.clock["eval_s"],
                   **{k: table[k] for k in ("goal_difference", "goals_for", "goals_against", "ball_control")}}
         with open(self.path, "a") as f:
@@ -230,14 +232,14 @@ def train(args: TrainArgs) -> Learner:
     learner.model.set_logger(configure(str(out / "tb"), ["tensorboard", "csv"]))
     clock = {"start": time.perf_counter() - previous_wall_s, "eval_s": 0.0}
     metadata = run_metadata(args, learner)
-    callbacks = [RewardTermLogger(learner.env, args.log_every),
+    callbacks = [RewardTermLogger(learner, args.log_every),
                  Checkpointer(learner, checkpoint, args.checkpoint_every, metadata)]
     if learner.high_level is not None:
         callbacks.append(HighLevelTrainer(learner, int(args.warmup_fraction * args.steps), args.seed))
     if args.eval_every > 0:
         callbacks.append(Evaluator(learner, args.opponent, args.eval_every, args.eval_matches, out / "eval.jsonl",
                                    args.seed + 1000, clock))
-    remaining = max(0, args.steps - learner.steps)
+    remaining = -(-max(0, args.steps - learner.steps) // learner.decision_ticks)  # in model steps, rounded up
     if remaining:
         learner.model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=not args.resume,
                             progress_bar=args.progress)

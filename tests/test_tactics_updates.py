@@ -15,8 +15,10 @@ from tactics.hierarchy import (
     discounted_option_return,
     mean_option,
 )
+from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_COUNT, neighbour_mean_option, one_hot
 from tactics.sb3_baselines import (
+    DQNSettings,
     PaperPPO,
     PPOSettings,
     ReturnNormaliser,
@@ -26,7 +28,7 @@ from tactics.sb3_baselines import (
     normalise_returns,
     q_loss,
 )
-from tactics.team_env import make_team_env
+from tactics.team_env import HeldActionVecEnv, make_team_env
 
 
 def test_delta_step_td_target_by_hand():
@@ -197,3 +199,70 @@ def test_advantage_learning_lowers_the_target_of_actions_below_the_best_by_alpha
     q_now = th.tensor([[2.0, 1.5, 1.0], [2.0, 1.5, 1.0]])  # the target net's Q at s
     target = advantage_learning_target(th.tensor([[3.0], [3.0]]), q_now, th.tensor([[0], [2]]), 0.9)
     assert target[:, 0].tolist() == pytest.approx([3.0, 3.0 - 0.9 * 1.0])  # the best action keeps its target
+
+
+def _twin_envs(match_ticks: int):
+    """Two identically seeded 1 v 1 training envs (2 matches against chaser) with full time after match_ticks."""
+    envs = [make_team_env(2, "chaser", seed=3, team_size=1) for _ in range(2)]
+    for env in envs:
+        env.soccer.match.referee.match_ticks = match_ticks
+        env.reset()
+    return envs
+
+
+def test_held_action_is_played_for_its_ticks_and_rewarded_their_discounted_sum():
+    plain, twin = _twin_envs(match_ticks=100)
+    held = HeldActionVecEnv(twin, ticks=3, gamma=0.9)
+    actions = np.array([0, 1])  # walk in match 0, turn left in match 1
+    obs, reward, dones, _ = held.step(actions)
+    expected = np.zeros(2)
+    for i in range(3):
+        plain_obs, r, _, _ = plain.step(actions)
+        expected += 0.9**i * r
+    assert np.abs(expected).max() > 0  # walking toward the ball earns ball reach
+    assert reward == pytest.approx(expected, abs=1e-6)
+    assert np.array_equal(obs, plain_obs) and not dones.any()
+
+
+def test_full_time_inside_a_hold_ends_the_transition_there():
+    plain, twin = _twin_envs(match_ticks=5)
+    held = HeldActionVecEnv(twin, ticks=3, gamma=0.9)
+    actions = np.zeros(2, dtype=np.int64)
+    held.step(actions)  # ticks 1-3
+    obs, reward, dones, infos = held.step(actions)  # ticks 4, 5 (full time) and the next match's first
+    for _ in range(3):
+        plain.step(actions)
+    _, r4, _, _ = plain.step(actions)
+    _, r5, plain_dones, plain_infos = plain.step(actions)
+    next_obs, _, _, _ = plain.step(actions)
+    assert plain_dones.all() and dones.all()
+    assert reward == pytest.approx(r4 + 0.9 * r5, abs=1e-6)  # nothing from the next match
+    for info, plain_info in zip(infos, plain_infos, strict=True):
+        assert np.array_equal(info["terminal_observation"], plain_info["terminal_observation"])
+        assert info["statistics"] == plain_info["statistics"]
+    assert np.array_equal(obs, next_obs)
+
+
+def test_dqn_policy_holds_its_choice_for_the_ticks_it_was_trained_with():
+    from tactics.policy import policy_from_checkpoint
+
+    learner = build_learner("dqn", "static", seed=0, num_matches=2, team_size=1,
+                            dqn=DQNSettings(decision_ticks=3, learning_starts=10))
+    policy = policy_from_checkpoint(learner_state(learner), learner.policy_metadata())
+    rng = np.random.default_rng(5)
+    match = make_match("tactical", team_size=1, num_matches=64, seed=5)
+    observations = [match.step(rng.integers(0, 5, (64, 2))).observation[:, :1].reshape(64, -1) for _ in range(40)]
+    observations = observations[::10]  # four states far apart in play
+    chosen = [policy.act(o) for o in observations]
+    assert np.array_equal(chosen[0], chosen[1]) and np.array_equal(chosen[0], chosen[2])
+    fresh = policy_from_checkpoint(learner_state(learner), {**learner.policy_metadata(), "decision_ticks": 1})
+    assert np.array_equal(chosen[3], fresh.act(observations[3]))  # a new choice on the fourth tick
+    assert any(not np.array_equal(fresh.act(o), chosen[0]) for o in observations[1:3])  # it was held
+
+
+def test_dqn_steps_count_ticks_and_the_target_discounts_the_whole_hold():
+    learner = build_learner("dqn", "static", seed=0, num_matches=2, team_size=1,
+                            dqn=DQNSettings(decision_ticks=3, learning_starts=10))
+    learner.model.learn(5)
+    assert learner.steps == 3 * learner.model.num_timesteps
+    assert learner.model.gamma == pytest.approx(0.99**3)
