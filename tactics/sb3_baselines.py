@@ -343,7 +343,7 @@ class SoccerDQN(DQN):
 def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
     """SB3 DQN on the (featurised) VecEnv with the paper's settings, holding each choice as settings say."""
     s = settings or DQNSettings()
-    if s.decision_ticks > 1:
+    if s.decision_ticks != 1:  # (fewer than 1 is refused there)
         env = HeldActionVecEnv(env, s.decision_ticks, s.gamma)
     model = SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
                       action_gap_alpha=s.action_gap_alpha, **dqn_settings_kwargs(s), **kwargs)
