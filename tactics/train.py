@@ -1,9 +1,10 @@
 """Train one method: python -m tactics.train --algo {dqn,ppo,hrl,ac,mfac} --opponent O --steps N --seed K --out DIR.
 
-Steps are agent-steps (one robot's decision tick; B matches x N learning robots per batched tick). The run
-writes DIR/checkpoint.pt every --checkpoint-every steps (atomic), DIR/model.pt at the end, TensorBoard
-logs in DIR/tb (every reward term, match statistics, losses, periodic evaluation), DIR/eval.jsonl (one line
-per evaluation, with training wall time) and DIR/run.json. --resume continues from DIR/checkpoint.pt:
+Steps are agent-steps (one robot's decision tick; B matches x N learning robots per batched tick; a DQN
+choice held for k ticks counts k). The run writes DIR/checkpoint.pt every --checkpoint-every steps
+(atomic), DIR/model.pt at the end, TensorBoard logs in DIR/tb (every reward term, match statistics,
+losses, periodic evaluation), DIR/eval.jsonl (one line per evaluation, with training wall time) and
+DIR/run.json. --resume continues from DIR/checkpoint.pt:
 step count, weights, optimizers and return statistics come back (DQN's replay buffer does not: it refills),
 so a killed run loses at most one checkpoint interval. The hierarchy's schedule: for the first
 --warmup-fraction of the steps the options are drawn uniformly and the high level does not learn (the low

@@ -114,6 +114,23 @@ def test_resume_restores_the_step_count_and_weights(tmp_path):
     assert (tmp_path / "run" / "tb" / "progress.resumed_at_000000004096.csv").is_file()  # the log before the resume
 
 
+def test_dqn_run_counts_ticks_through_checkpoints_logs_and_resume(tmp_path):
+    from tactics.plots import agent_steps, read_progress
+
+    # 4 matches x 4 robots = 16 slots; each DQN step holds its choice 3 ticks: 48 agent-steps per batched choice
+    args = TrainArgs(algo="dqn", opponent="static", steps=4_800, seed=0, out=str(tmp_path / "run"), matches=4,
+                     checkpoint_every=2_400, eval_every=0, log_every=8, progress=False)
+    train(args)
+    state, meta = load_checkpoint(tmp_path / "run" / "checkpoint.pt", "dqn")
+    assert meta["steps"] == 4_800 and state["counters"]["num_timesteps"] == 1_600 and meta["decision_ticks"] == 3
+    logged = agent_steps(read_progress(tmp_path / "run" / "tb" / "progress.csv"))
+    assert logged.max() <= 4_800 and np.all(logged % 48 == 0)  # the plots' x axis is in ticks
+    policy = policy_from_checkpoint(state, meta)
+    assert policy.hold_ticks == 3
+    resumed = train(TrainArgs(**{**vars(args), "steps": 9_600, "resume": True}))  # SB3 collects 4 choices a time
+    assert resumed.steps == 9_600 and resumed.model.num_timesteps == 3_200
+
+
 @pytest.mark.parametrize("algo", ["ppo", "mfac"])
 def test_self_play_makes_every_robot_a_learner(algo):
     learner = build_learner(algo, "self", seed=0, num_matches=2, ppo=PPOSettings(**vars(TINY_PPO)))
