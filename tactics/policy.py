@@ -2,9 +2,10 @@
 
 `load_policy(path_or_name)` gives one for a checkpoint file, a shipped method ("ppo", ...: models/<algo>/)
 or a scripted team ("formation", ...). Rows are robots grouped by team in robot order (M = k N for k
-matches), each in its team's frame, as `envs` hands them out. The hierarchical policies keep state (the
-options held, the ticks since the last decision): call `reset()` at every kick-off of a new match and feed
-every tick. Learned policies pick the most likely primitive and option (deterministic) unless told not to.
+matches), each in its team's frame, as `envs` hands them out. The hierarchical policies and DQN keep state
+(the options or the choices held, the ticks since the last decision): call `reset()` at every kick-off of
+a new match and feed every tick. Learned policies pick the most likely primitive and option
+(deterministic) unless told not to.
 """
 
 from __future__ import annotations
@@ -46,12 +47,12 @@ def dqn_policy(hidden: int) -> DQNPolicy:
 
 
 class FeaturePolicy:
-    """A flat learned policy (DQN or PPO): features, then the SB3 network's action, chosen every hold_ticks
+    """A flat learned policy (DQN or PPO): features, then the SB3 network's action, chosen every decision_ticks
     calls and held in between, as it was trained (DQN's `DQNSettings.decision_ticks`)."""
 
-    def __init__(self, network, name: str, deterministic: bool = True, hold_ticks: int = 1):
+    def __init__(self, network, name: str, deterministic: bool = True, decision_ticks: int = 1):
         self.network, self.name, self.deterministic = network.eval(), name, deterministic
-        self.hold_ticks = hold_ticks
+        self.decision_ticks = decision_ticks
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
@@ -61,7 +62,7 @@ class FeaturePolicy:
 
     @th.no_grad()
     def act(self, observations: np.ndarray) -> np.ndarray:
-        if self.held is None or len(self.held) != len(observations) or self.ticks % self.hold_ticks == 0:
+        if self.held is None or len(self.held) != len(observations) or self.ticks % self.decision_ticks == 0:
             features = th.as_tensor(robot_features(observations))
             self.held = self.network._predict(features, deterministic=self.deterministic).numpy().astype(np.int64)
             self.ticks = 0
@@ -102,7 +103,7 @@ def policy_from_checkpoint(state: dict, metadata: dict, deterministic: bool = Tr
     if algo == "dqn":
         net = dqn_policy(hidden)
         net.load_state_dict(state["policy"])
-        return FeaturePolicy(net.q_net, algo, deterministic=True, hold_ticks=metadata.get("decision_ticks", 1))
+        return FeaturePolicy(net.q_net, algo, deterministic=True, decision_ticks=metadata.get("decision_ticks", 1))
     if algo == "ppo":
         net = ppo_policy(hidden)
         net.load_state_dict(state["policy"])

@@ -126,7 +126,7 @@ def test_dqn_run_counts_ticks_through_checkpoints_logs_and_resume(tmp_path):
     logged = agent_steps(read_progress(tmp_path / "run" / "tb" / "progress.csv"))
     assert logged.max() <= 4_800 and np.all(logged % 48 == 0)  # the plots' x axis is in ticks
     policy = policy_from_checkpoint(state, meta)
-    assert policy.hold_ticks == 3
+    assert policy.decision_ticks == 3
     resumed = train(TrainArgs(**{**vars(args), "steps": 9_600, "resume": True}))  # SB3 collects 4 choices a time
     assert resumed.steps == 9_600 and resumed.model.num_timesteps == 3_200
 
