@@ -45,17 +45,22 @@ def play_matches(blue, red, num_matches: int, seed: int, team_size: int = 4,
         return play_physics_matches(blue, red, num_matches, seed, team_size, match_length_s)
     match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
                        match_length_s=match_length_s)
-    obs = match.reset()
-    n = team_size
+    return play_out(match, match.reset(), blue, red, seed)
+
+
+def play_out(match, obs: np.ndarray, blue, red, seed: int) -> list[dict]:
+    """Play a freshly reset match (any world, B batched matches, obs (B, 2N, D) its first observation) to
+    full time, blue vs red, the policies reset with seed and seed + 1; each of the B matches' statistics."""
+    b, n = match.num_matches, match.team_size
     for policy, offset in ((blue, 0), (red, 1)):
         if callable(getattr(policy, "reset", None)):
             policy.reset(seed + offset)
-    primitives = np.empty((num_matches, 2 * n), dtype=np.int64)
+    primitives = np.empty((b, 2 * n), dtype=np.int64)
     for _ in range(match.referee.match_ticks):
-        primitives[:, :n] = _act(blue, obs[:, :n].reshape(num_matches * n, -1)).reshape(num_matches, n)
-        primitives[:, n:] = _act(red, obs[:, n:].reshape(num_matches * n, -1)).reshape(num_matches, n)
+        primitives[:, :n] = _act(blue, obs[:, :n].reshape(b * n, -1)).reshape(b, n)
+        primitives[:, n:] = _act(red, obs[:, n:].reshape(b * n, -1)).reshape(b, n)
         obs = match.step(primitives).observation
-    return [match.stats.summary(m) for m in range(num_matches)]
+    return [match.stats.summary(m) for m in range(b)]
 
 
 def match_row(summary: dict, side: int, team_size: int = 4) -> dict:

@@ -23,8 +23,11 @@ class Learner:
     high_level: HighLevel | None
     hidden: int
     delta_ticks: int = DELTA_TICKS
-    decision_ticks: int = 1
-    """decision ticks one step of the SB3 model spans (DQN holds each choice this long; 1 for the others)"""
+
+    @property
+    def decision_ticks(self) -> int:
+        """Decision ticks one step of the SB3 model spans: DQN holds each choice this long; 1 for the others."""
+        return self.model.settings.decision_ticks if self.algo == "dqn" else 1
 
     @property
     def steps(self) -> int:
@@ -45,20 +48,19 @@ def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden:
     check_algo(algo)
     th.manual_seed(seed)
     venv = make_soccer_vec_env(num_matches, opponent, seed, team_size)
-    high, decision_ticks = None, 1
+    high = None
     if algo in HIGH_LEVELS:
         high = HIGH_LEVELS[algo](HighLevelSettings(hidden=hidden), seed=seed)
         env = OptionVecEnv(venv, high, delta_ticks=delta_ticks, seed=seed, reward=reward)
     else:
         env = FeatureVecEnv(venv, reward)
     if algo == "dqn":
-        dqn = dqn or DQNSettings(hidden=hidden)
-        model, decision_ticks = make_dqn(env, dqn, seed=seed, device="cpu", verbose=0), dqn.decision_ticks
+        model = make_dqn(env, dqn or DQNSettings(hidden=hidden), seed=seed, device="cpu", verbose=0)
     else:
         settings = ppo or PPOSettings(hidden=hidden)
         settings.batch_size = min(settings.batch_size, settings.n_steps * env.num_envs)
         model = PaperPPO(env, settings, seed=seed, device="cpu", verbose=0)
-    return Learner(algo, model, env, high, hidden, delta_ticks, decision_ticks)
+    return Learner(algo, model, env, high, hidden, delta_ticks)
 
 
 def learner_state(learner: Learner) -> dict[str, dict]:

@@ -301,13 +301,13 @@ def advantage_learning_target(target: th.Tensor, q_target_now: th.Tensor, action
 
 
 class SoccerDQN(DQN):
-    """SB3's DQN, its update changed only as DQNSettings says (module docstring): the Double DQN target
+    """SB3's DQN, its update changed only as its DQNSettings say (module docstring): the Double DQN target
     (`double_q_target`), busy ticks training every action (`q_loss`), advantage learning
-    (`advantage_learning_target`). Exploration, replay, n-step targets and target copies are SB3's."""
+    (`advantage_learning_target`). Exploration, replay, n-step targets and target copies are SB3's; build it
+    with `make_dqn`, which also holds the choices and passes the settings' SB3 arguments."""
 
-    def __init__(self, *args, double_q: bool = False, busy_all_actions: bool = False, action_gap_alpha: float = 0.0,
-                 **kwargs):
-        self.double_q, self.busy_all_actions, self.action_gap_alpha = double_q, busy_all_actions, action_gap_alpha
+    def __init__(self, *args, settings: DQNSettings | None = None, **kwargs):
+        self.settings = settings or DQNSettings()
         super().__init__(*args, **kwargs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
@@ -318,18 +318,19 @@ class SoccerDQN(DQN):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
             busy = data.observations[:, BUSY_FEATURE] > 0.5
+            s = self.settings
             with th.no_grad():
                 next_target = self.q_net_target(data.next_observations)
-                if self.double_q:
+                if s.double_q:
                     target = double_q_target(data.rewards, data.dones, discounts, self.q_net(data.next_observations),
                                              next_target)
                 else:
                     target = data.rewards + (1 - data.dones) * discounts * next_target.max(dim=1, keepdim=True)[0]
-                if self.action_gap_alpha:  # busy rows keep the plain target: their actions share one value
+                if s.action_gap_alpha:  # busy rows keep the plain target: their actions share one value
                     widened = advantage_learning_target(target, self.q_net_target(data.observations), data.actions,
-                                                        self.action_gap_alpha)
+                                                        s.action_gap_alpha)
                     target = th.where(busy[:, None], target, widened)
-            loss = q_loss(self.q_net(data.observations), data.actions, target, busy if self.busy_all_actions else None)
+            loss = q_loss(self.q_net(data.observations), data.actions, target, busy if s.busy_all_actions else None)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()
             loss.backward()
@@ -345,7 +346,4 @@ def make_dqn(env, settings: DQNSettings | None = None, **kwargs) -> DQN:
     s = settings or DQNSettings()
     if s.decision_ticks != 1:  # (fewer than 1 is refused there)
         env = HeldActionVecEnv(env, s.decision_ticks, s.gamma)
-    model = SoccerDQN("MlpPolicy", env, double_q=s.double_q, busy_all_actions=s.busy_all_actions,
-                      action_gap_alpha=s.action_gap_alpha, **dqn_settings_kwargs(s), **kwargs)
-    model.settings = s
-    return model
+    return SoccerDQN("MlpPolicy", env, settings=s, **dqn_settings_kwargs(s), **kwargs)
