@@ -2,7 +2,8 @@
 
     python examples/match.py --home mfac --away formation --minutes 2 --html match.html [--live] [--seed 0]
 
-Teams: a method in models/ (dqn, ppo, hrl, ac, mfac) or a scripted team (static, chaser, formation).
+Teams: a method in models/ (dqn, ppo, hrl, ac, mfac), a scripted team (static, chaser, formation) or a checkpoint.
+While it plays, one line on stderr shows the simulated clock, the score and each team's falls.
 """
 
 from __future__ import annotations
@@ -11,25 +12,35 @@ import argparse
 import sys
 from pathlib import Path
 
+from tactics.checkpoint import ALGOS
 from tactics.play import MatchRequest, check_request, play_match, statistics_table
+from tactics.scripted import SCRIPTED_TEAMS
 from tactics.serve import MODES
+
+TEAM_CHOICES = f"{', '.join(ALGOS)} (trained, models/), {', '.join(SCRIPTED_TEAMS)} (scripted), or a checkpoint file"
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """--help with every default shown and the module docstring kept as written."""
 
 
 def parse_args(argv: list[str] | None = None) -> MatchRequest:
     d = MatchRequest()
-    p = argparse.ArgumentParser(prog="python examples/match.py", description=__doc__.splitlines()[0])
-    p.add_argument("--home", default=d.home, help=f"blue team, attacks +x (default {d.home})")
-    p.add_argument("--away", default=d.away, help=f"red team (default {d.away})")
-    p.add_argument("--minutes", type=float, default=d.minutes, help="simulated match length [min]; fractions allowed")
-    p.add_argument("--html", type=Path, default=d.html, help="the recording (one offline HTML file); '' for none")
+    p = argparse.ArgumentParser(prog="python examples/match.py", description=__doc__, formatter_class=_HelpFormatter)
+    p.add_argument("--home", default=d.home, metavar="TEAM", help=f"blue team, attacks +x: {TEAM_CHOICES}")
+    p.add_argument("--away", default=d.away, metavar="TEAM", help="red team, same choices")
+    p.add_argument("--minutes", type=float, default=d.minutes,
+                   help="simulated match length [min]; fractions allowed (0.2 is a 12 s match)")
+    p.add_argument("--html", default=str(d.html), metavar="PATH",
+                   help="the recording (one offline HTML file); '' for none")
     p.add_argument("--live", action="store_true", help="also watch it in a live meshcat viewer")
     p.add_argument("--seed", type=int, default=d.seed, help="same seed, same match")
     p.add_argument("--mode", choices=MODES, default=d.mode, help="server mode: lock-step sync, or realtime deadlines")
     p.add_argument("--port", type=int, default=d.port, help="policy server port on loopback (0: any free one)")
     a = p.parse_args(argv)
-    html = None if a.html is not None and str(a.html) == "" else a.html
-    req = MatchRequest(home=a.home, away=a.away, minutes=a.minutes, seed=a.seed, html=html, live=a.live,
-                       mode=a.mode, port=a.port)
+    # a str, not a Path: Path("") is "." and '' (no recording) would become the current folder
+    req = MatchRequest(home=a.home, away=a.away, minutes=a.minutes, seed=a.seed, html=Path(a.html) if a.html else None,
+                       live=a.live, mode=a.mode, port=a.port)
     try:
         check_request(req)
     except (ValueError, OSError) as error:

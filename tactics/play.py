@@ -54,9 +54,33 @@ def check_request(req: MatchRequest) -> dict:
     return policies
 
 
-def _caption(req: MatchRequest, score, time_s: float) -> str:
+def clock_text(time_s: float) -> str:
+    """A match clock [s] as mm:ss."""
     minutes, seconds = divmod(int(time_s), 60)
-    return f"{req.home} (blue) {score[0]} - {score[1]} {req.away} (red)   {minutes:02d}:{seconds:02d}"
+    return f"{minutes:02d}:{seconds:02d}"
+
+
+def _caption(req: MatchRequest, score, time_s: float) -> str:
+    return f"{req.home} (blue) {score[0]} - {score[1]} {req.away} (red)   {clock_text(time_s)}"
+
+
+def progress_text(req: MatchRequest, score, falls, time_s: float, length_s: float) -> str:
+    """The progress line's news: simulated clock of the match length, the score, each team's falls (home first)."""
+    return (f"sim {clock_text(time_s)} / {clock_text(length_s)} | {req.home} {score[0]}-{score[1]} {req.away} | "
+            f"falls {falls[0]}-{falls[1]}")
+
+
+def _match_progress(req: MatchRequest, match) -> str:
+    n, tick_s, falls = req.team_size, match.world.tick_s, match.stats.falls[0]
+    return progress_text(req, match.referee.score[0], (int(falls[:n].sum()), int(falls[n:].sum())),
+                         match.referee.ticks[0] * tick_s, match.referee.match_ticks * tick_s)
+
+
+def _progress_bar(req: MatchRequest, match) -> tqdm:
+    """One line on stderr that updates in place (at most once a wall second): progress_text, a bar, wall times."""
+    return tqdm(total=match.referee.match_ticks, desc=_match_progress(req, match), disable=not req.progress,
+                file=sys.stderr, mininterval=1.0, dynamic_ncols=True,
+                bar_format="{desc} |{bar:12}| wall {elapsed}<{remaining}")
 
 
 def play_match(req: MatchRequest) -> dict:
@@ -92,12 +116,12 @@ def _play(req: MatchRequest, server: PolicyServer) -> dict:
     world.control_tick_listeners.append(record)
     try:
         observation = match.reset(seed=req.seed)
-        ticks = match.referee.match_ticks
-        for _ in tqdm(range(ticks), desc=f"{req.home} v {req.away}", unit="tick", disable=not req.progress,
-                      file=sys.stderr, mininterval=1.0):
-            primitives = act_all(clients, observation[0])
-            tick = match.step(primitives[None])
-            observation = tick.observation
+        with _progress_bar(req, match) as bar:
+            for _ in range(match.referee.match_ticks):
+                primitives = act_all(clients, observation[0])
+                observation = match.step(primitives[None]).observation
+                bar.set_description_str(_match_progress(req, match), refresh=False)
+                bar.update()
     finally:
         for c in clients:
             c.close()

@@ -1,15 +1,18 @@
-"""The full match (tactics.play, examples/match.py): physics through the policy server, checked requests."""
+"""The full match (tactics.play, examples/match.py): physics through the policy server, checked requests, the
+progress line, the example's --help and its '' for no recording."""
 
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import pytest
 
 import envs
+from tactics.checkpoint import ALGOS
 from tactics.play import MatchRequest, check_request, play_match, statistics_table
-from tactics.scripted import scripted_team
+from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 from tactics.serve import PolicyServer, PortInUseError
 
 
@@ -20,9 +23,9 @@ def _no_physics(monkeypatch):
     monkeypatch.setattr(envs, "make_match", forbidden)
 
 
-def test_a_short_physics_match_through_the_server_produces_statistics(tmp_path):
+def test_a_short_physics_match_through_the_server_produces_statistics(tmp_path, capsys):
     html = tmp_path / "match.html"
-    summary = play_match(MatchRequest(home="chaser", away="formation", minutes=20 / 60, html=html, progress=False))
+    summary = play_match(MatchRequest(home="chaser", away="formation", minutes=20 / 60, html=html))
     assert summary["ticks"] == 100  # 20 s of 0.2 s decision ticks
     assert len(summary["teams"]) == 2 and len(summary["mean_ball_distance_m"]) == 8
     control = [t["ball_control_pct"] for t in summary["teams"]]
@@ -31,6 +34,10 @@ def test_a_short_physics_match_through_the_server_produces_statistics(tmp_path):
     assert html.exists() and html.stat().st_size > 1_000_000
     table = statistics_table(summary)
     assert "chaser (blue)" in table and "formation (red)" in table
+    home, away = summary["teams"]
+    last_line = re.split(r"[\r\n]", capsys.readouterr().err.strip())[-1]  # the progress line, as it ended
+    assert (f"sim 00:20 / 00:20 | chaser {home['goals_for']}-{away['goals_for']} formation | "
+            f"falls {home['falls']}-{away['falls']} |") in last_line
 
 
 def test_same_seed_same_match():
@@ -78,3 +85,20 @@ def test_the_example_names_a_bad_team_and_lists_the_choices(capsys):
         _example().main(["--home", "nobody", "--html", ""])
     err = capsys.readouterr().err
     assert "nobody" in err and "formation" in err
+
+
+def test_the_example_takes_an_empty_html_as_no_recording():
+    assert _example().parse_args(["--home", "chaser", "--away", "static", "--html", ""]).html is None
+
+
+def test_the_example_help_shows_usage_defaults_and_team_choices(capsys):
+    with pytest.raises(SystemExit):
+        _example().main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())  # argparse wraps lines at the terminal's width
+    d = MatchRequest()
+    assert text.startswith("usage: python examples/match.py [-h] [--home TEAM]")
+    for option, default in [("--home", d.home), ("--away", d.away), ("--minutes", d.minutes), ("--html", d.html),
+                            ("--seed", d.seed), ("--mode", d.mode), ("--port", d.port)]:
+        help_of_option = text.split(f" {option} ")[-1].split(" --")[0]  # from its entry to the next option's
+        assert f"(default: {default})" in help_of_option, option
+    assert all(name in text for name in (*ALGOS, *SCRIPTED_TEAMS))
