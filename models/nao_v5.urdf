@@ -357,6 +357,24 @@
     <child link="imu"/>
     <origin xyz="-0.008 0.006 0.027" rpy="0 0 0"/>
   </joint>
+  <link name="head_base"/>
+  <joint name="head_base_fixed" type="fixed">
+    <parent link="Neck"/>
+    <child link="head_base"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="head_pitch"/>
+  <joint name="head_pitch_fixed" type="fixed">
+    <parent link="Head"/>
+    <child link="head_pitch"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="camera"/>
+  <joint name="camera_fixed" type="fixed">
+    <parent link="Head"/>
+    <child link="camera"/>
+    <origin xyz="0.05871 0 0.06364" rpy="0 0 0"/>
+  </joint>
   <link name="l_sole"/>
   <joint name="l_sole_fixed" type="fixed">
     <parent link="LAnkleRoll"/>
@@ -369,6 +387,12 @@
     <child link="left_foot"/>
     <origin xyz="0.02 0 -0.04511" rpy="0 0 0"/>
   </joint>
+  <link name="left_hip_yaw"/>
+  <joint name="left_hip_yaw_fixed" type="fixed">
+    <parent link="LPelvis"/>
+    <child link="left_hip_yaw"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
   <link name="r_sole"/>
   <joint name="r_sole_fixed" type="fixed">
     <parent link="RAnkleRoll"/>
@@ -380,5 +404,11 @@
     <parent link="RAnkleRoll"/>
     <child link="right_foot"/>
     <origin xyz="0.02 -0 -0.04511" rpy="0 0 0"/>
+  </joint>
+  <link name="right_hip_yaw"/>
+  <joint name="right_hip_yaw_fixed" type="fixed">
+    <parent link="RPelvis"/>
+    <child link="right_hip_yaw"/>
+    <origin xyz="0 -0 0" rpy="0 0 0"/>
   </joint>
 </robot>

@@ -43,6 +43,9 @@ UPPER_ARM_LENGTH_M = 0.105  # [links] UpperArmLength
 ELBOW_OFFSET_Y_M = 0.015  # [links] ElbowOffsetY
 LOWER_ARM_LENGTH_M = 0.05595  # [links] LowerArmLength
 IMU_POSITION_M = (-0.008, 0.006, 0.027)  # inertial unit in the torso frame [m], [links] "InertialSensor"
+# Top camera in the Head frame [m], [links] "CameraTop" (its 1.2 deg downward pitch is left out: frames carry no
+# rotation here).
+CAMERA_TOP_POSITION_M = (0.05871, 0.0, 0.06364)
 
 # Motor types [motors]: (effort [N m], velocity limit [rad/s]) at the joint.
 MOTOR_1 = (3.023, 6.40239)  # legs' pitch joints (type 1, reduction ratio A)
@@ -100,7 +103,7 @@ class Joint:
 
 @dataclass(frozen=True)
 class Frame:
-    """A fixed frame on a link (sole, foot centre, IMU), offset in the link's frame [m]."""
+    """A fixed frame on a link (sole, foot centre, IMU, hip, head, camera), offset in the link's frame [m]."""
 
     name: str
     parent: str
@@ -171,6 +174,7 @@ def _left_leg() -> tuple[list[Link], list[Joint], list[Frame]]:
         Frame("l_sole", ankle, (0.0, 0.0, -SOLE_HEIGHT_M)),
         # PlaCo plans the ZMP inside a foot-sized rectangle centred on this frame: the sole's centre.
         Frame("left_foot", ankle, (FOOT_CENTRE_X_M, 0.0, -SOLE_HEIGHT_M)),
+        Frame("left_hip_yaw", "LPelvis", (0.0, 0.0, 0.0)),  # on the hip yaw-pitch axis; PlaCo measures leg spacing
     ]
     return links, joints, frames
 
@@ -205,7 +209,7 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[Frame]]:
 def _mirror_name(name: str) -> str:
     if name.startswith("L"):
         return "R" + name[1:]
-    return {"l_sole": "r_sole", "left_foot": "right_foot"}.get(name, name)
+    return {"l_sole": "r_sole", "left_foot": "right_foot", "left_hip_yaw": "right_hip_yaw"}.get(name, name)
 
 
 def _mirror_vec(v: Vec3) -> Vec3:
@@ -263,7 +267,10 @@ def nao_v5() -> RobotDescription:
               *MOTOR_2_HEAD_YAW),
         Joint("HeadPitch", "Neck", "Head", (0, 0, 0), (0, 1, 0), _deg(-38.5), _deg(29.5), *MOTOR_2_HEAD_PITCH),
     ]
-    frames = [Frame("trunk", "torso", (0.0, 0.0, 0.0)), Frame("imu", "torso", IMU_POSITION_M)]
+    frames = [Frame("trunk", "torso", (0.0, 0.0, 0.0)), Frame("imu", "torso", IMU_POSITION_M),
+              # PlaCo's names for the head's pan and tilt axes and its camera (for camera_look_at, unused here)
+              Frame("head_base", "Neck", (0.0, 0.0, 0.0)), Frame("head_pitch", "Head", (0.0, 0.0, 0.0)),
+              Frame("camera", "Head", CAMERA_TOP_POSITION_M)]
     for side in (_left_leg, _left_arm):
         lk, jt, fr = side()
         rlk, rjt, rfr = _mirror(lk, jt, fr)
@@ -277,6 +284,8 @@ def nao_v5() -> RobotDescription:
 
 
 PLACO_FRAMES = ("trunk", "left_foot", "right_foot")  # frames placo.HumanoidRobot looks up by name
+# Frames it measures distances between when it loads; without them it prints a warning for each group.
+PLACO_MEASURED_FRAMES = ("left_hip_yaw", "head_base", "head_pitch", "camera")
 
 
 class DescriptionError(ValueError):

@@ -12,8 +12,9 @@ import pinocchio as pin
 import pytest
 
 from nao_wbc import nao_v5 as table
+from nao_wbc.controller import WholeBodyController
 from nao_wbc.mujoco_model import FSR_NAMES, floor_scene, robot_prefix, robot_spec
-from nao_wbc.nao_v5 import DescriptionError, nao_v5, validate
+from nao_wbc.nao_v5 import PLACO_FRAMES, PLACO_MEASURED_FRAMES, DescriptionError, nao_v5, validate
 from nao_wbc.urdf import SHIPPED_URDF, to_urdf, urdf_file
 
 N_CONFIGS = 20
@@ -112,6 +113,23 @@ def test_random_configs_com_and_soles_agree(desc, pin_model, mj_model):
 def test_shipped_urdf_is_generated_from_table(desc):
     assert SHIPPED_URDF.read_text() == to_urdf(desc), (
         f"{SHIPPED_URDF} differs from the table; regenerate it with `python -m nao_wbc.urdf`")
+
+
+def test_urdf_has_the_frames_placo_looks_for(pin_model):
+    for name in PLACO_FRAMES + PLACO_MEASURED_FRAMES:
+        assert pin_model.existFrame(name), f"the URDF has no frame {name!r}"
+    data = pin_model.createData()
+    pin.framesForwardKinematics(pin_model, data, pin.neutral(pin_model))
+    trunk_to_hip = data.oMf[pin_model.getFrameId("left_hip_yaw")].translation - \
+        data.oMf[pin_model.getFrameId("trunk")].translation
+    np.testing.assert_allclose(trunk_to_hip, [0.0, table.HIP_OFFSET_Y_M, -table.HIP_OFFSET_Z_M], atol=1e-12)
+
+
+def test_loading_the_controller_prints_nothing(capfd):
+    """PlaCo warns on stderr (from C++) for each group of frames it cannot find; a user took that for errors."""
+    WholeBodyController()
+    out, err = capfd.readouterr()
+    assert out == "" and err == "", f"stdout {out!r}, stderr {err!r}"
 
 
 # d. a scene simulates cleanly ----------------------------------------------------------------------
