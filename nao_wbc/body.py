@@ -14,6 +14,7 @@ import numpy as np
 from .controller import TARGET_RESOLUTION_DECIMALS, SensorReading, WholeBodyController
 from .mujoco_model import FSR_NAMES, robot_prefix
 from .nao_v5 import RobotDescription, nao_v5
+from .planar import yaw_rad
 
 
 def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
@@ -72,8 +73,8 @@ class SimulatedNao:
         return float(self.data.xpos[self.torso_id][2])
 
     def yaw_rad(self) -> float:
-        R = self.torso_rotation()
-        return math.atan2(R[1, 0], R[0, 0])
+        """The torso's heading [rad] (counter-clockwise from the world's x axis)."""
+        return yaw_rad(self.torso_rotation())
 
     def position_xy(self) -> np.ndarray:
         return self.data.xpos[self.torso_id][:2].copy()
