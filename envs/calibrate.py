@@ -33,10 +33,9 @@ from tqdm import tqdm
 
 from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M
-from nao_wbc.nao_v5 import FOOT_LENGTH_M
 from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Command, Primitive
-from nao_wbc.squad import REFEREE_PENALTY_S, Squad
+from nao_wbc.squad import KICK_BALL_GAP_M, REFEREE_PENALTY_S, Squad
 
 from .calibration import (
     DEFAULT_CALIBRATION_PATH,
@@ -113,18 +112,17 @@ def measure_turn_rate(primitive: Primitive) -> float:
 
 # ----------------------------------------------------------------- kicks
 def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickRecord:
-    """Place the ball `gap_m` ahead of the left/right toe and `outward_m` outward, kick, let it roll out."""
+    """Place the ball `gap_m` ahead of the left/right toe and `outward_m` outward, kick, let it roll out.
+
+    Direction and bearing are measured in the robot's frame at placement (it sways a little while the ball settles).
+    """
     nao, ctrl = squad.robots[0], squad.controllers[0]
-    foot = nao.data.site_xpos[nao.model.site(f"{nao.prefix}{'left' if left else 'right'}_foot").id]
     yaw = nao.yaw_rad()
-    fwd, side = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
-    ahead = FOOT_LENGTH_M / 2 + BALL_RADIUS_M + gap_m
-    ball = foot[:2] + ahead * fwd + (outward_m if left else -outward_m) * side
-    squad.place_ball(0, *ball)
+    squad.place_ball_before_foot(0, 0, left, gap_m, outward_m)
     _run(squad, 0.3)
-    rel = squad.ball_xy(0) - nao.position_xy()
     start = squad.ball_xy(0)
-    ctrl.set_command(Command(Primitive.KICK, ball_xy_m=(float(rel @ fwd), float(rel @ side))))
+    ball_from_torso_m = float(np.linalg.norm(start - nao.position_xy()))
+    ball_x, ball_y = squad.kick_at_ball(0, 0, yaw)
     t, busy_s, contact_s, v0, v_dir = 0.0, None, None, 0.0, 0.0
     while t < 10.0:
         squad.tick()
@@ -142,14 +140,14 @@ def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickR
     travel = float(np.linalg.norm(squad.ball_xy(0) - start))
     return KickRecord(busy_s=busy_s or t, contact_s=contact_s or math.nan, launch_speed_mps=v0,
                       direction_error_rad=wrap_rad(v_dir - yaw), travel_m=travel,
-                      ball_from_torso_m=float(np.linalg.norm(rel)), ball_bearing_rad=math.atan2(rel @ side, rel @ fwd))
+                      ball_from_torso_m=ball_from_torso_m, ball_bearing_rad=math.atan2(ball_y, ball_x))
 
 
 def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[KickRecord]:
     squad = Squad(1, balls=1)
     out = []
     for k in range(n):
-        out.append(kick_once(squad, left=k % 2 == 0, gap_m=0.01 + rng.uniform(-0.005, 0.005),
+        out.append(kick_once(squad, left=k % 2 == 0, gap_m=KICK_BALL_GAP_M + rng.uniform(-0.005, 0.005),
                              outward_m=rng.uniform(-0.01, 0.01)))
         bar.update()
     return out
@@ -158,7 +156,7 @@ def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[KickRecor
 def measure_reach(bar: tqdm) -> list[KickRecord]:
     """Kicks with the ball ever further ahead, then ever further outward; those that moved the ball."""
     hits = []
-    for gap, outward in [(g, 0.0) for g in REACH_GAPS_M] + [(0.01, o) for o in CONE_OFFSETS_M[1:]]:
+    for gap, outward in [(g, 0.0) for g in REACH_GAPS_M] + [(KICK_BALL_GAP_M, o) for o in CONE_OFFSETS_M[1:]]:
         squad = Squad(1, balls=1)
         record = kick_once(squad, left=True, gap_m=gap, outward_m=outward)
         bar.update()

@@ -1,4 +1,4 @@
-"""Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls and the referee.
+"""Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls, the referee, balls.
 
 A fallen robot (see `balance`) is counted, left lying for `REFEREE_PENALTY_S`, then stood up by the
 referee where it fell, facing the way it faced, and its controller restarts. This placement stands in
@@ -18,9 +18,11 @@ from .body import SimulatedNao
 from .controller import CONTROL_DT_S, WalkSettings, WholeBodyController
 from .kick import KickSettings
 from .mujoco_model import BALL_RADIUS_M, floor_scene
-from .primitives import Command
+from .nao_v5 import FOOT_LENGTH_M
+from .primitives import Command, Primitive
 
 REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
+KICK_BALL_GAP_M = 0.01  # a ball set up for a kick lies this far ahead of the toe [m]
 
 
 @dataclass
@@ -97,6 +99,26 @@ class Squad:
         self.data.qpos[a:a + 7] = [x_m, y_m, BALL_RADIUS_M, 1.0, 0.0, 0.0, 0.0]
         self.data.qvel[v:v + 6] = 0.0
 
+    def place_ball_before_foot(self, k: int, i: int, left: bool, gap_m: float = KICK_BALL_GAP_M,
+                               outward_m: float = 0.0) -> None:
+        """Put ball k at rest `gap_m` ahead of robot i's left (or right) toe along its heading, and `outward_m`
+        [m] to that foot's outer side."""
+        nao = self.robots[i]
+        foot = nao.data.site_xpos[nao.model.site(f"{nao.prefix}{'left' if left else 'right'}_foot").id]
+        fwd, side = _heading_axes(nao.yaw_rad())
+        ahead = FOOT_LENGTH_M / 2 + BALL_RADIUS_M + gap_m
+        self.place_ball(k, *(foot[:2] + ahead * fwd + (outward_m if left else -outward_m) * side))
+
+    def kick_at_ball(self, k: int, i: int, heading_rad: float | None = None) -> tuple[float, float]:
+        """Command robot i to KICK ball k where it lies; returns the ball in the robot's frame (x forward, y left)
+        [m] as sent. The frame is the torso's, turned to `heading_rad` (by default the robot's heading now)."""
+        nao = self.robots[i]
+        fwd, side = _heading_axes(nao.yaw_rad() if heading_rad is None else heading_rad)
+        rel = self.ball_xy(k) - nao.position_xy()
+        ball_xy_m = (float(rel @ fwd), float(rel @ side))
+        self.set_command(i, Command(Primitive.KICK, ball_xy_m=ball_xy_m))
+        return ball_xy_m
+
     def ball_xy(self, k: int) -> np.ndarray:
         a = self.ball_qpos[k]
         return self.data.qpos[a:a + 2].copy()
@@ -108,3 +130,8 @@ class Squad:
     @property
     def falls(self) -> int:
         return sum(r.falls for r in self.records)
+
+
+def _heading_axes(yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors (x, y) forward along a heading [rad] and to its left."""
+    return np.array([math.cos(yaw_rad), math.sin(yaw_rad)]), np.array([-math.sin(yaw_rad), math.cos(yaw_rad)])

@@ -20,14 +20,11 @@ import numpy as np
 from tqdm import tqdm
 
 from .controller import CONTROL_DT_S
-from .mujoco_model import BALL_RADIUS_M
-from .nao_v5 import FOOT_LENGTH_M
 from .planar import wrap_rad
 from .primitives import Command, Primitive
 from .squad import Squad
 
 PRIMITIVES = [*Primitive.choices(), "random"]
-BALL_GAP_M = 0.01  # ball placed this far ahead of the toe
 BALL_SETTLE_S = 0.3  # before each kick, the ball lies still this long
 BALL_ROLL_S = 6.0  # a kicked ball is measured when it stops, or after this long
 
@@ -50,17 +47,12 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
     nao, ctrl = squad.robots[i], squad.controllers[i]
     track.timer_s += CONTROL_DT_S
     if track.phase == "place":
-        site = nao.data.site_xpos[nao.model.site(f"{nao.prefix}{'left' if track.left else 'right'}_foot").id]
-        yaw = nao.yaw_rad()
-        ahead = FOOT_LENGTH_M / 2 + BALL_RADIUS_M + BALL_GAP_M
-        squad.place_ball(i, site[0] + ahead * math.cos(yaw), site[1] + ahead * math.sin(yaw))
+        squad.place_ball_before_foot(i, i, track.left)
         track.phase, track.timer_s = "settle", 0.0
     elif track.phase == "settle" and track.timer_s >= BALL_SETTLE_S and not ctrl.busy:
-        rel = squad.ball_xy(i) - nao.position_xy()
-        yaw = nao.yaw_rad()
-        ball_local = (rel[0] * math.cos(yaw) + rel[1] * math.sin(yaw), -rel[0] * math.sin(yaw) + rel[1] * math.cos(yaw))
-        ctrl.set_command(Command(Primitive.KICK, ball_xy_m=ball_local))
-        track.start_xy, track.facing_rad = squad.ball_xy(i), yaw
+        track.facing_rad = nao.yaw_rad()
+        squad.kick_at_ball(i, i, track.facing_rad)
+        track.start_xy = squad.ball_xy(i)
         track.phase, track.timer_s = "kicking", 0.0
     elif track.phase == "kicking" and not ctrl.busy and track.timer_s > 0.05:
         track.durations_s.append(track.timer_s)

@@ -16,8 +16,6 @@ import numpy as np
 import pytest
 
 from nao_wbc.balance import com_over_feet_margin, measure_balance
-from nao_wbc.mujoco_model import BALL_RADIUS_M
-from nao_wbc.nao_v5 import FOOT_LENGTH_M
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
 
@@ -118,12 +116,11 @@ def test_stay_holds_the_com_over_the_feet():
 
 def test_kick_moves_the_ball_forward_and_stays_upright():
     squad = Squad(1, balls=1)
-    nao, ctrl = squad.robots[0], squad.controllers[0]
-    foot = nao.data.site_xpos[nao.model.site(f"{nao.prefix}left_foot").id]
-    ball0 = np.array([foot[0] + FOOT_LENGTH_M / 2 + BALL_RADIUS_M + 0.01, foot[1]])
-    squad.place_ball(0, *ball0)
-    rel = ball0 - nao.position_xy()
-    ctrl.set_command(Command(Primitive.KICK, ball_xy_m=(float(rel[0]), float(rel[1]))))
+    ctrl = squad.controllers[0]
+    squad.place_ball_before_foot(0, 0, left=True)
+    ball0 = squad.ball_xy(0)
+    squad.kick_at_ball(0, 0)
+    assert ctrl.command.primitive is Primitive.KICK
     assert ctrl.busy is False  # busy once the kick starts, at the next tick
     check, _ = bounded(-0.001, KICK_TILT_BOUND_RAD)
     run(squad, 0.05, check)
