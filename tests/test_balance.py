@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from nao_wbc.balance import com_over_feet_margin, measure_balance
+from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
 
@@ -24,6 +25,7 @@ TILT_BOUND_RAD = 0.10
 KICK_TILT_BOUND_RAD = 0.20
 WALK_TEST_SPEED_MPS = 0.25
 STOP_TOLERANCE_M = 0.005
+TURN_DRIFT_BOUND_M = 0.1  # turning in place: the torso stays this close to where it started
 
 
 def run(squad: Squad, seconds: float, check) -> None:
@@ -87,17 +89,19 @@ def test_turn_turns_the_commanded_way_with_cop_inside(primitive, sign):
     ctrl.set_command(Command(primitive))
     check, _ = bounded(COP_MARGIN_M, TILT_BOUND_RAD)
     yaw, prev = 0.0, nao.yaw_rad()
+    start_xy, drift_m = nao.position_xy(), 0.0
 
     def track(b, sq):
-        nonlocal yaw, prev
+        nonlocal yaw, prev, drift_m
         check(b, sq)
         y = nao.yaw_rad()
-        yaw += (y - prev + math.pi) % (2 * math.pi) - math.pi
+        yaw += wrap_rad(y - prev)
         prev = y
+        drift_m = max(drift_m, float(np.linalg.norm(nao.position_xy() - start_xy)))
 
     run(squad, 5.0, track)
     assert sign * yaw > 0.4 * 4.0  # at least 0.4 rad/s over the 4 s after the first step
-    assert np.linalg.norm(nao.position_xy() - squad.robots[0].position_xy()) < 0.1  # in place
+    assert drift_m < TURN_DRIFT_BOUND_M  # in place
 
 
 def test_stay_holds_the_com_over_the_feet():
