@@ -31,6 +31,11 @@ CONTROL_DT_S = 0.01  # 100 Hz: PlaCo at 50 Hz fell, 200 Hz gains nothing (WBC no
 # rad. Targets are rounded to this grid so a seeded run repeats in one process: at 1e-9 a difference still
 # crossed a rounding edge now and then in an 8-robot match; 1e-6 rad is far below the NAO encoders' 1.7e-3.
 TARGET_RESOLUTION_DECIMALS = 6
+PLANNED_STEPS = 12  # footsteps in a walking plan (3.6 s; replanned long before it runs out)
+# A stop finishes the step in the air, then one closing step sets the other foot beside it. A stop with no
+# closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
+# last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
+CLOSING_STEPS = 1
 
 
 @dataclass(frozen=True)
@@ -84,6 +89,30 @@ class WalkSettings:
     def max_speed_mps(self) -> float:
         return self.max_step_dx_m / self.single_support_duration_s
 
+    @property
+    def slow_down_steps(self) -> int:
+        """Ramped steps a stop takes before its closing step, from the longest step or the turn."""
+        def steps(top: float, ramp: float) -> int:
+            return max(0, math.ceil((abs(top) - ramp) / ramp - 1e-9))
+
+        return max(steps(self.max_step_dx_m, self.ramp_dx_m), steps(self.turn_step_rad, self.ramp_dtheta_rad))
+
+    @property
+    def stop_bound_s(self) -> float:
+        """Longest time [s] from STAY to standing (mode "stand"), from any phase of a walk or turn: up to a step
+        (or the walk's first double support) before the slow-down is planned, the slowed steps, the step in the
+        air, the closing steps, each with its touchdown wait, then the final double support."""
+        step = self.single_support_duration_s
+        double = self.startend_double_support_ratio * step
+        steps = self.slow_down_steps + 1 + CLOSING_STEPS
+        return max(step, double) + steps * step + (steps + 1) * self.touchdown_wait_s + double
+
+    @property
+    def kick_start_bound_s(self) -> float:
+        """Longest time [s] from a KICK given while walking to the kick motion's start: the stop, then the
+        stand's settling."""
+        return self.stop_bound_s + self.stand_settle_max_s + CONTROL_DT_S
+
 
 @dataclass
 class SensorReading:
@@ -102,6 +131,7 @@ class ControllerStats:
     replans: int = 0
     kicks: int = 0
     touchdown_waits: int = 0
+    failed_replans: int = 0  # PlaCo found no CoM plan; the old plan went on and the replan was retried
     last_tick_s: float = field(default=0.0)
 
 
@@ -303,7 +333,7 @@ class WholeBodyController:
 
     # ----------------------------------------------------------------- walking
     def _start_walk(self, step: tuple[float, float, float]) -> None:
-        self.planner.configure(*step, 12)
+        self.planner.configure(*step, PLANNED_STEPS)
         self._walk_config = step
         flying = placo.HumanoidRobot_Side.right if step[2] < 0 else placo.HumanoidRobot_Side.left
         T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
@@ -356,15 +386,20 @@ class WholeBodyController:
                 dth + float(np.clip(wanted[2] - dth, -s.ramp_dtheta_rad, s.ramp_dtheta_rad)))
 
     def _replan_to(self, step: tuple[float, float, float] | None) -> bool:
-        """Replan the remaining footsteps for a new step (None: stop). False if not possible this tick."""
+        """Replan the remaining footsteps for a new step (None: stop). False if not possible this tick:
+        the caller keeps the old plan and tries again on the next tick."""
         if not self.walk.can_replan_supports(self.trajectory, self.t):
             return False
         if step is None:
-            self.planner.configure(0.0, 0.0, 0.0, 0)
+            self.planner.configure(0.0, 0.0, 0.0, CLOSING_STEPS)
         else:
-            self.planner.configure(*step, 12)
+            self.planner.configure(*step, PLANNED_STEPS)
         supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
-        self.trajectory = self.walk.replan(supports, self.trajectory, self.t)
+        trajectory = self.walk.replan(supports, self.trajectory, self.t)
+        if not trajectory.replan_success:  # PlaCo's CoM QP had no solution and returned the old plan, trimmed
+            self.stats.failed_replans += 1
+            return False
+        self.trajectory = trajectory
         self._walk_config = step
         self._t_last_replan = self.t
         self.stats.replans += 1

@@ -5,7 +5,9 @@ Stated bounds (the README repeats them):
     COP_MARGIN_M while walking at WALK_TEST_SPEED_MPS, turning and standing; by at least 0 (within
     1 mm) while kicking, and within STOP_TOLERANCE_M in the last step of a stop, which roll the support
     foot onto its edge;
-  - torso tilt under TILT_BOUND_RAD (KICK_TILT_BOUND_RAD while kicking).
+  - torso tilt under TILT_BOUND_RAD (KICK_TILT_BOUND_RAD while kicking);
+  - a STAY given while walking has the robot standing, and a KICK has its motion begun, within the controller's
+    `WalkSettings.stop_bound_s` and `kick_start_bound_s`, from any phase of the step cycle.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 import pytest
 
 from nao_wbc.balance import com_over_feet_margin, measure_balance
+from nao_wbc.controller import WalkSettings
 from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
@@ -26,6 +29,9 @@ KICK_TILT_BOUND_RAD = 0.20
 WALK_TEST_SPEED_MPS = 0.25
 STOP_TOLERANCE_M = 0.005
 TURN_DRIFT_BOUND_M = 0.1  # turning in place: the torso stays this close to where it started
+STOP_PHASES = 6  # command times spread over one left-right step cycle
+WALK_BEFORE_STOP_S = 3.0  # into the steady gait (the walk's start-up is over)
+HALTED_DRIFT_M = 0.01  # a halted robot's torso moves less than this in the next 0.5 s
 
 
 def run(squad: Squad, seconds: float, check) -> None:
@@ -58,17 +64,9 @@ def test_walk_keeps_cop_inside_and_advances_the_commanded_distance():
     ctrl.set_command(Command(Primitive.STAY))
     # The closing step rolls onto the sole's edge, and the landing foot carries up to LOADED_FOOT_N before it
     # counts as support: its few newtons can sit the CoP a few mm outside the loaded sole's hull.
+    # No tick without floor contact: a stop that snapped the swing foot down used to bounce both feet off.
     stopping, _ = bounded(-STOP_TOLERANCE_M, TILT_BOUND_RAD)
-    airborne = []
-
-    def stop_check(b, sq):
-        if b.cop_xy_m is None:  # known defect: the closing step can bounce both feet off for a tick
-            airborne.append(sq.time_s)
-            return
-        stopping(b, sq)
-
-    run(squad, 8.0, stop_check)
-    assert len(airborne) <= 3, f"no floor contact at {airborne}"
+    run(squad, 8.0, stopping)
     assert ctrl.mode == "stand"
     measured = nao.position_xy() - x0
     planned = ctrl.robot.get_T_world_frame("trunk")[:2, 3] - trunk0
@@ -152,3 +150,38 @@ def test_switching_at_any_tick_never_falls():
     assert squad.falls == 0
     assert modes == {"stand", "walk", "kick"}
     assert ctrl.mode == "walk"  # STAY stops cleanly and the robot walks off again
+
+
+def _walk_then(primitive: Primitive, command_s: float):
+    """Walk at the body's WALK speed, give `primitive` at `command_s`; (seconds until it took effect, squad)."""
+    squad = Squad(1)
+    ctrl = squad.controllers[0]
+    ctrl.set_command(Command(Primitive.WALK))
+    run(squad, command_s, lambda b, sq: None)
+    ctrl.set_command(Command(primitive))
+    took_effect = (lambda: ctrl.mode == "stand") if primitive is Primitive.STAY else (lambda: ctrl.mode == "kick")
+    bound = ctrl.settings.stop_bound_s if primitive is Primitive.STAY else ctrl.settings.kick_start_bound_s
+    while not took_effect() and squad.time_s < command_s + 2 * bound:
+        squad.tick()
+    return squad.time_s - command_s, squad
+
+
+@pytest.mark.parametrize("primitive", [Primitive.STAY, Primitive.KICK])
+def test_stay_and_kick_end_a_walk_in_bounded_time_from_any_phase(primitive):
+    """A STAY halts the walk, and a KICK's motion begins, within the controller's stated bound, whenever in the
+    step cycle it arrives (a stop that PlaCo could not plan once let the old plan walk on for 3.6 s)."""
+    s = WalkSettings()
+    cycle_s = 2 * s.single_support_duration_s
+    bound = s.stop_bound_s if primitive is Primitive.STAY else s.kick_start_bound_s
+    for k in range(STOP_PHASES):
+        command_s = WALK_BEFORE_STOP_S + k * cycle_s / STOP_PHASES
+        delay_s, squad = _walk_then(primitive, command_s)
+        assert delay_s <= bound, (f"{primitive.name} at t={command_s:.2f} s: not in effect {delay_s:.2f} s later "
+                                  f"(bound {bound:.2f} s)")
+        assert squad.falls == 0
+        assert squad.controllers[0].stats.failed_replans == 0  # a stop with a closing step can always be planned
+        if primitive is Primitive.STAY:  # and it stays halted: no plan left to walk on
+            torso_xy = squad.robots[0].position_xy()
+            run(squad, squad.time_s + 0.5, lambda b, sq: None)
+            assert squad.controllers[0].mode == "stand"
+            assert np.linalg.norm(squad.robots[0].position_xy() - torso_xy) < HALTED_DRIFT_M

@@ -167,10 +167,33 @@ def test_reset_mid_kick_behaves_like_a_new_controller():
     sensors = _upright_feet_loaded()
     fresh, used = WholeBodyController(), WholeBodyController()
     _run(used, Primitive.WALK, 300, sensors)
-    _run(used, Primitive.KICK, 150, sensors)
+    used.set_command(Command(Primitive.KICK))
+    for _ in range(round(used.settings.kick_start_bound_s / controller_module.CONTROL_DT_S)):
+        if used.mode == "kick":
+            break
+        used.step(sensors)
+    for _ in range(50):  # into the kick
+        used.step(sensors)
     assert used.mode == "kick"
     used.reset()
     for primitive, ticks in [(Primitive.STAY, 45), (Primitive.KICK, 200), (Primitive.WALK, 100)]:
         fresh_targets = _run(fresh, primitive, ticks, sensors)
         used_targets = _run(used, primitive, ticks, sensors)
         np.testing.assert_allclose(used_targets, fresh_targets, atol=1e-9, err_msg=primitive.name)
+
+
+# ----------------------------------------------------------------- a stop PlaCo cannot plan
+STOP_LATE_IN_STEP_TICKS = 310  # WALK this long, then STAY: the stop replan falls late in a step
+
+
+def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
+    """Without a closing step PlaCo finds no CoM plan for a stop from late in a step: its replan fails and hands
+    back the old plan. The controller must try again (and stop a step later), not walk the old plan out."""
+    monkeypatch.setattr(controller_module, "CLOSING_STEPS", 0)
+    sensors = _upright_feet_loaded()
+    ctrl = WholeBodyController()
+    _run(ctrl, Primitive.WALK, STOP_LATE_IN_STEP_TICKS, sensors)
+    bound_ticks = round(ctrl.settings.stop_bound_s / controller_module.CONTROL_DT_S)
+    _run(ctrl, Primitive.STAY, bound_ticks, sensors)
+    assert ctrl.stats.failed_replans > 0, "the stop was planned at once: this test no longer provokes a failure"
+    assert ctrl.mode == "stand"
