@@ -3,7 +3,8 @@
 One DEALER socket per robot (`tactics.serve` explains the pattern). act() sends the observation and waits up to
 timeout_s for this tick's command; a late or missing command gives the safe default STAY, never an exception.
 If the server forgot the robot (it restarted, or dropped it from a lock step) the client says hello again and
-resends, within the same wait. Robots stepped by one thread use act_all, which sends every robot's observation
+resends, within the same wait; if the server found its tick too far ahead (tick_ahead) it says hello again and
+resends with the tick the welcome names. Robots stepped by one thread use act_all, which sends every robot's observation
 before waiting for any command (in sync mode the server answers no robot before all have reported).
 
 A client is used by one thread at a time (ZeroMQ sockets are not thread-safe).
@@ -15,11 +16,13 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 import zmq
 
 from .protocol import (
+    LIVENESS_CHECK_INTERVAL_S,
     SAFE_DEFAULT,
     TEAM_NAMES,
     Bye,
@@ -41,12 +44,21 @@ DEFAULT_PORT = 5580  # = tactics.serve.DEFAULT_PORT (tested)
 CONNECT_TIMEOUT_S = 5.0  # the first hello waits this long for a welcome [s]
 REPLY_MARGIN_S = 0.05  # with timeout_s=None, act waits the server's per-tick limit plus this [s]
 RECONNECT_IVL_MS = 50  # DEALER's first retry after losing the server [ms] (doubling up to 1 s)
+# A refused first hello (robot_taken: the server still sees the robot's old connection, e.g. of this robot's
+# process before it restarted) is sent again this often until connect_timeout_s [s]; longer than the server's
+# LIVENESS_CHECK_INTERVAL_S, so that each try gets a fresh check.
+TAKEN_RETRY_S = 2 * LIVENESS_CHECK_INTERVAL_S
+
+
+class RobotTakenError(PermissionError):
+    """The server refused the hello: another live connection holds this robot (robot_taken)."""
 
 
 class PolicyClient:
     """One robot's connection to a policy server. Raises at construction if no server welcomes it (ConnectionError),
-    the token is wrong (PermissionError) or the robot is not served there (ValueError); after that act() never
-    raises for the server's sake: it returns STAY when no command comes in time.
+    the token is wrong (PermissionError), another live connection holds the robot (RobotTakenError, a
+    PermissionError, after retrying until connect_timeout_s) or the robot is not served there (ValueError); after
+    that act() never raises for the server's sake: it returns STAY when no command comes in time.
 
     timeout_s: how long act waits for a command [s]; None: the server's deadline (realtime) or lock-step timeout
     (sync), from its welcome, plus REPLY_MARGIN_S.
@@ -65,10 +77,10 @@ class PolicyClient:
         self.last_command: Command | None = None  # the latest command received (None after a timeout)
         self.defaults = 0  # act calls that ended in STAY without the policy's choice (timeout, error, late)
         self.registrations = 0  # welcomes received (more than 1: the client said hello again)
-        self._pending: bytes | None = None  # the observation message waiting for its command
+        self._pending: Observation | None = None  # the observation waiting for its command
         self._socket = self._open_socket()
         try:
-            self.welcome = self._register(time.monotonic() + connect_timeout_s)
+            self.welcome = self._first_register(time.monotonic() + connect_timeout_s)
         except Exception:
             self._socket.close(linger=0)
             raise
@@ -87,6 +99,17 @@ class PolicyClient:
         return sock
 
     # -- registration -----------------------------------------------------------------------------------------
+
+    def _first_register(self, deadline_s: float) -> Welcome:
+        """_register, tried again every TAKEN_RETRY_S while the server still sees this robot's old connection."""
+        while True:
+            try:
+                return self._register(deadline_s)
+            except RobotTakenError as error:
+                if time.monotonic() + TAKEN_RETRY_S > deadline_s:
+                    raise
+                LOG.info("%s: %s; trying again", self.name, error)
+                time.sleep(TAKEN_RETRY_S)
 
     def _register(self, deadline_s: float) -> Welcome:
         """Say hello and wait for the welcome; raise (ConnectionError, PermissionError, ValueError) if none."""
@@ -122,33 +145,42 @@ class PolicyClient:
             raise ValueError(f"{self.name}: observation has values that are not finite")
         tick = self.tick if tick is None else int(tick)
         self.tick = tick + 1
-        self._pending = encode(Observation(self.team, self.robot_id, tick, values))
-        self._send(self._pending, time.monotonic() + self.timeout_s)
+        self._pending = Observation(self.team, self.robot_id, tick, values)
+        self._send(encode(self._pending), time.monotonic() + self.timeout_s)
         return tick
 
     def receive(self, tick: int, timeout_s: float | None = None) -> int:
         """The command for tick sent by send(), or STAY after timeout_s (default self.timeout_s)."""
         deadline_s = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
-        hello_again = True
+        resyncs = {"not_registered", "tick_ahead"}  # each once per tick: hello again, resend
         while True:
-            reply = self._await(lambda m: isinstance(m, Command) and m.tick == tick, deadline_s)
-            if isinstance(reply, ErrorReply) and reply.code == "not_registered" and hello_again:
-                hello_again = False
-                if self._register_again(deadline_s):
+            reply = self._await(lambda m, t=tick: isinstance(m, Command) and m.tick == t, deadline_s)
+            if isinstance(reply, ErrorReply) and reply.code in resyncs:
+                resyncs.discard(reply.code)
+                tick = self._register_again(deadline_s, retick=reply.code == "tick_ahead")
+                if tick is not None:
                     continue
                 reply = None
             return self._primitive_of(reply)
 
-    def _register_again(self, deadline_s: float) -> bool:
-        """Hello, then resend the pending observation; False if that did not work before the deadline."""
-        LOG.info("%s: the server does not know this robot; saying hello again", self.name)
+    def _register_again(self, deadline_s: float, retick: bool) -> int | None:
+        """Hello, then resend the pending observation (with the welcome's tick if retick); its tick, or None if that
+        did not work before the deadline."""
+        LOG.info("%s: %s; saying hello again", self.name, "the server expects an earlier tick" if retick else
+                 "the server does not know this robot")
         try:
             welcome = self._register(deadline_s)
         except (ConnectionError, PermissionError, ValueError, RuntimeError) as error:
             LOG.warning("%s: hello again failed: %s", self.name, error)
-            return False
-        self.tick = max(self.tick, welcome.tick)
-        return self._pending is not None and self._send(self._pending, deadline_s)
+            return None
+        if self._pending is None:
+            return None
+        if retick:
+            self._pending = replace(self._pending, tick=welcome.tick)
+            self.tick = welcome.tick + 1
+        else:
+            self.tick = max(self.tick, welcome.tick)
+        return self._pending.tick if self._send(encode(self._pending), deadline_s) else None
 
     def _primitive_of(self, reply: Message | None) -> int:
         if isinstance(reply, Command):
@@ -213,6 +245,8 @@ def _remaining_ms(deadline_s: float) -> int:
 
 def _registration_error(reply: ErrorReply, name: str, endpoint: str) -> Exception:
     text = f"{endpoint} refused {name}: {reply.code}: {reply.message}"
+    if reply.code == "robot_taken":
+        return RobotTakenError(f"{text} (close that client first: bye frees the robot)")
     if reply.code == "bad_token":
         return PermissionError(text)
     if reply.code == "wrong_version":

@@ -6,7 +6,7 @@ kind under "type". Robot to server:
 | type | fields |
 |---|---|
 | hello | team ("blue" / "red"), robot (index 0..N-1), token (str or nil, optional) |
-| obs | team, robot, tick (int >= 0), dtype ("f4" / "f8": little-endian float32 / 64), obs (bin: the 6N + 5 floats) |
+| obs | team, robot, tick (int, 0 .. TICK_LIMIT - 1), dtype ("f4" / "f8": little-endian float32 / 64), obs (bin) |
 | bye | team, robot: the robot leaves; the server stops waiting for it |
 
 Server to robot:
@@ -17,21 +17,35 @@ Server to robot:
 | cmd | team, robot, tick (the observation's), primitive (0..4, `Primitive`), default (bool), next_tick (int) |
 | error | code (one of ERROR_CODES), message (str, for people) |
 
+| error code | why |
+|---|---|
+| malformed | not one msgpack map of plain types, a missing or wrongly typed field, an unknown type |
+| oversized | longer than MAX_MESSAGE_BYTES |
+| wrong_version | "v" is not SCHEMA_VERSION |
+| bad_token | a hello without the server's token |
+| unknown_robot | a team or robot index this server does not serve, or not this connection's robot |
+| robot_taken | a hello for a robot that another live connection holds (`tactics.serve` states the rule) |
+| not_registered | an observation from a connection that has not said hello (or was dropped): say hello again |
+| bad_observation | wrong length or dtype, or a value that is not finite |
+| tick_ahead | an observation's tick is over MAX_TICKS_AHEAD past the tick the server expects: hello again says which |
+
 A command's default is True when its primitive is the safe default STAY rather than the policy's choice (a
 late observation, a policy that failed); next_tick is the tick the server expects next, so that a robot that
-fell behind catches up. Decoding never builds anything but msgpack's plain types (no ext
-types, no pickle): ints, strings, bytes, maps, lists; the observation is read with numpy.frombuffer from a bin
-of the exact length. Every check that fails raises ProtocolError with a code from ERROR_CODES, which the server
-sends back as an error reply.
+fell behind catches up. The server may send a registered robot its welcome again unasked, to check that its
+connection still lives when another connection asks for that robot: a robot ignores a welcome it did not wait
+for. Decoding (the `msgpack` C extension) builds nothing but msgpack's plain types: no ext types (timestamps
+included), no pickle, map keys str or bytes only, strings valid UTF-8, exactly one object per message, at most
+MAX_ENTRIES per map or array and nesting within msgpack's depth limit; the observation is read with
+numpy.frombuffer from a bin of the exact length (6N + 5 floats). Every check that fails raises ProtocolError
+with a code from ERROR_CODES, which the server sends back as an error reply.
 """
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 
+import msgpack
 import numpy as np
-import umsgpack
 
 from nao_wbc.primitives import Primitive
 
@@ -42,25 +56,40 @@ OBSERVATION_DTYPES = {"f4": np.dtype("<f4"), "f8": np.dtype("<f8")}  # on the wi
 _NATIVE_DTYPES = {"f4": np.float32, "f8": np.float64}  # once decoded
 PRIMITIVE_VALUES = tuple(int(p) for p in Primitive)
 SAFE_DEFAULT = int(Primitive.STAY)
-ERROR_CODES = (
-    "malformed",  # not a msgpack map, a missing or wrongly typed field, an unknown type
-    "oversized",  # longer than MAX_MESSAGE_BYTES
-    "wrong_version",  # "v" is not SCHEMA_VERSION
-    "bad_token",  # hello without the server's token
-    "unknown_robot",  # a team or robot index this server does not serve, or not this connection's robot
-    "not_registered",  # an observation from a connection that has not said hello (or was dropped): say hello again
-    "bad_observation",  # wrong length or dtype, or a value that is not finite
-)
-
+ERROR_CODES = ("malformed", "oversized", "wrong_version", "bad_token", "unknown_robot", "robot_taken",
+               "not_registered", "bad_observation", "tick_ahead")  # the module docstring says what each means
+TICK_LIMIT = 2**62  # ticks are 0 .. TICK_LIMIT - 1: far more than any match, and within every msgpack int
+# An observation's tick may run this far past the tick the server expects (10 s of 0.2 s decision ticks,
+# envs.tactical.DECISION_TICK_S): a robot whose own loop skipped ticks is still served, and no one message
+# moves the server's clock further (a tick near TICK_LIMIT once pushed it past the schema: every reply was
+# unreadable). A robot further ahead gets tick_ahead and says hello again to learn the tick.
+MAX_TICKS_AHEAD = 50
+# The server checks whether the connection holding a robot still lives at most this often [s], when another
+# connection asks for that robot: a flood of such hellos costs the holder a few welcomes a second, no more.
+LIVENESS_CHECK_INTERVAL_S = 0.2
+MAX_ENTRIES = 32  # entries in one msgpack map or array (the largest message has 8 fields)
+MAX_ERROR_TEXT = 300  # characters of an error reply's message (it may quote what the robot sent)
+_UNPACK_OPTIONS = {
+    "raw": False, "unicode_errors": "strict", "strict_map_key": True, "use_list": True, "timestamp": 0,
+    "max_str_len": MAX_MESSAGE_BYTES, "max_bin_len": MAX_MESSAGE_BYTES, "max_array_len": MAX_ENTRIES,
+    "max_map_len": MAX_ENTRIES, "max_ext_len": 0,  # ext types (timestamps too) are refused, of any length
+}
 
 class ProtocolError(ValueError):
-    """A message that breaks the schema; code is one of ERROR_CODES."""
+    """A message that breaks the schema; code is one of ERROR_CODES, message at most MAX_ERROR_TEXT characters."""
 
     def __init__(self, code: str, message: str):
         assert code in ERROR_CODES, code
+        message = message if len(message) <= MAX_ERROR_TEXT else message[:MAX_ERROR_TEXT - 3] + "..."
         super().__init__(f"{code}: {message}")
         self.code = code
         self.message = message
+
+
+def quoted(value, limit: int = 40) -> str:
+    """repr(value), cut to about limit characters: for error messages and logs that quote what a robot sent."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 @dataclass(frozen=True)
@@ -143,7 +172,7 @@ Message = Hello | Observation | Bye | Welcome | Command | ErrorReply
 
 def encode(message: Message) -> bytes:
     """The message as one msgpack map with the schema version and its type."""
-    return umsgpack.packb({"v": SCHEMA_VERSION, "type": message.type, **message.fields()})
+    return msgpack.packb({"v": SCHEMA_VERSION, "type": message.type, **message.fields()}, use_bin_type=True)
 
 
 def decode(data: bytes) -> Message:
@@ -152,29 +181,31 @@ def decode(data: bytes) -> Message:
         raise ProtocolError("malformed", f"expected bytes, got {type(data).__name__}")
     if len(data) > MAX_MESSAGE_BYTES:
         raise ProtocolError("oversized", f"{len(data)} bytes; at most {MAX_MESSAGE_BYTES}")
-    raw = _unpack(bytes(data))
+    raw = _unpack(data)
     if not isinstance(raw, dict):
         raise ProtocolError("malformed", f"expected a msgpack map, got {type(raw).__name__}")
     version = raw.get("v")
     if version != SCHEMA_VERSION or isinstance(version, bool):
-        raise ProtocolError("wrong_version", f"schema version {version!r}; this server speaks {SCHEMA_VERSION}")
+        raise ProtocolError("wrong_version", f"schema version {quoted(version)}; this server speaks {SCHEMA_VERSION}")
     kind = raw.get("type")
     parse = _PARSERS.get(kind) if isinstance(kind, str) else None
     if parse is None:
-        raise ProtocolError("malformed", f"unknown message type {kind!r}; allowed: {list(_PARSERS)}")
+        raise ProtocolError("malformed", f"unknown message type {quoted(kind)}; allowed: {list(_PARSERS)}")
     return parse(raw)
 
 
+def _ext_refused(code: int, data: bytes):
+    raise ValueError(f"ext type {code}")
+
+
 def _unpack(data: bytes):
-    """Exactly one msgpack object of plain types (ext types come back as umsgpack.Ext and fail the field checks)."""
-    stream = io.BytesIO(data)
+    """Exactly one msgpack object of plain types, within _UNPACK_OPTIONS' limits, or a ProtocolError."""
     try:
-        raw = umsgpack.unpack(stream, ext_handlers={}, allow_invalid_utf8=False)
+        return msgpack.unpackb(data, ext_hook=_ext_refused, **_UNPACK_OPTIONS)
+    except msgpack.ExtraData as extra:
+        raise ProtocolError("malformed", f"{len(extra.extra)} bytes after the message") from None
     except Exception as error:  # noqa: BLE001 - any decoding failure (incl. deep nesting) is a malformed message
-        raise ProtocolError("malformed", f"not msgpack ({type(error).__name__})") from None
-    if stream.tell() != len(data):
-        raise ProtocolError("malformed", f"{len(data) - stream.tell()} bytes after the message")
-    return raw
+        raise ProtocolError("malformed", f"not msgpack ({type(error).__name__}: {quoted(str(error), 80)})") from None
 
 
 def _get(raw: dict, name: str, kinds: type | tuple[type, ...]):
@@ -203,8 +234,8 @@ def _robot(raw: dict) -> tuple[str, int]:
 
 def _tick(raw: dict, name: str = "tick") -> int:
     tick = _get(raw, name, int)
-    if not 0 <= tick < 2**62:
-        raise ProtocolError("malformed", f"{name} {tick} must be in 0 .. 2**62")
+    if not 0 <= tick < TICK_LIMIT:
+        raise ProtocolError("malformed", f"{name} {tick} must be in 0 .. TICK_LIMIT - 1 = {TICK_LIMIT - 1}")
     return tick
 
 
@@ -220,7 +251,7 @@ def _parse_observation(raw: dict) -> Observation:
     tick = _tick(raw)
     dtype = _get(raw, "dtype", str)
     if dtype not in OBSERVATION_DTYPES:
-        raise ProtocolError("bad_observation", f"dtype {dtype!r}; allowed: {list(OBSERVATION_DTYPES)}")
+        raise ProtocolError("bad_observation", f"dtype {quoted(dtype)}; allowed: {list(OBSERVATION_DTYPES)}")
     data = _get(raw, "obs", bytes)
     if len(data) % OBSERVATION_DTYPES[dtype].itemsize:
         raise ProtocolError("bad_observation", f"{len(data)} bytes is not a whole number of {dtype} values")
@@ -251,7 +282,7 @@ def _parse_command(raw: dict) -> Command:
 def _parse_error(raw: dict) -> ErrorReply:
     code = _get(raw, "code", str)
     if code not in ERROR_CODES:
-        raise ProtocolError("malformed", f"unknown error code {code!r}")
+        raise ProtocolError("malformed", f"unknown error code {quoted(code)}")
     return ErrorReply(code, _get(raw, "message", str))
 
 

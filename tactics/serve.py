@@ -4,9 +4,10 @@
         [--deadline-ms 50] [--sync-timeout-s 10] [--token T] [--team-size 4] [--red-policy NAME]
 
 Transport: ZeroMQ (pyzmq) with one ROUTER socket on the server and one DEALER socket per robot (a REQ socket
-works too). ROUTER tags every incoming message with its connection's routing id and can answer any connection
-at any time, so the server collects the robots' observations of a tick in any order and answers them together
-after one batched policy call; DEALER reconnects by itself when the server goes away and comes back. Messages
+works too, but would take an unasked welcome, below, for its reply). ROUTER tags every incoming message with its
+connection's routing id and can answer any connection at any time, so the server collects the robots'
+observations of a tick in any order and answers them together after one batched policy call; DEALER reconnects
+by itself when the server goes away and comes back (a new connection, so a new routing id). Messages
 are msgpack maps (`tactics.protocol`): versioned, size-capped, validated field by field; nothing is unpickled.
 A bad message gets an error reply and a log line and changes nothing else.
 
@@ -26,8 +27,26 @@ that reported get their rows' primitives.
   gets nothing and its client falls back to STAY.
 - both: an observation of a tick already closed (a robot that was late, or came back) is answered at once
   with STAY (default=True); each command carries the tick the server expects next, and PolicyClient catches
-  up to it. A robot that drops and comes back says hello again (a new connection replaces its old one) and
-  is in the next round.
+  up to it. An observation more than MAX_TICKS_AHEAD past the tick the server expects is refused (tick_ahead)
+  and changes nothing: one message moves the server's clock by a bounded amount only (PolicyClient then says
+  hello again and takes the welcome's tick).
+
+Who is which robot (a robot is held by one connection, its ZeroMQ routing id, at a time):
+- a hello for a robot no one holds registers it; a hello from the connection that holds it is welcomed again;
+  a connection that says hello as another robot leaves its old one.
+- a hello for a robot that another connection holds is refused (robot_taken, and a log line) while that
+  connection lives; the server checks by sending it its welcome again (at most every LIVENESS_CHECK_INTERVAL_S;
+  ZeroMQ says at once whether the connection is gone, and a connection silent to ZeroMQ's heartbeat for
+  HEARTBEAT_TIMEOUT_MS is closed). A robot that crashes, restarts or reconnects (DEALER's new connection has a
+  new routing id) gets its robot back as soon as the old connection is gone; PolicyClient retries its hello
+  until then. The robot is free at once after a bye from its holder, or a sync drop.
+- on a server with a token, a hello with the token takes the robot over even from a live connection (with a
+  log line): every token holder is one of the team's own robots, e.g. one whose old link hangs.
+- only the connection that holds a robot can send its observations or its bye (unknown_robot otherwise).
+A registered robot is a participant: in sync mode one that goes silent holds each round for sync_timeout_s,
+and in realtime one whose ticks run ahead closes rounds early, so that the others are late and get STAY. On a
+loopback server without a token any local process may register a robot that no one holds: give a token where
+that matters.
 
 Binding: loopback unless told otherwise. Another address (e.g. 0.0.0.0) is refused without a shared token;
 with one it is allowed, with a warning that the token travels in clear (a guard against mistakes, not against
@@ -55,6 +74,8 @@ import numpy as np
 import zmq
 
 from .protocol import (
+    LIVENESS_CHECK_INTERVAL_S,
+    MAX_TICKS_AHEAD,
     PRIMITIVE_VALUES,
     SAFE_DEFAULT,
     TEAM_NAMES,
@@ -70,6 +91,7 @@ from .protocol import (
     decode,
     encode,
     observation_length,
+    quoted,
     robot_name,
 )
 
@@ -81,6 +103,8 @@ DEFAULT_SYNC_TIMEOUT_S = 10.0  # sync: robots silent this long into a round are 
 TRANSPORT_MAX_BYTES = 64 * 1024  # ZeroMQ drops a connection that sends more than this in one message
 IDLE_POLL_MS = 50  # the loop looks at its stop flag at least this often [ms]
 TOKEN_ENV = "NAO_SOCCER_POLICY_TOKEN"  # the token, if not given with --token (keeps it out of `ps`)
+HEARTBEAT_IVL_MS = 1000  # ZeroMQ pings every connection this often [ms] (libzmq answers by itself) ...
+HEARTBEAT_TIMEOUT_MS = 3000  # ... and closes one that stays silent this long, freeing its robot [ms]
 
 RobotKey = tuple[str, int]  # (team, robot index)
 
@@ -219,6 +243,7 @@ class PolicyServer:
         self._registered: dict[RobotKey, list[bytes]] = {}  # robot -> the frames that address its connection
         self._robot_of: dict[bytes, RobotKey] = {}  # routing id -> robot
         self._latest: dict[RobotKey, np.ndarray] = {}  # the global state: each robot's latest observation
+        self._alive_at_s: dict[RobotKey, float] = {}  # when each robot's connection was last found alive [s]
         self._round: _Round | None = None
         self._next_tick = 0
 
@@ -246,6 +271,9 @@ class PolicyServer:
         sock = self._context.socket(zmq.ROUTER)
         sock.setsockopt(zmq.LINGER, 0)
         sock.setsockopt(zmq.MAXMSGSIZE, TRANSPORT_MAX_BYTES)
+        sock.setsockopt(zmq.ROUTER_MANDATORY, 1)  # a send to a gone connection raises: how a holder is checked
+        sock.setsockopt(zmq.HEARTBEAT_IVL, HEARTBEAT_IVL_MS)
+        sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, HEARTBEAT_TIMEOUT_MS)
         sock.ipv6 = "[" in self.endpoint
         try:
             sock.bind(self.endpoint)
@@ -360,35 +388,75 @@ class PolicyServer:
         key = self._robot_of.get(identity)
         return robot_name(*key) if key else f"connection {identity.hex()}"
 
-    def _send(self, envelope: list[bytes], message: Message) -> None:
+    def _send(self, envelope: list[bytes], message: Message) -> bool:
+        """Send without blocking; False (logged) if that connection is gone or its queue is full."""
         try:
             self._socket.send_multipart([*envelope, encode(message)], zmq.NOBLOCK)
+            return True
         except zmq.Again:  # that robot's queue is full (it stopped reading): its loss only
             LOG.warning("policy server: %s is not reading; a %s was dropped", self._peer_name(envelope[0]),
                         message.type)
+        except zmq.ZMQError as error:
+            if error.errno != zmq.EHOSTUNREACH:
+                raise
+            self._connection_gone(envelope[0])
+        return False
+
+    def _connection_gone(self, identity: bytes) -> None:
+        key = self._robot_of.get(identity)
+        if key is not None:
+            LOG.info("policy server: %s's connection is gone", robot_name(*key))
+            self._unregister(key)
+            self._close_round_if_complete()
 
     # -- registration -----------------------------------------------------------------------------------------
 
     def _register(self, envelope: list[bytes], hello: Hello) -> None:
+        """Hello: the rules are in the module docstring (who is which robot)."""
         if self.token is not None and not hmac.compare_digest((hello.token or "").encode(), self.token.encode()):
             raise ProtocolError("bad_token", "this server needs its shared token in hello")
         key = self._check_robot(hello.team, hello.robot)
         identity = envelope[0]
-        old_key = self._robot_of.pop(identity, None)
+        holder = self._registered.get(key)
+        if holder is not None and holder[0] != identity:
+            self._take_over(key, holder)
+        old_key = self._robot_of.get(identity)
         if old_key is not None and old_key != key:
+            LOG.info("policy server: %s's connection says hello as %s", robot_name(*old_key), robot_name(*key))
             self._unregister(old_key)
-        old = self._registered.get(key)
-        if old is not None and old[0] != identity:
-            self._robot_of.pop(old[0], None)
-            LOG.info("policy server: %s registered again from a new connection", robot_name(*key))
         self._registered[key] = envelope
         self._robot_of[identity] = key
-        wait_ms = round(self.wait_s * 1000.0)
-        self._send(envelope, Welcome(*key, self.team_size, self.mode, self._expected_tick(), wait_ms))
+        self._send(envelope, self._welcome(key))
+
+    def _take_over(self, key: RobotKey, holder: list[bytes]) -> None:
+        """Free the robot for a new connection (its holder is gone, or the hello had the token), else robot_taken."""
+        if self.token is not None:
+            LOG.warning("policy server: %s taken over by a new connection (with the token)", robot_name(*key))
+        elif self._holder_alive(key, holder):
+            raise ProtocolError("robot_taken", f"{robot_name(*key)} is held by another live connection; it frees "
+                                "the robot by saying bye, by closing, or by missing a sync round")
+        else:
+            LOG.info("policy server: %s registered again from a new connection (the old one is gone)",
+                     robot_name(*key))
+        self._unregister(key)
+
+    def _holder_alive(self, key: RobotKey, holder: list[bytes]) -> bool:
+        """Whether the connection holding key still lives: its welcome again, at most every
+        LIVENESS_CHECK_INTERVAL_S (in between, the last answer stands)."""
+        now_s = time.monotonic()
+        if now_s - self._alive_at_s.get(key, -math.inf) < LIVENESS_CHECK_INTERVAL_S:
+            return True
+        if not self._send(holder, self._welcome(key)) and key not in self._registered:
+            return False  # ZeroMQ knows that connection is gone (_send has unregistered it)
+        self._alive_at_s[key] = now_s
+        return True
+
+    def _welcome(self, key: RobotKey) -> Welcome:
+        return Welcome(*key, self.team_size, self.mode, self._expected_tick(), round(self.wait_s * 1000.0))
 
     def _check_robot(self, team: str, robot: int) -> RobotKey:
         if team not in self.policies or not 0 <= robot < self.team_size:
-            raise ProtocolError("unknown_robot", f"{robot_name(team, robot)} is not served here: teams "
+            raise ProtocolError("unknown_robot", f"team {quoted(team)} robot {robot} is not served here: teams "
                                 f"{list(self.policies)}, robots 0..{self.team_size - 1}")
         return team, robot
 
@@ -396,6 +464,7 @@ class PolicyServer:
         return self._round.tick if self._round is not None else self._next_tick
 
     def _unregister(self, key: RobotKey) -> None:
+        self._alive_at_s.pop(key, None)
         envelope = self._registered.pop(key, None)
         if envelope is not None and self._robot_of.get(envelope[0]) == key:
             del self._robot_of[envelope[0]]
@@ -405,7 +474,8 @@ class PolicyServer:
     def _leave(self, identity: bytes, bye: Bye) -> None:
         key = self._robot_of.get(identity)
         if key != (bye.team, bye.robot):
-            raise ProtocolError("unknown_robot", f"this connection is not {robot_name(bye.team, bye.robot)}")
+            raise ProtocolError("unknown_robot", f"this connection does not hold team {quoted(bye.team)} robot "
+                                f"{bye.robot}")
         self._unregister(key)
         LOG.info("policy server: %s left", robot_name(*key))
         self._close_round_if_complete()
@@ -417,9 +487,12 @@ class PolicyServer:
         if key is None:
             raise ProtocolError("not_registered", "say hello first (or again: this connection was dropped)")
         if key != (obs.team, obs.robot):
-            raise ProtocolError("unknown_robot", f"this connection is {robot_name(*key)}, not "
-                                f"{robot_name(obs.team, obs.robot)}")
+            raise ProtocolError("unknown_robot", f"this connection is {robot_name(*key)}, not team "
+                                f"{quoted(obs.team)} robot {obs.robot}")
         check_observation(obs.values, self.team_size)
+        if obs.tick - self._next_tick > MAX_TICKS_AHEAD:
+            raise ProtocolError("tick_ahead", f"tick {obs.tick} is more than {MAX_TICKS_AHEAD} past the tick this "
+                                f"server expects; say hello again to learn it")
         self._latest[key] = obs.values
         if obs.tick < self._next_tick:  # that tick is over
             self.stats.late += 1

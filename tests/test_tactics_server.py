@@ -7,8 +7,10 @@ import subprocess
 import sys
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
+import msgpack
 import numpy as np
 import pytest
 import umsgpack
@@ -20,11 +22,13 @@ from envs.pettingzoo_env import TEAM_NAMES as ENV_TEAM_NAMES
 from nao_wbc.primitives import Primitive
 from tactics import client as client_module
 from tactics import protocol, serve
-from tactics.client import PolicyClient, act_all
+from tactics.client import TAKEN_RETRY_S, PolicyClient, RobotTakenError, act_all
 from tactics.protocol import (
     MAX_MESSAGE_BYTES,
+    MAX_TICKS_AHEAD,
     SCHEMA_VERSION,
     TEAM_NAMES,
+    TICK_LIMIT,
     Bye,
     Command,
     ErrorReply,
@@ -109,7 +113,7 @@ class RawPeer:
 
 
 def pack(**fields) -> bytes:
-    return umsgpack.packb({"v": SCHEMA_VERSION, **fields})
+    return msgpack.packb({"v": SCHEMA_VERSION, **fields})
 
 
 def obs_fields(values: np.ndarray, team="red", robot=3, tick=0) -> dict:
@@ -145,6 +149,19 @@ def test_messages_round_trip(message):
     assert decode(encode(message)) == message
 
 
+def test_the_wire_format_is_that_of_any_msgpack_encoder(rollout):
+    """The C msgpack writes what u-msgpack-python wrote (robots built on another encoder keep working)."""
+    examples = [Hello("blue", 2, token="t" * 40), Observation("red", 1, 2**40, rollout[0][5]),
+                Observation("blue", 0, 3, rollout[0][0].astype(np.float32)), Bye("red", 3),
+                Welcome("blue", 1, 4, "realtime", 70_000, 50), Command("red", 2, 9, 3, True, 10),
+                ErrorReply("tick_ahead", "x" * 300)]
+    for message in examples:
+        data = encode(message)
+        assert data == umsgpack.packb({"v": SCHEMA_VERSION, "type": message.type, **message.fields()})
+        back = decode(umsgpack.packb(umsgpack.unpackb(data)))
+        assert back.fields() == message.fields() if isinstance(message, Observation) else back == message
+
+
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_observation_round_trips_exactly_in_its_dtype(rollout, dtype):
     values = rollout[5][2].astype(dtype)
@@ -169,10 +186,17 @@ BAD_PAYLOADS = {
     "garbage bytes": (b"\xc1\xff\x00garbage", "malformed"),
     "trailing bytes": (pack(type="hello", team="blue", robot=0) + b"\x00", "malformed"),
     "empty": (b"", "malformed"),
-    "a list, not a map": (umsgpack.packb([1, "hello"]), "malformed"),
-    "a bare int": (umsgpack.packb(7), "malformed"),
+    "a list, not a map": (msgpack.packb([1, "hello"]), "malformed"),
+    "a bare int": (msgpack.packb(7), "malformed"),
     "deep nesting": (b"\x91" * 3000 + b"\x00", "malformed"),
-    "ext type": (umsgpack.packb({"v": 1, "type": umsgpack.Ext(5, b"x")}), "malformed"),
+    "ext type": (msgpack.packb({"v": 1, "type": msgpack.ExtType(5, b"x")}), "malformed"),
+    "empty ext": (b"\x81\xa1v\xc7\x00\x05", "malformed"),
+    "timestamp": (msgpack.packb({"v": 1, "type": "hello", "team": msgpack.Timestamp(1, 0), "robot": 0}), "malformed"),
+    "invalid utf-8": (b"\x84\xa1v\x01\xa4type\xa5hello\xa4team\xa2\xff\xfe\xa5robot\x00", "malformed"),
+    "int map key": (msgpack.packb({"v": 1, "type": "hello", 7: 0}), "malformed"),
+    "too many fields": (pack(type="hello", team="blue", robot=0, **{f"x{i}": i for i in range(protocol.MAX_ENTRIES)}),
+                        "malformed"),
+    "two messages": (pack(type="bye", team="blue", robot=0) * 2, "malformed"),
     "unknown type": (pack(type="teleport"), "malformed"),
     "robot is a string": (pack(type="hello", team="blue", robot="0"), "malformed"),
     "robot is a bool": (pack(type="hello", team="blue", robot=True), "malformed"),
@@ -185,9 +209,9 @@ BAD_PAYLOADS = {
     "bad dtype": (pack(**{**obs_fields(GOOD_OBS), "dtype": "i8"}), "bad_observation"),
     "partial float": (pack(**{**obs_fields(GOOD_OBS), "obs": b"\x00" * 13}), "bad_observation"),
     "nan": (pack(**obs_fields(np.full(29, np.nan))), "bad_observation"),
-    "version 2": (umsgpack.packb({"v": 2, "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
-    "version '1'": (umsgpack.packb({"v": "1", "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
-    "no version": (umsgpack.packb({"type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "version 2": (msgpack.packb({"v": 2, "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "version '1'": (msgpack.packb({"v": "1", "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
+    "no version": (msgpack.packb({"type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
     "oversized": (pack(type="hello", team="blue", robot=0, token="x" * MAX_MESSAGE_BYTES), "oversized"),
 }
 
@@ -557,3 +581,230 @@ def test_command_line_server_serves_and_stops_on_sigterm():
     finally:
         process.kill()
         process.communicate()
+
+
+# -- hostile robots ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", serve.MODES)
+def test_a_tick_near_the_schema_limit_is_refused_and_the_match_goes_on(start_server, connect, rollout, mode):
+    """A registered robot's tick 2**62 - 1 once moved the server's next tick past its own schema: every reply was
+    unreadable and every robot got STAY until a restart."""
+    server = start_server(mode=mode, deadline_ms=WAIT_S * 1000)
+    clients = connect(server, SEVEN)
+    raw = RawPeer(server.port)
+    assert isinstance(raw.ask(pack(type="hello", team="red", robot=3)), Welcome)
+    reply = raw.ask(pack(**obs_fields(rollout[0][7], tick=TICK_LIMIT - 1)))
+    assert isinstance(reply, ErrorReply) and reply.code == "tick_ahead", reply
+    for tick in range(2):
+        raw.socket.send(pack(**obs_fields(rollout[tick][7], tick=tick)))
+        assert_tick_served(clients, rollout[tick][:7], FORMATION.act(rollout[tick])[:7], tick)
+        command = raw.reply()
+        assert isinstance(command, Command) and command.next_tick == tick + 1
+    raw.close()
+
+
+def test_a_tick_may_run_ahead_by_the_bound_and_a_client_further_ahead_catches_up(start_server, connect, rollout):
+    server = start_server()
+    (c,) = connect(server, [("blue", 0)])
+    expected = FORMATION.act(rollout[0])[0]
+    assert c.act(rollout[0][0], MAX_TICKS_AHEAD) == expected and not c.last_command.default
+    assert c.last_command.next_tick == MAX_TICKS_AHEAD + 1
+    far = 2 * MAX_TICKS_AHEAD + 2  # one past the bound
+    assert c.act(rollout[0][0], far) == expected and not c.last_command.default
+    assert c.last_command.tick == MAX_TICKS_AHEAD + 1 and c.tick == MAX_TICKS_AHEAD + 2  # the welcome's tick
+    assert server.stats.rejected["tick_ahead"] == 1 and c.registrations == 2
+
+
+def test_a_second_connection_cannot_take_a_robot_that_a_live_one_holds(start_server, connect, rollout, caplog):
+    server = start_server()
+    (holder,) = connect(server, [("blue", 0)])
+    raw = RawPeer(server.port)
+    reply = raw.ask(encode(Hello("blue", 0)))
+    assert isinstance(reply, ErrorReply) and reply.code == "robot_taken"
+    assert any("robot_taken" in r.getMessage() and r.levelname == "WARNING" for r in caplog.records)
+    with pytest.raises(RobotTakenError, match="robot_taken"):  # tried again, while the holder lives: refused
+        PolicyClient("127.0.0.1", server.port, 0, "blue", connect_timeout_s=3 * TAKEN_RETRY_S)
+    assert_tick_served([holder], rollout[0][:1], FORMATION.act(rollout[0])[:1])  # it ignored the checks' welcomes
+    assert isinstance(raw.ask(encode(Hello("red", 3))), Welcome)
+    assert raw.ask(encode(Hello("blue", 0))).code == "robot_taken"  # refused: and it still holds red_3
+    raw.socket.send(pack(**obs_fields(rollout[1][7], tick=1)))
+    assert_tick_served([holder], rollout[1][:1], FORMATION.act(rollout[1])[:1])  # closed with red_3's report
+    assert isinstance(raw.reply(), Command)
+    holder.close()  # bye frees blue_0
+    (back,) = connect(server, [("blue", 0)])
+    assert back.registrations == 1
+    raw.close()
+
+
+def test_a_robot_whose_process_died_gets_its_robot_back_from_a_new_connection(start_server, connect, rollout):
+    server = start_server()
+    clients = connect(server, ROBOTS[:2])
+    act_all(clients, rollout[0][:2])
+    clients[1]._socket.close(linger=0)  # blue_1's process dies: no bye; it restarts at once
+    (back,) = connect(server, [("blue", 1)])
+    assert_tick_served([clients[0], back], rollout[1][:2], FORMATION.act(rollout[1])[:2])
+    assert server.stats.dropped == 0  # no lock-step timeout waited for
+
+
+def test_with_a_token_a_hello_takes_a_robot_over_with_a_log_line(start_server, connect, rollout, caplog):
+    server = start_server(token="s3cret")
+    connect(server, [("red", 0)], token="s3cret")
+    (new,) = connect(server, [("red", 0)], token="s3cret")
+    assert "red_0 taken over by a new connection" in caplog.text
+    assert_tick_served([new], rollout[0][4:5], FORMATION.act(rollout[0])[4:5])
+
+
+# -- fuzz: hostile connections beside a match ---------------------------------------------------------------------
+
+FUZZ_TICKS = 40
+FUZZ_BURST = 6  # hostile messages before each good robot's observation
+JUNK = [None, True, -1, 2**63, 1.5, "", "x" * 3000, b"\x00" * 9, [1, 2], {"a": 1}, "blue", "obs", 7]
+
+
+class HostileTraffic:
+    """Seeded hostile messages: random bytes, truncated or mistyped msgpack, bad ticks, other robots' identities,
+    hello floods, byes for others, observations from connections that hold no robot, known-bad payloads."""
+
+    def __init__(self, seed: int, row: np.ndarray):
+        self.rng = np.random.default_rng(seed)
+        self.row = row
+        self.kinds = [self.random_bytes, self.truncated, self.mistyped, self.bad_tick, self.hello, self.hello,
+                      self.bye, self.obs, self.server_message, self.known_bad]
+
+    def frames(self, tick: int) -> list[bytes]:
+        """One message (sometimes several frames) as a hostile connection sends it."""
+        payload = self.kinds[self.rng.integers(len(self.kinds))](tick)
+        return [payload, payload] if self.rng.random() < 0.03 else [payload]
+
+    def robot(self) -> tuple[str, int]:
+        if self.rng.random() < 0.8:
+            return ROBOTS[self.rng.integers(len(ROBOTS))]
+        return str(self.rng.choice(["green", "", "blue\n"])), int(self.rng.integers(-3, 10_003))
+
+    def valid(self, tick: int) -> dict:
+        team, robot = self.robot()
+        return {"type": str(self.rng.choice(["hello", "obs", "bye"])), "team": team, "robot": robot, "tick": tick,
+                "dtype": "f8", "obs": self.row.astype("<f8").tobytes(), "token": None}
+
+    def random_bytes(self, tick):
+        return self.rng.bytes(int(self.rng.integers(0, 200)))
+
+    def truncated(self, tick):
+        data = pack(**self.valid(tick))
+        return data[:self.rng.integers(len(data))]
+
+    def mistyped(self, tick):
+        fields = self.valid(tick)
+        fields[str(self.rng.choice(list(fields)))] = JUNK[self.rng.integers(len(JUNK))]
+        return pack(**fields)
+
+    def bad_tick(self, tick):
+        bad = [-1, -2**63, TICK_LIMIT - 1, TICK_LIMIT, 2**64 - 1, tick + MAX_TICKS_AHEAD + 1, tick + 10**9]
+        team, robot = self.robot()
+        return pack(**obs_fields(self.row, team, robot, tick=bad[self.rng.integers(len(bad))]))
+
+    def hello(self, tick):
+        team, robot = self.robot()
+        return pack(type="hello", team=team, robot=robot, token=str(self.rng.choice(["", "guess", "s3cret"])))
+
+    def bye(self, tick):
+        return pack(type="bye", team=self.robot()[0], robot=self.robot()[1])
+
+    def obs(self, tick):
+        team, robot = self.robot()
+        return pack(**obs_fields(self.row, team, robot, tick=tick + int(self.rng.integers(-2, 3))))
+
+    def server_message(self, tick):
+        team, robot = ROBOTS[self.rng.integers(len(ROBOTS))]
+        return encode([Welcome(team, robot, TEAM_SIZE, "sync", tick, 5), Command(team, robot, tick, 0, False, tick),
+                       ErrorReply("malformed", "x")][self.rng.integers(3)])
+
+    def known_bad(self, tick):
+        return list(BAD_PAYLOADS.values())[self.rng.integers(len(BAD_PAYLOADS))][0]
+
+
+class Insider:
+    """A hostile connection that holds red_3: it reports every tick, as the lock step needs, and meanwhile sends
+    well-formed messages that must be refused (ticks past the bound, other robots' identities, hellos and byes for
+    others, observations of the wrong length) or that change nothing for the others (late ticks, hello again)."""
+
+    def __init__(self, port: int, seed: int, mode: str):
+        self.peer = RawPeer(port)
+        self.rng = np.random.default_rng(seed)
+        self.mode = mode
+        self.tick = 0  # the tick the server expects, from its commands
+        self.replies: list = []
+        assert isinstance(self.peer.ask(pack(type="hello", team="red", robot=3)), Welcome)
+
+    def hostile(self, row: np.ndarray) -> None:
+        other_team, other = ROBOTS[self.rng.integers(7)]
+        choices = [pack(**obs_fields(row, tick=self.tick + MAX_TICKS_AHEAD + 1 + int(self.rng.integers(10**6)))),
+                   pack(**obs_fields(row, other_team, other, tick=self.tick)),
+                   pack(type="hello", team=other_team, robot=other), pack(type="bye", team=other_team, robot=other),
+                   pack(**obs_fields(row[:-1], tick=self.tick)), pack(type="hello", team="red", robot=3)]
+        if self.tick:
+            choices.append(pack(**obs_fields(row, tick=int(self.rng.integers(self.tick)))))  # late: STAY at once
+        self.peer.socket.send(choices[self.rng.integers(len(choices))])
+
+    def report(self, row: np.ndarray) -> None:
+        ahead = int(self.rng.integers(MAX_TICKS_AHEAD + 1)) if self.mode == "sync" and self.rng.random() < 0.3 else 0
+        self.reported = self.tick + ahead  # sync: a lawful jump of the clock; realtime: that would close rounds early
+        self.peer.socket.send(pack(**obs_fields(row, tick=self.reported)))
+
+    def await_command(self) -> None:
+        while True:
+            reply = self.peer.reply()  # every reply must decode
+            self.replies.append(reply)
+            if isinstance(reply, Command) and reply.tick == self.reported:
+                self.tick = reply.next_tick
+                return
+
+
+def drain(sockets, replies: list, timeout_ms: int = 0) -> None:
+    """Every reply waiting on the hostile sockets, decoded (the server never sends one that does not decode)."""
+    for sock in sockets:
+        while sock.poll(timeout_ms):
+            replies.append(decode(sock.recv_multipart()[-1]))
+
+
+@pytest.mark.parametrize("mode", serve.MODES)
+def test_fuzz_hostile_connections_never_disturb_a_match(start_server, connect, rollout, mode):
+    """Thousands of seeded hostile messages from several connections (one of them holding red_3, one never
+    reading, some replaced mid-match) interleaved with 7 good robots: each of them gets the policy's own command
+    for every tick, in time."""
+    server = start_server(mode=mode, deadline_ms=WAIT_S * 1000, sync_timeout_s=WAIT_S)
+    good = connect(server, SEVEN, timeout_s=None)  # the server's own deadline
+    insider = Insider(server.port, seed=1, mode=mode)
+    traffic = HostileTraffic(seed=2, row=rollout[0][7])
+    hostile = [RawPeer(server.port).socket for _ in range(3)]
+    deaf = RawPeer(server.port).socket  # never reads its replies
+    replies, sent = [], 0
+    for tick in range(FUZZ_TICKS):
+        frame = rollout[tick % len(rollout)]
+        ticks = []
+        for client, row in zip(good, frame, strict=False):
+            for _ in range(FUZZ_BURST):
+                sock = (hostile + [deaf])[traffic.rng.integers(4)]
+                sock.send_multipart(traffic.frames(client.tick))
+                sent += 1
+            ticks.append(client.send(row))
+            insider.hostile(frame[7])
+        insider.report(frame[7])
+        got = [client.receive(t) for client, t in zip(good, ticks, strict=True)]
+        np.testing.assert_array_equal(got, FORMATION.act(frame)[:7], err_msg=f"tick {tick}")
+        assert not any(c.last_command.default for c in good), tick
+        insider.await_command()
+        drain(hostile, replies)
+        if tick % 8 == 7:  # a hostile connection goes and a new one comes (a new routing id)
+            hostile[0].close(linger=0)
+            hostile[0] = RawPeer(server.port).socket
+    drain(hostile, replies, timeout_ms=200)
+    assert sent + 8 * FUZZ_TICKS > 1000
+    assert server.stats.rounds == FUZZ_TICKS
+    codes = Counter(r.code for r in replies + insider.replies if isinstance(r, ErrorReply))
+    assert set(codes) >= {"malformed", "oversized", "wrong_version", "unknown_robot", "robot_taken", "not_registered",
+                          "bad_observation"}, codes
+    assert Counter(r.code for r in insider.replies if isinstance(r, ErrorReply))["tick_ahead"] > 0
+    for sock in hostile + [deaf]:
+        sock.close(linger=0)
