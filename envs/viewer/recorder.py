@@ -19,7 +19,8 @@ import umsgpack
 from meshcat.animation import Animation, AnimationClip
 from meshcat.path import Path as MeshcatPath
 
-from .page import OfflineWindow, caption_overlay
+from .camera import FOLLOW_FOV_DEG, FOLLOW_LAG_S, FRAME_ASPECT, follow_offset_m
+from .page import OfflineWindow, camera_bar, caption_overlay
 from .scene import BALL_ORANGE, DRAWN_GEOM_GROUPS, Colour, FrameClock, GeomPalette, MatchScene
 
 DEFAULT_FPS = 25.0  # frames per simulated second in the recording
@@ -141,12 +142,13 @@ class MatchRecorder:
         return Animation(clips=clips, default_framerate=self.fps)
 
     def html(self) -> str:
-        """The standalone page: viewer script, scene, animation (playing once) and the caption overlay."""
+        """The standalone page: viewer script, scene, animation (playing once), caption overlay and camera bar."""
         window = OfflineWindow(self.title)
         vis = meshcat.Visualizer(window=window)
-        self.scene.draw(vis)
+        self.scene.draw(vis, camera=False)  # the page's camera bar aims it
         vis.set_animation(self.animation(), play=True, repetitions=1)
-        window.overlay = caption_overlay(self.captions)
+        window.overlay = caption_overlay(self.captions) + camera_bar(
+            self.scene.broadcast, self.scene.ball_path, follow_offset_m(), FOLLOW_FOV_DEG, FOLLOW_LAG_S, FRAME_ASPECT)
         return vis.static_html()
 
     def save_html(self, path: str | os.PathLike | None = None) -> Path:

@@ -13,6 +13,7 @@ import meshcat.geometry as mg
 import mujoco
 import numpy as np
 
+from .camera import CameraView, broadcast_view, framed_half_extent_m
 from .shapes import geom_shape, pose_matrix
 
 HOME_BLUE = 0x1F4FD8  # the paper's snapshots: home team blue
@@ -22,7 +23,7 @@ FIELD_GREEN = 0x2E8B3C  # a plane left at MuJoCo's default grey is drawn as turf
 MUJOCO_DEFAULT_RGBA = (0.5, 0.5, 0.5, 1.0)
 DRAWN_GEOM_GROUPS = (0, 1, 2)  # what MuJoCo's own viewer shows; groups 3+ hold collision-only copies by convention
 SCENE_ROOT = "/meshcat/match"
-CAMERA_POSITION_M = (0.0, -5.5, 4.5)  # default view: from behind the near touch line, looking at the centre spot
+CAMERA_PATH = "/Cameras/default/rotated/<object>"  # meshcat's camera, in a frame turned to three.js's y-up
 ROTATING_JOINTS = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_BALL))
 
 Colour = int | Sequence[float]
@@ -149,6 +150,9 @@ class MatchScene:
         motion = [body_motion(model, b) for b in range(model.nbody)]
         self.animated = np.array([b for b in range(1, model.nbody) if motion[b] != "static"], dtype=int)
         self.free = np.array([b for b in self.animated if motion[b] == "free"], dtype=int)
+        self.broadcast: CameraView = broadcast_view(framed_half_extent_m(model, self.geoms))
+        balls = [b for b in self.free if body_name(model, b).startswith(self.palette.ball_prefix)]
+        self.ball_path: str | None = self.paths[balls[0]] if balls else None  # what the ball camera follows
 
     def _body_paths(self) -> list[str]:
         paths = [f"{SCENE_ROOT}/world"]
@@ -158,16 +162,20 @@ class MatchScene:
             paths.append(f"{base}/{body_name(self.model, b).replace('/', ':')}")
         return paths
 
-    def draw(self, vis) -> None:
-        """Send the static scene to a meshcat Visualizer: geoms once, fixed poses, camera; hide grid and axes."""
+    def draw(self, vis, camera: bool = True) -> None:
+        """Send the static scene to a meshcat Visualizer: geoms once, fixed poses, the broadcast camera (unless a
+        page script aims it); hide grid and axes. Meshcat's orbit target is the origin, the broadcast target."""
         for b in range(1, self.model.nbody):
             vis[self.paths[b]].set_transform(pose_matrix(self.model.body_pos[b], self.model.body_quat[b]))
         for g in self.geoms:
             self._draw_geom(vis, g)
         vis["/Grid"].set_property("visible", False)
         vis["/Axes"].set_property("visible", False)
-        x, y, z = CAMERA_POSITION_M
-        vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])  # the camera node is y-up
+        if not camera:
+            return
+        x, y, z = self.broadcast.position_m
+        vis[CAMERA_PATH].set_property("position", [x, z, -y])  # the camera node is y-up
+        vis[CAMERA_PATH].set_property("fov", self.broadcast.fov_deg)  # three.js updates the projection each render
 
     def _draw_geom(self, vis, geom_id: int) -> None:
         shape = geom_shape(self.model, geom_id)
