@@ -198,6 +198,11 @@ class PolicyClient:
 
     def _send(self, data: bytes, deadline_s: float) -> bool:
         """Send once the server is connected, waiting until deadline_s; False if it never was."""
+        try:
+            self._socket.send(data, zmq.NOBLOCK)  # connected: no poll first (one socket call less each tick)
+            return True
+        except zmq.Again:
+            pass
         if not self._socket.poll(_remaining_ms(deadline_s), zmq.POLLOUT):
             return False
         try:
@@ -208,19 +213,23 @@ class PolicyClient:
 
     def _await(self, wanted: Callable[[Message], bool], deadline_s: float) -> Message | None:
         """The first wanted message or error reply before deadline_s (others, e.g. stale commands, are skipped)."""
-        while (remaining_ms := _remaining_ms(deadline_s)) > 0:
-            if not self._socket.poll(remaining_ms, zmq.POLLIN):
-                return None
+        while True:
             try:
-                message = decode(self._socket.recv(zmq.NOBLOCK))
+                data = self._socket.recv(zmq.NOBLOCK)  # in act_all, most replies are waiting already
             except zmq.Again:
+                remaining_ms = _remaining_ms(deadline_s)
+                if remaining_ms <= 0 or not self._socket.poll(remaining_ms, zmq.POLLIN):
+                    return None
                 continue
+            try:
+                message = decode(data)
             except ProtocolError as error:
                 LOG.warning("%s: unreadable reply from the server: %s", self.name, error)
-                continue
-            if isinstance(message, ErrorReply) or wanted(message):
+                message = None
+            if isinstance(message, ErrorReply) or (message is not None and wanted(message)):
                 return message
-        return None
+            if _remaining_ms(deadline_s) <= 0:
+                return None
 
     def close(self) -> None:
         """Say bye (so that a lock step stops waiting for this robot) and close the socket (idempotent)."""

@@ -107,6 +107,7 @@ HEARTBEAT_IVL_MS = 1000  # ZeroMQ pings every connection this often [ms] (libzmq
 HEARTBEAT_TIMEOUT_MS = 3000  # ... and closes one that stays silent this long, freeing its robot [ms]
 
 RobotKey = tuple[str, int]  # (team, robot index)
+_PRIMITIVES = frozenset(PRIMITIVE_VALUES)
 
 
 class Policy(Protocol):
@@ -549,21 +550,22 @@ class PolicyServer:
             rows = [(team, i) for team in teams for i in range(self.team_size)]
             actions = self._run_policy(self.policies[teams[0]], self._batch(rows))
             for row, key in enumerate(rows):
-                decisions[key] = (SAFE_DEFAULT, True) if actions is None else (int(actions[row]), False)
+                decisions[key] = (SAFE_DEFAULT, True) if actions is None else (actions[row], False)
         return decisions
 
     def _batch(self, rows: list[RobotKey]) -> np.ndarray:
         zeros = np.zeros(observation_length(self.team_size), dtype=np.float32)
         return np.stack([self._latest.get(key, zeros) for key in rows])
 
-    def _run_policy(self, policy: Policy, batch: np.ndarray) -> np.ndarray | None:
+    def _run_policy(self, policy: Policy, batch: np.ndarray) -> list[int] | None:
         """The policy's primitives for the batch, or None (logged) if it raised or returned something else."""
         try:
             actions = np.asarray(policy.act(batch))
-            if actions.shape != (batch.shape[0],) or not np.isin(actions, PRIMITIVE_VALUES).all():
+            chosen = actions.tolist() if actions.shape == (batch.shape[0],) else None
+            if chosen is None or not _PRIMITIVES.issuperset(chosen):  # a set, not np.isin: 40 us less a tick
                 raise ValueError(f"expected ({batch.shape[0]},) primitives in {list(PRIMITIVE_VALUES)}, "
                                  f"got {actions!r}")
-            return actions
+            return [int(a) for a in chosen]
         except Exception:  # noqa: BLE001 - the robots get STAY, the server goes on
             self.stats.policy_failures += 1
             LOG.exception("policy server: the policy failed on a batch of %d rows; those robots get STAY",
