@@ -20,7 +20,7 @@ from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
 
 from .field import Field, check_team_size, field_for_team_size
-from .possession import NO_ROBOT
+from .possession import NO_ROBOT, uncontested_robot
 from .tactical import DECISION_TICK_S
 from .world import WorldEvents
 
@@ -232,10 +232,18 @@ class PhysicsWorld:
         return float(c * rel[0] + s * rel[1]), float(-s * rel[0] + c * rel[1])
 
     def _ball_toucher(self) -> int:
-        """The robot in contact with the ball now (the first found), or NO_ROBOT."""
-        g1, g2 = self.data.contact.geom1, self.data.contact.geom2  # arrays over this step's contacts
-        other = np.where(g1 == self._ball_geom, g2, np.where(g2 == self._ball_geom, g1, -1))
-        robots = self._robot_of_geom[other[other >= 0]]
-        robots = robots[robots != NO_ROBOT]
-        return int(robots[0]) if robots.size else NO_ROBOT
+        """The robot pressing deepest into the ball now, or NO_ROBOT: none, or both teams' robots equally deep.
+
+        Not the first contact found: MuJoCo lists contacts in body order, which would favour the lower index.
+        """
+        c = self.data.contact  # arrays over this step's contacts
+        other = np.where(c.geom1 == self._ball_geom, c.geom2, np.where(c.geom2 == self._ball_geom, c.geom1, -1))
+        touching = other >= 0
+        robots = self._robot_of_geom[other[touching]]
+        on_robot = robots != NO_ROBOT
+        if not on_robot.any():
+            return NO_ROBOT
+        depth = np.full(2 * self.team_size, np.inf)
+        np.minimum.at(depth, robots[on_robot], c.dist[touching][on_robot])  # dist < 0: penetration [m]
+        return int(uncontested_robot(depth[None], self.team_size)[0])
 

@@ -10,7 +10,8 @@ from nao_wbc.primitives import Primitive
 
 from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
-from .possession import NO_ROBOT
+from .observation import viewing_order
+from .possession import NO_ROBOT, tied_for_least, uncontested_robot
 from .world import WorldEvents
 
 DECISION_TICK_S = 0.2  # one decision tick: each robot gets one primitive per tick [s]
@@ -30,6 +31,14 @@ class TacticalWorld:
     into the ball pushes it ahead (dribbling). A walking robot pushing another may fall (calibrated chance),
     then lies for the recovery time. Robots stay on the field and its border strip; the ball is left to the
     referee once it crosses a line.
+
+    Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
+    once (a squeeze, two kicks) bounces off all of them and is credited to nobody (`envs.possession`); two
+    robots on one spot part along their headings. Each team's robots draw their falls and kick spreads from
+    the team's own random stream (`team_rng`), so the mirrored state with the two streams swapped plays the
+    mirrored match, step for step (tested). To the last bit: headings are kept as unit vectors (the half turn
+    negates them exactly, where h + pi would round) and every sum over robots runs in an order that the
+    mirror maps onto itself.
     """
 
     def __init__(self, num_matches: int, team_size: int, field: Field | None = None,
@@ -45,19 +54,19 @@ class TacticalWorld:
         self._derive_constants()
         b, r = self.num_matches, 2 * self.team_size
         self._xy = np.zeros((b, r, 2))
-        self._heading = np.zeros((b, r))
+        self._facing = np.zeros((b, r, 2))  # unit vector of each heading (cos, sin)
+        self._facing[..., 0] = 1.0
         self._kick_left = np.zeros((b, r), dtype=np.int32)  # ticks of the current kick still to run
         self._down_left = np.zeros((b, r), dtype=np.int32)  # ticks a fallen robot still lies
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
-        self._rows = np.arange(b)
         self._make_pairs(r)
         self.seed(seed)
 
     def _derive_constants(self) -> None:
         c, dt = self.calibration, self.tick_s
         self._walk_step_m = c.walk_speed_mps * dt
-        self._turn_step_rad = c.turn_rate_radps * dt
+        self._turn_cos, self._turn_sin = math.cos(c.turn_rate_radps * dt), math.sin(c.turn_rate_radps * dt)
         self._kick_ticks = max(1, math.ceil(c.kick_duration_s / dt - 1e-9))
         self._contact_left = self._kick_ticks - min(self._kick_ticks - 1, round(c.kick_contact_s / dt))
         self._down_ticks = max(1, math.ceil(c.fall_recovery_s / dt - 1e-9))
@@ -69,15 +78,15 @@ class TacticalWorld:
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
 
     def _make_pairs(self, r: int) -> None:
-        """Every pair (i < j) of robots once, the +1/-1 matrix that hands a pair's push to both, and a fixed
-        direction to separate two robots standing exactly on one spot."""
+        """Every pair (i < j) of robots once, and for robot i the others as it sees them (teammates, then
+        opponents: an order the mirror maps onto itself), as (R, R - 1) indices into the pair list with +1/-1
+        for the side of the pair it is on."""
         self._pair_i, self._pair_j = np.triu_indices(r, k=1)
-        p = self._pair_i.size
-        self._pair_sign = np.zeros((p, r))
-        self._pair_sign[np.arange(p), self._pair_i] = 1.0
-        self._pair_sign[np.arange(p), self._pair_j] = -1.0
-        angle = np.arange(p) * 2.399963  # golden angle spreads the pairs' directions
-        self._pair_dir = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        pair_of = np.zeros((r, r), dtype=np.int64)
+        pair_of[self._pair_i, self._pair_j] = pair_of[self._pair_j, self._pair_i] = np.arange(self._pair_i.size)
+        others = viewing_order(self.team_size)[:, 1:]
+        self._pairs_seen = pair_of[np.arange(r)[:, None], others]
+        self._pair_side = np.where(np.arange(r)[:, None] < others, 1.0, -1.0)
 
     # --- the World interface ---
     @property
@@ -86,7 +95,7 @@ class TacticalWorld:
 
     @property
     def robot_heading_rad(self) -> np.ndarray:
-        return self._heading
+        return np.arctan2(self._facing[..., 1], self._facing[..., 0])
 
     @property
     def robot_busy(self) -> np.ndarray:
@@ -105,13 +114,14 @@ class TacticalWorld:
         return self._ball_v
 
     def seed(self, seed: int | None) -> None:
-        self.rng = np.random.default_rng(seed)
+        """One random stream per team, both from seed: team t's falls and kicks draw from team_rng[t]."""
+        self.team_rng = tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:
         """Stand the robots of the masked matches at xy_m (B or 1, R, 2), heading_rad; kicks and falls end."""
         m = np.asarray(mask, dtype=bool)
         self._xy[m] = np.broadcast_to(xy_m, self._xy.shape)[m]
-        self._heading[m] = np.broadcast_to(heading_rad, self._heading.shape)[m]
+        self._facing[m] = facing_of(np.broadcast_to(heading_rad, self._xy.shape[:2])[m])
         self._kick_left[m] = 0
         self._down_left[m] = 0
 
@@ -144,13 +154,12 @@ class TacticalWorld:
 
     def _turn(self, a: np.ndarray, free: np.ndarray) -> None:
         turn = (free & (a == _LEFT)).astype(np.float64) - (free & (a == _RIGHT))
-        h = self._heading + turn * self._turn_step_rad
-        self._heading = (h + math.pi) % (2.0 * math.pi) - math.pi
+        c, s = self._turn_cos, turn * self._turn_sin
+        fx, fy = self._facing[..., 0], self._facing[..., 1]
+        self._facing = _unit(np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1))
 
     def _walk(self, walking: np.ndarray) -> None:
-        step = walking * self._walk_step_m
-        self._xy[..., 0] += step * np.cos(self._heading)
-        self._xy[..., 1] += step * np.sin(self._heading)
+        self._xy += (walking * self._walk_step_m)[..., None] * self._facing
 
     def _separate_robots(self) -> np.ndarray:
         """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed."""
@@ -166,36 +175,51 @@ class TacticalWorld:
         apart = dist > 1e-9
         half_overlap = np.where(touching, 0.5 * (self._body_gap_m - dist), 0.0)
         scale = half_overlap / np.where(apart, dist, 1.0)
-        px = np.where(apart, dx * scale, half_overlap * self._pair_dir[:, 0])
-        py = np.where(apart, dy * scale, half_overlap * self._pair_dir[:, 1])
-        self._xy[..., 0] += px @ self._pair_sign
-        self._xy[..., 1] += py @ self._pair_sign
-        return (touching.astype(np.float64) @ np.abs(self._pair_sign)) > 0.0
+        # two robots on one spot part along the difference of their headings (no push if they face alike)
+        ux = self._facing[:, i, 0] - self._facing[:, j, 0]
+        uy = self._facing[:, i, 1] - self._facing[:, j, 1]
+        u_scale = half_overlap / np.maximum(np.sqrt(ux * ux + uy * uy), 1e-9)
+        px = np.where(apart, dx * scale, ux * u_scale)
+        py = np.where(apart, dy * scale, uy * u_scale)
+        push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (B, R, R - 1, 2)
+        self._xy += push.sum(axis=2)
+        return touching[:, self._pairs_seen].any(axis=2)
 
     def _keep_on_pitch(self) -> None:
         np.clip(self._xy[..., 0], -self._x_limit_m, self._x_limit_m, out=self._xy[..., 0])
         np.clip(self._xy[..., 1], -self._y_limit_m, self._y_limit_m, out=self._xy[..., 1])
 
     def _kick_ball(self) -> np.ndarray:
-        """Robots whose foot meets the ball now launch it; (B,) kicker index or NO_ROBOT."""
+        """The nearest robot whose foot meets the ball now launches it; (B,) kicker index or NO_ROBOT.
+
+        Robots kicking it at the same distance launch it together (the mean of their launches: kicks from
+        both sides block each other), and a kick contested by both teams is nobody's.
+        """
         contact = self._kick_left == self._contact_left
         if not contact.any():
             return np.full(self.num_matches, NO_ROBOT)
         to_ball = self._ball_xy[:, None, :] - self._xy
         dist = np.sqrt(to_ball[..., 0] ** 2 + to_ball[..., 1] ** 2)
-        c, s = np.cos(self._heading), np.sin(self._heading)
-        ahead = to_ball[..., 0] * c + to_ball[..., 1] * s
+        ahead = to_ball[..., 0] * self._facing[..., 0] + to_ball[..., 1] * self._facing[..., 1]
         reach = contact & (dist <= self._kick_range_m) & (ahead >= self._cos_cone * dist)
         score = np.where(reach, dist, np.inf)
-        kicker = np.argmin(score, axis=1)
-        kicked = np.isfinite(score[self._rows, kicker])
-        cal = self.calibration
-        noise = self.rng.standard_normal((2, self.num_matches))
-        speed = np.maximum(0.0, cal.ball_launch_speed_mps + cal.ball_launch_speed_std_mps * noise[0])
-        direction = self._heading[self._rows, kicker] + cal.kick_direction_std_rad * noise[1]
-        launch = np.stack([speed * np.cos(direction), speed * np.sin(direction)], axis=1)
+        kicking = tied_for_least(score)
+        kicked = kicking.any(axis=1)
+        launch = self._sum_over_robots(self._launch_velocities() * kicking[..., None])
+        launch /= np.maximum(kicking.sum(axis=1), 1)[:, None]
         self._ball_v = np.where(kicked[:, None], launch, self._ball_v)
-        return np.where(kicked, kicker, NO_ROBOT)
+        return uncontested_robot(score, self.team_size)
+
+    def _launch_velocities(self) -> np.ndarray:
+        """(B, R, 2) the ball's launch velocity if each robot kicked it now [m/s]; a team's spread draws from its
+        own stream (`seed`)."""
+        cal, n = self.calibration, self.team_size
+        noise = np.concatenate([rng.standard_normal((2, self.num_matches, n)) for rng in self.team_rng], axis=2)
+        speed = np.maximum(0.0, cal.ball_launch_speed_mps + cal.ball_launch_speed_std_mps * noise[0])
+        turn = cal.kick_direction_std_rad * noise[1]
+        c, s = np.cos(turn), np.sin(turn)
+        fx, fy = self._facing[..., 0], self._facing[..., 1]
+        return speed[..., None] * np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1)
 
     def _roll_ball(self, robot_v: np.ndarray) -> np.ndarray:
         """Roll the ball one tick, swept against the footprints; (B,) index of a robot it bounced off, or -1."""
@@ -207,16 +231,19 @@ class TacticalWorld:
         scale = np.where(speed > 0.0, travel / np.where(speed > 0.0, speed, 1.0), 0.0)
         disp = v * scale[:, None]  # (B, 2) this tick's roll [m]
         v_after = v * (np.maximum(0.0, speed - decel * dt) / np.where(speed > 0.0, speed, 1.0))[:, None]
-        t_hit, robot = self._first_contact(disp)
-        hit = t_hit <= 1.0
-        self._ball_xy = self._ball_xy + disp * np.minimum(t_hit, 1.0)[:, None]
+        t = self._contact_fractions(disp)
+        meets = tied_for_least(t) & (t <= 1.0)  # (B, R) the footprints it meets first (several in a squeeze)
+        hit = meets.any(axis=1)
+        t_hit = np.where(hit, t.min(axis=1), 1.0)
+        self._ball_xy = self._ball_xy + disp * t_hit[:, None]
         self._ball_v = v_after
         if hit.any():
-            self._bounce(hit, robot, robot_v)
-        return np.where(hit, robot, NO_ROBOT)
+            self._bounce(meets, robot_v)
+        return uncontested_robot(np.where(meets, t, np.inf), self.team_size)
 
-    def _first_contact(self, disp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Fraction of this tick's roll at which the ball first meets a footprint (inf if none), and which."""
+    def _contact_fractions(self, disp: np.ndarray) -> np.ndarray:
+        """(B, R) fraction of this tick's roll at which the ball meets each footprint: 0 if it already overlaps
+        it, inf if it never does."""
         rel = self._ball_xy[:, None, :] - self._xy  # (B, R, 2)
         gap2 = self._bounce_gap_m**2
         cc = rel[..., 0] ** 2 + rel[..., 1] ** 2 - gap2
@@ -226,29 +253,49 @@ class TacticalWorld:
         approaching = (b < 0.0) & (disc >= 0.0) & (a > 0.0)
         t = np.where(approaching, (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * np.where(a > 0.0, a, 1.0)), np.inf)
         t = np.where(cc <= 0.0, 0.0, t)
-        t = np.where(t >= 0.0, t, np.inf)
-        robot = np.argmin(t, axis=1)
-        return t[self._rows, robot], robot
+        return np.where(t >= 0.0, t, np.inf)
 
-    def _bounce(self, hit: np.ndarray, robot: np.ndarray, robot_v: np.ndarray) -> None:
-        """Move the ball out of the footprint it hit and reflect its velocity relative to that robot's."""
-        rows = self._rows[hit]
-        r = robot[hit]
-        centre = self._xy[rows, r]
-        n = self._ball_xy[rows] - centre
-        norm = np.sqrt(n[:, 0] ** 2 + n[:, 1] ** 2)
-        n = np.where((norm > 1e-9)[:, None], n / np.maximum(norm, 1e-9)[:, None], np.array([1.0, 0.0]))
-        self._ball_xy[rows] = centre + n * (self._bounce_gap_m + 1e-6)
-        rel = self._ball_v[rows] - robot_v[rows, r]
-        vn = rel[:, 0] * n[:, 0] + rel[:, 1] * n[:, 1]
-        impulse = np.where(vn < 0.0, -(1.0 + self.calibration.ball_restitution) * vn, 0.0)
-        self._ball_v[rows] += impulse[:, None] * n
+    def _bounce(self, meets: np.ndarray, robot_v: np.ndarray) -> None:
+        """Move the ball out of the footprints it meets (B, R) and reflect its velocity relative to each robot's.
+
+        Several footprints at once (a squeeze) act together: their corrections and impulses add up.
+        """
+        n = self._ball_xy[:, None, :] - self._xy  # (B, R, 2) from each robot's centre to the ball
+        norm = np.sqrt(n[..., 0] ** 2 + n[..., 1] ** 2)
+        n = np.where((norm > 1e-9)[..., None], n / np.maximum(norm, 1e-9)[..., None], self._facing)  # centred: ahead
+        depth = np.where(meets, self._bounce_gap_m + 1e-6 - norm, 0.0)
+        rel = self._ball_v[:, None, :] - robot_v
+        vn = rel[..., 0] * n[..., 0] + rel[..., 1] * n[..., 1]
+        impulse = np.where(meets & (vn < 0.0), -(1.0 + self.calibration.ball_restitution) * vn, 0.0)
+        self._ball_xy += self._sum_over_robots(depth[..., None] * n)
+        self._ball_v += self._sum_over_robots(impulse[..., None] * n)
+
+    def _sum_over_robots(self, per_robot: np.ndarray) -> np.ndarray:
+        """(B, R, ...) -> (B, ...): each team's sum, then the two added (the same rounding in the mirror)."""
+        n = self.team_size
+        return per_robot[:, :n].sum(axis=1) + per_robot[:, n:].sum(axis=1)
 
     def _falls(self, pushing: np.ndarray) -> np.ndarray:
         chance = self.calibration.fall_chance_per_contact_tick
         if chance <= 0.0 or not pushing.any():
             return np.zeros_like(pushing)
-        fell = pushing & (self.rng.random(pushing.shape) < chance)
+        draws = np.concatenate([rng.random((self.num_matches, self.team_size)) for rng in self.team_rng], axis=1)
+        fell = pushing & (draws < chance)
         self._down_left[fell] = self._down_ticks
         self._kick_left[fell] = 0
         return fell
+
+
+def facing_of(heading_rad: np.ndarray) -> np.ndarray:
+    """(..., 2) unit vectors (cos, sin) of headings, with a heading half a turn away mapped to the exact negative
+    (so pi gives (-1, -0), not sin(pi) = 1.2e-16): kick-off layouts stay mirror images to the bit."""
+    h = (np.asarray(heading_rad, dtype=np.float64) + math.pi) % (2.0 * math.pi) - math.pi
+    back = np.abs(h) > 0.5 * math.pi
+    r = np.where(back, h - np.copysign(math.pi, h), h)
+    v = np.stack([np.cos(r), np.sin(r)], axis=-1)
+    return np.where(back[..., None], -v, v)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """(..., 2) vectors scaled to length 1 (turning keeps headings unit vectors against rounding drift)."""
+    return v / np.sqrt(v[..., 0] ** 2 + v[..., 1] ** 2)[..., None]

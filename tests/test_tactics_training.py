@@ -21,6 +21,7 @@ TINY_PPO = PPOSettings(n_steps=32, batch_size=256, n_epochs=4)
 TINY_DQN = DQNSettings(learning_starts=500, buffer_size=20_000, batch_size=64, train_freq=1, gradient_steps=1,
                        target_update_interval=1_000, exploration_fraction=0.3)
 STEPS = 30_000
+HIERARCHY_STEPS = 100_000  # the option policy needs more: at 30 k it was still near uniform, at random play's level
 
 
 class RandomTeam:
@@ -34,7 +35,7 @@ class RandomTeam:
         pass
 
 
-def scenario_reward(policy, seed: int = 7, matches: int = 8, ticks: int = 150) -> float:
+def scenario_reward(policy, seed: int = 7, matches: int = 32, ticks: int = 150) -> float:
     """Ball progress plus ball reach (`tactics.team_env.shaping_terms`) earned by blue in the small scenario."""
     n = SMALL["team_size"]
     match = make_match("tactical", team_size=n, num_matches=matches, seed=seed)
@@ -72,13 +73,12 @@ def as_policy(learner):
 def test_tiny_run_beats_random_play(algo):
     th.manual_seed(0)
     learner, callbacks = tiny_learner(algo)
-    learner.model.learn(STEPS, callback=callbacks or None)
+    learner.model.learn(STEPS if learner.high_level is None else HIERARCHY_STEPS, callback=callbacks or None)
     learned = scenario_reward(as_policy(learner))
     random = scenario_reward(RandomTeam(0))
-    # the flat methods learn to go for the ball and push it; the hierarchies, whose option policy is still near
-    # uniform after so few steps, only just beat random play (measured: 4.7 / 5.3 and 2.2-3.3 against 2.1)
-    margin = 1.0 if algo in ("dqn", "ppo") else 0.1
-    assert learned > random + margin, (learned, random)
+    # every method learns to go for the ball and push it (measured over 32 matches, training seeds 0 and 1:
+    # hierarchies 4.1-4.7 at 100 k steps against random play's 2.2)
+    assert learned > random + 1.0, (learned, random)
 
 
 def test_same_seed_gives_the_same_weights():

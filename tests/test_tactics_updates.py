@@ -250,9 +250,14 @@ def test_dqn_policy_holds_its_choice_for_the_ticks_it_was_trained_with():
                             dqn=DQNSettings(decision_ticks=3, learning_starts=10))
     policy = policy_from_checkpoint(learner_state(learner), learner.policy_metadata())
     rng = np.random.default_rng(5)
-    match = make_match("tactical", team_size=1, num_matches=64, seed=5)
-    observations = [match.step(rng.integers(0, 5, (64, 2))).observation[:, :1].reshape(64, -1) for _ in range(40)]
-    observations = observations[::10]  # four states far apart in play
+    match = make_match("tactical", team_size=1, num_matches=1, seed=5)
+    low, high = match.layout.bounds(match.field)
+    # four sets of 64 states anywhere on the pitch, not busy, nobody on the ball: varied enough that an untrained
+    # network's choices differ between them (states from a few ticks of play all get its favourite, KICK)
+    observations = [rng.uniform(low, high, (64, low.size)).astype(np.float32) for _ in range(4)]
+    for o in observations:
+        o[:, match.layout.control] = 0.0
+        o[:, match.layout.busy] = 0.0
     chosen = [policy.act(o) for o in observations]
     assert np.array_equal(chosen[0], chosen[1]) and np.array_equal(chosen[0], chosen[2])
     fresh = policy_from_checkpoint(learner_state(learner), {**learner.policy_metadata(), "decision_ticks": 1})
