@@ -23,13 +23,13 @@ def make_match(world: str = "tactical", team_size: int = 4, num_matches: int = 1
         from .physics import PhysicsWorld  # MuJoCo and the controllers load only when asked for
 
         w = PhysicsWorld(num_matches, team_size, field_for_team_size(team_size), seed)
-        return SoccerMatch(w, reward=reward, match_length_s=match_length_s)
+        return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed)
     if not isinstance(calibration, Calibration):
         calibration = load_calibration(calibration)
     from .tactical import TacticalWorld
 
     w = TacticalWorld(num_matches, team_size, field_for_team_size(team_size), calibration, seed)
-    return SoccerMatch(w, reward=reward, match_length_s=match_length_s)
+    return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed)
 
 
 def make(world: str = "tactical", team_size: int = 4, opponent=None, seed: int | None = 0, reward: str = "shaped",

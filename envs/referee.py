@@ -4,8 +4,9 @@ Rules (SPL 2020 where it has one, simplified where a 2-D world has nothing to de
 - Goal: the whole ball is over the goal line (centre beyond it by a ball radius) and it crossed between
   the posts (its centre, where it crossed, is between the posts' inner faces). Posts and nets are not
   bodies in the tactical world.
-- Kick-off: team 0 kicks off the match; after a goal the conceding team kicks off; every robot and the
-  ball go back to the kick-off positions (`envs.field.kickoff_positions`).
+- Kick-off: the team that wins the coin toss (seeded, one per match) kicks off the match; after a goal the
+  conceding team kicks off; every robot and the ball go back to the kick-off positions
+  (`envs.field.kickoff_positions`).
 - Touch line: the whole ball over it -> the ball is put back on the field where it crossed, INSET_M inside
   the line, at rest (a kick-in; no clearance distance is enforced).
 - Goal line, not a goal: last touched by the attacking side -> goal kick, ball on the defending team's
@@ -25,8 +26,6 @@ from .field import Field, kickoff_positions
 
 MATCH_LENGTH_S = 600.0  # default match length: one 10-minute SPL half [s]
 INSET_M = 0.1  # a restart puts the ball this far inside the line [m]
-KICKOFF_TEAM_AT_START = 0
-
 NO_TEAM = -1
 
 
@@ -88,6 +87,11 @@ class Referee:
         self.ticks = np.zeros(num_matches, dtype=np.int64)
         self.score = np.zeros((num_matches, 2), dtype=np.int64)
         self.last_touch_team = np.full(num_matches, NO_TEAM)
+        self.seed(None)
+
+    def seed(self, seed: int | None) -> None:
+        """The coin tosses' stream; independent of the world's streams drawn from the same seed."""
+        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
 
     def kick_off(self, world, mask: np.ndarray, kicking_team: np.ndarray) -> None:
         """Place robots and ball of the masked matches for a kick-off by kicking_team (B,)."""
@@ -102,7 +106,7 @@ class Referee:
     def start_match(self, world, mask: np.ndarray) -> None:
         self.ticks[mask] = 0
         self.score[mask] = 0
-        self.kick_off(world, mask, np.full(mask.shape, KICKOFF_TEAM_AT_START))
+        self.kick_off(world, mask, self.rng.integers(0, 2, mask.shape))  # a toss for every match keeps streams aligned
 
     def officiate(self, world, prev_ball_xy_m: np.ndarray, toucher: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Judge one tick after the world moved: (scoring team (B,) or NO_TEAM, out of play (B,) bool).

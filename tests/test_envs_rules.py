@@ -102,3 +102,20 @@ def test_field_scaling_keeps_area_per_robot():
         f = field_for_team_size(n)
         assert f.length_m * f.width_m / (2 * n) == pytest.approx(base.length_m * base.width_m / 8)
     assert (base.length_m, base.width_m) == (6.0, 4.5)
+
+
+def kicking_off_team(match) -> np.ndarray:
+    """(B,) team of the robot standing at the ball at a kick-off."""
+    d = np.linalg.norm(match.world.robot_xy_m - match.world.ball_xy_m[:, None], axis=2)
+    return np.argmin(d, axis=1) // match.team_size
+
+
+def test_a_seeded_coin_toss_decides_who_kicks_off_the_match():
+    match = make_match(team_size=4, num_matches=400, seed=0)
+    match.reset()
+    first = kicking_off_team(match)
+    assert 0.4 < first.mean() < 0.6  # either team, about half the time (was always blue)
+    match.reset(seed=0)
+    np.testing.assert_array_equal(kicking_off_team(match), first)  # same seed, same tosses
+    match.reset(seed=1)
+    assert not np.array_equal(kicking_off_team(match), first)

@@ -14,15 +14,16 @@ from tactics.methods import build_learner, learner_state, save_learner
 from tactics.policy import load_policy, policy_from_checkpoint
 
 
-def _observations(seed: int = 0, ticks: int = 30) -> list[np.ndarray]:
-    """Blue's (4, D) observations over some ticks of a match with random primitives."""
-    match = make_match("tactical", team_size=4, num_matches=1, seed=seed)
+def _observations(seed: int = 0, ticks: int = 30, matches: int = 8) -> list[np.ndarray]:
+    """Blue's (4 x matches, D) observations over some ticks of matches with random primitives (several matches:
+    either team may kick off, so the states are not all alike)."""
+    match = make_match("tactical", team_size=4, num_matches=matches, seed=seed)
     obs = match.reset()
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(ticks):
-        out.append(obs[0, :4].copy())
-        obs = match.step(rng.integers(0, 5, size=(1, 8))).observation
+        out.append(obs[:, :4].reshape(4 * matches, -1).copy())
+        obs = match.step(rng.integers(0, 5, size=(matches, 8))).observation
     return out
 
 
