@@ -12,7 +12,8 @@ transport, batching and schema checks alone.
 
 Besides wall-clock round trips it reports the CPU time this process spent per tick (with --server thread:
 clients and server together): on a shared, loaded machine the wall-clock tail is mostly other processes
-holding the core, and the CPU-time tail shows what the round trip itself costs.
+holding the core, and the CPU-time tail shows what the round trip itself costs. It also times the policy alone
+on the same 8-row batches (what the server cannot make faster), so the rest is the server's own cost.
 """
 
 from __future__ import annotations
@@ -44,6 +45,17 @@ def match_observations(ticks: int, seed: int = 0) -> list[np.ndarray]:
         frames.append(np.stack([obs[a] for a in env.agents]))
         obs, *_ = env.step(dict(zip(env.agents, team.act(frames[-1]).tolist(), strict=True)))
     return frames
+
+
+def policy_alone_ms(policy: str, frames: list[np.ndarray], ticks: int) -> np.ndarray:
+    """(ticks,) wall-clock times of the policy's act on the 8-row batches alone [ms], after WARMUP_TICKS untimed."""
+    team, times_ms = resolve_policy(policy), np.empty(ticks)
+    for k in range(WARMUP_TICKS + ticks):
+        start = time.perf_counter()
+        team.act(frames[k % len(frames)])
+        if k >= WARMUP_TICKS:
+            times_ms[k - WARMUP_TICKS] = 1e3 * (time.perf_counter() - start)
+    return times_ms
 
 
 @contextmanager
@@ -97,13 +109,17 @@ def main() -> None:
         times_ms, cpu_ms = round_trips_ms(port, frames, args.ticks)
     p50, p99, worst = np.percentile(times_ms, 50), np.percentile(times_ms, 99), times_ms.max()
     cpu_p50, cpu_p99 = np.percentile(cpu_ms, 50), np.percentile(cpu_ms, 99)
+    alone_ms = policy_alone_ms(args.policy, frames, args.ticks)
+    policy_p50, policy_p99 = np.percentile(alone_ms, 50), np.percentile(alone_ms, 99)
     print(f"8 robots, {args.ticks} ticks, policy {args.policy}, {args.mode}, server in a {args.server}: "
           f"round trip p50 {p50:.3f} ms  p99 {p99:.3f} ms  max {worst:.3f} ms (goal p99 <= 2 ms); "
-          f"CPU time of this process per tick p50 {cpu_p50:.3f} ms  p99 {cpu_p99:.3f} ms")
+          f"CPU time of this process per tick p50 {cpu_p50:.3f} ms  p99 {cpu_p99:.3f} ms; "
+          f"the policy alone p50 {policy_p50:.3f} ms  p99 {policy_p99:.3f} ms")
     if args.json:
         print(json.dumps({"robots": 2 * TEAM_SIZE, "ticks": args.ticks, "policy": args.policy, "mode": args.mode,
                           "server": args.server, "p50_ms": p50, "p99_ms": p99, "max_ms": worst,
-                          "cpu_p50_ms": cpu_p50, "cpu_p99_ms": cpu_p99}))
+                          "cpu_p50_ms": cpu_p50, "cpu_p99_ms": cpu_p99, "policy_p50_ms": policy_p50,
+                          "policy_p99_ms": policy_p99}))
 
 
 if __name__ == "__main__":
