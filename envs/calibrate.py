@@ -285,7 +285,8 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m envs.calibrate", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m envs.calibrate", description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--kicks", type=int, default=10, help="kicks for the launch distribution (2..200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the ball-placement jitter")
     parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")

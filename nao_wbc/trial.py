@@ -157,8 +157,10 @@ def _print_summary(r: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m nao_wbc.trial", description=__doc__.splitlines()[0])
-    parser.add_argument("--primitive", required=True, choices=PRIMITIVES, help="what every robot does")
+    parser = argparse.ArgumentParser(prog="python -m nao_wbc.trial", description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--primitive", required=True, choices=PRIMITIVES, default=argparse.SUPPRESS,
+                        help="what every robot does")
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time [s]")
     parser.add_argument("--robots", type=int, default=1, help="robots on the floor, in a row (1..30)")
     parser.add_argument("--spacing", type=float, default=10.0,

@@ -74,7 +74,8 @@ def urdf_file(desc: RobotDescription | None = None) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m nao_wbc.urdf", description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--out", type=Path, default=SHIPPED_URDF, help="where to write the URDF")
     args = parser.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)

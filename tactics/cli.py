@@ -1,4 +1,8 @@
-"""Command lines from dataclasses: each field becomes an option whose --help is the field's docstring."""
+"""Command lines from dataclasses: each field becomes an option whose --help is the field's docstring.
+
+A dataclass checks its own values in __post_init__ (raising ValueError); parse_into turns that into argparse's
+usage error (exit status 2), so a bad budget never starts a run.
+"""
 
 from __future__ import annotations
 
@@ -21,15 +25,19 @@ def field_docs(cls) -> dict[str, str]:
     return docs
 
 
-def parser_for(cls, description: str, choices: dict[str, tuple] | None = None) -> argparse.ArgumentParser:
-    """An ArgumentParser with one --option per field of the dataclass cls (bool fields are flags)."""
-    parser = argparse.ArgumentParser(description=description,
+def parser_for(cls, description: str, choices: dict[str, tuple] | None = None,
+               prog: str | None = None) -> argparse.ArgumentParser:
+    """An ArgumentParser with one --option per field of the dataclass cls (bool fields are flags); prog names the
+    command in the usage line (e.g. "python -m tactics.train")."""
+    parser = argparse.ArgumentParser(prog=prog, description=description,
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     docs, choices = field_docs(cls), choices or {}
     for f in dataclasses.fields(cls):
         name = "--" + f.name.replace("_", "-")
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-        default = None if required else (f.default if f.default is not dataclasses.MISSING else f.default_factory())
+        # a required option shows no "(default: None)"
+        default = argparse.SUPPRESS if required else (
+            f.default if f.default is not dataclasses.MISSING else f.default_factory())
         kind = f.type if isinstance(f.type, type) else {"int": int, "float": float, "str": str,
                                                         "bool": bool}.get(str(f.type), str)
         if kind is bool:
@@ -40,7 +48,18 @@ def parser_for(cls, description: str, choices: dict[str, tuple] | None = None) -
     return parser
 
 
-def parse_into(cls, description: str, argv: list[str] | None = None, choices: dict[str, tuple] | None = None):
-    """Parse argv into an instance of the dataclass cls."""
-    args = parser_for(cls, description, choices).parse_args(argv)
-    return cls(**vars(args))
+def parse_into(cls, description: str, argv: list[str] | None = None, choices: dict[str, tuple] | None = None,
+               prog: str | None = None):
+    """Parse argv into an instance of the dataclass cls; a value it refuses is a usage error naming the option."""
+    parser = parser_for(cls, description, choices, prog)
+    args = parser.parse_args(argv)
+    try:
+        return cls(**vars(args))
+    except ValueError as error:
+        parser.error(str(error))
+
+
+def require(condition: bool, option: str, rule: str, value) -> None:
+    """A ValueError "--option must be <rule>, got <value>" unless condition holds (for __post_init__ checks)."""
+    if not condition:
+        raise ValueError(f"--{option.replace('_', '-')} must be {rule}, got {value!r}")

@@ -21,7 +21,7 @@ from scipy import stats as scipy_stats
 from envs import WORLDS, make_match
 from envs.referee import MATCH_LENGTH_S
 from tactics.checkpoint import ALGOS
-from tactics.cli import parse_into
+from tactics.cli import parse_into, require
 from tactics.scripted import SCRIPTED_TEAMS
 
 METRICS = ("goals_for", "goals_against", "goal_difference", "ball_control", "passes", "passes_attempted",
@@ -176,6 +176,11 @@ class EvaluateArgs:
     """tactical (batched, fast) or physics (MuJoCo, 8 NAOs: about 21 s per simulated minute; use fewer, shorter
     matches, e.g. --matches 4 --match-length-s 60)"""
 
+    def __post_init__(self):
+        for name in ("matches", "crossplay_matches"):
+            require(getattr(self, name) > 0, name, "a positive integer", getattr(self, name))
+        require(self.match_length_s > 0, "match_length_s", "a positive number of seconds", self.match_length_s)
+
 
 def evaluate_main(args: EvaluateArgs) -> dict:
     from tactics.policy import load_policy
@@ -207,7 +212,8 @@ def evaluate_main(args: EvaluateArgs) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    evaluate_main(parse_into(EvaluateArgs, __doc__.splitlines()[0], argv))
+    choices = {"opponent": tuple(SCRIPTED_TEAMS), "world": WORLDS}
+    evaluate_main(parse_into(EvaluateArgs, __doc__.splitlines()[0], argv, choices, prog="python -m tactics.evaluate"))
 
 
 if __name__ == "__main__":

@@ -177,7 +177,7 @@ def make_plots(args: PlotArgs) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    written = make_plots(parse_into(PlotArgs, __doc__.splitlines()[0], argv))
+    written = make_plots(parse_into(PlotArgs, __doc__.splitlines()[0], argv, prog="python -m tactics.plots"))
     for path in written:
         print(path)
     if not written:

@@ -108,7 +108,7 @@ def ship(args: ShipArgs) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    print(ship(parse_into(ShipArgs, __doc__.splitlines()[0], argv)))
+    print(ship(parse_into(ShipArgs, __doc__.splitlines()[0], argv, prog="python -m tactics.ship")))
 
 
 if __name__ == "__main__":

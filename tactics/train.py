@@ -27,7 +27,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
 
 from tactics.checkpoint import ALGOS
-from tactics.cli import parse_into
+from tactics.cli import parse_into, require
 from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
 from tactics.scripted import SCRIPTED_TEAMS
 from tactics.team_env import OPPONENTS, TrainingReward, check_opponent_name
@@ -74,6 +74,12 @@ class TrainArgs:
     """show a progress bar"""
     threads: int = 1
     """torch CPU threads"""
+
+    def __post_init__(self):
+        for name in ("steps", "matches", "checkpoint_every", "eval_matches", "hidden", "log_every", "threads"):
+            require(getattr(self, name) > 0, name, "a positive integer", getattr(self, name))
+        require(self.eval_every >= 0, "eval_every", ">= 0 (0: no evaluations)", self.eval_every)
+        require(0.0 <= self.warmup_fraction < 1.0, "warmup_fraction", "in [0, 1)", self.warmup_fraction)
 
 
 class RewardTermLogger(BaseCallback):
@@ -253,7 +259,8 @@ def train(args: TrainArgs) -> Learner:
 
 
 def main(argv: list[str] | None = None) -> None:
-    args = parse_into(TrainArgs, __doc__.splitlines()[0], argv, choices={"algo": ALGOS, "opponent": OPPONENTS})
+    args = parse_into(TrainArgs, __doc__.splitlines()[0], argv, choices={"algo": ALGOS, "opponent": OPPONENTS},
+                      prog="python -m tactics.train")
     learner = train(args)
     print(f"trained {args.algo} for {learner.steps} agent-steps; model at {Path(args.out) / 'model.pt'}")
 
