@@ -4,8 +4,8 @@ One DEALER socket per robot (`tactics.serve` explains the pattern). act() sends 
 timeout_s for this tick's command; a late or missing command gives the safe default STAY, never an exception.
 If the server forgot the robot (it restarted, or dropped it from a lock step) the client says hello again and
 resends, within the same wait; if the server found its tick too far ahead (tick_ahead) it says hello again and
-resends with the tick the welcome names. Robots stepped by one thread use act_all, which sends every robot's observation
-before waiting for any command (in sync mode the server answers no robot before all have reported).
+resends with the tick the welcome names. Robots stepped by one thread use act_all, which sends every robot's
+observation before waiting for any command (in sync mode the server answers no robot before all have reported).
 
 A client is used by one thread at a time (ZeroMQ sockets are not thread-safe).
 """
