@@ -7,7 +7,9 @@ PPO (`PaperPPO`) keeps SB3's rollout loop and writes only its update (`train`), 
   (`ReturnNormaliser`, stored in the policy's state_dict). The critic predicts normalised returns; the
   policy hands SB3's rollout loop raw-scale values (V_raw = mu + sigma V) so its bootstrapping on
   truncation and GAE stay in the reward's scale.
-- eq. (4): A_t = R_norm - V(s_t) (= (R - V_raw) / sigma); no further per-batch advantage normalisation.
+- eq. (4): A_t = R_norm - V(s_t) (= (R - V_raw) / sigma); then, as SB3 does by default, each minibatch's
+  advantages are scaled to mean 0, std 1 (`PPOSettings.normalise_advantages`, on as shipped; off leaves
+  eq. (4) alone).
 - eqs. (5)-(7): L = -L^CLIP + c1 (V - R_norm)^2 - c2 H, clip epsilon 0.2. Ticks on which the robot was
   busy (a kick in progress, or fallen: its command is ignored) carry no policy gradient; they still train
   the critic.
