@@ -66,6 +66,11 @@ def teammate_order(team_size: int) -> np.ndarray:
         team_size, team_size - 1)
 
 
+def uniform_mean_option(m: int) -> np.ndarray:
+    """(m, 8) the mean option 1/8 each: what a robot is given at a match's first decision, with no earlier one."""
+    return np.full((m, OPTION_COUNT), 1.0 / OPTION_COUNT, dtype=np.float32)
+
+
 def neighbour_mean_option(options: np.ndarray, raw_obs: np.ndarray, neighbours: int = NEIGHBOURS) -> np.ndarray:
     """Mean one-hot option of each robot's neighbours, (M, 8), for rows grouped by team in robot order.
 
@@ -76,7 +81,7 @@ def neighbour_mean_option(options: np.ndarray, raw_obs: np.ndarray, neighbours: 
     n = team_size_of(raw_obs)
     m = options.shape[0]
     if n == 1:
-        return np.full((m, OPTION_COUNT), 1.0 / OPTION_COUNT, dtype=np.float32)
+        return uniform_mean_option(m)
     group = options.reshape(-1, n)  # (G, N)
     robot = np.arange(m) % n
     mates = group[np.arange(m) // n][np.arange(m)[:, None], teammate_order(n)[robot]]  # (M, N-1)
@@ -129,7 +134,7 @@ class OptionVecEnv(FeatureVecEnv):
     def reset(self) -> np.ndarray:
         raw = self.venv.reset()
         self.raw_obs = raw
-        self._decide(raw, np.full((self.num_envs, OPTION_COUNT), 1.0 / OPTION_COUNT, dtype=np.float32))
+        self._decide(raw, uniform_mean_option(self.num_envs))
         return self.observe(raw)
 
     def _decide(self, raw: np.ndarray, mean_before: np.ndarray) -> None:
@@ -155,7 +160,8 @@ class OptionVecEnv(FeatureVecEnv):
         terminal = self.observe(last) if ended.any() else None  # with the options held until full time
         if op["ticks"] >= self.delta_ticks or ended.any():
             self._close(last)
-            self._decide(obs, op["mean_now"])
+            # a match that restarted begins with no earlier option, as at reset and in play (`tactics.policy`)
+            self._decide(obs, np.where(ended[:, None], uniform_mean_option(self.num_envs), op["mean_now"]))
         return self._hand_out(obs, last, rewards, dones, infos, ended, terminal)
 
     def _close(self, last_raw: np.ndarray) -> None:

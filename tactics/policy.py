@@ -21,7 +21,13 @@ from nao_wbc.primitives import Primitive
 from tactics.checkpoint import ALGOS, check_algo, load_checkpoint
 from tactics.features import FEATURE_SIZE, robot_features
 from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
-from tactics.options import DELTA_TICKS, LOW_LEVEL_INPUT_SIZE, OPTION_COUNT, neighbour_mean_option, option_encoding
+from tactics.options import (
+    DELTA_TICKS,
+    LOW_LEVEL_INPUT_SIZE,
+    neighbour_mean_option,
+    option_encoding,
+    uniform_mean_option,
+)
 from tactics.sb3_baselines import SplitLrPolicy
 from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 from tactics.team_env import feature_space
@@ -88,7 +94,7 @@ class HierarchicalPolicy:
         obs = np.asarray(observations, dtype=np.float32)
         features = robot_features(obs)
         if self.options is None or len(self.options) != len(obs):
-            self.ticks, self.mean_before = 0, np.full((len(obs), OPTION_COUNT), 1.0 / OPTION_COUNT, np.float32)
+            self.ticks, self.mean_before = 0, uniform_mean_option(len(obs))
         if self.ticks % self.delta_ticks == 0:
             self.options = self.high.choose(features, self.mean_before, self.rng, self.deterministic)
             self.mean_before = neighbour_mean_option(self.options, obs)

@@ -7,7 +7,9 @@ import pytest
 import torch as th
 
 from envs import make_match
+from envs.vec_env import SoccerVecEnv
 from tactics.hierarchy import (
+    HighLevelSettings,
     MeanFieldActorCritic,
     QActorCritic,
     SMDPActorCritic,
@@ -16,7 +18,7 @@ from tactics.hierarchy import (
     mean_option,
 )
 from tactics.methods import build_learner, learner_state
-from tactics.options import OPTION_COUNT, neighbour_mean_option, one_hot
+from tactics.options import OPTION_COUNT, OptionVecEnv, neighbour_mean_option, one_hot, uniform_mean_option
 from tactics.sb3_baselines import (
     DQNSettings,
     PaperPPO,
@@ -28,7 +30,8 @@ from tactics.sb3_baselines import (
     normalise_returns,
     q_loss,
 )
-from tactics.team_env import HeldActionVecEnv, make_team_env
+from tactics.scripted import scripted_team
+from tactics.team_env import HeldActionVecEnv, TickRecorder, make_team_env
 
 
 def test_delta_step_td_target_by_hand():
@@ -271,3 +274,19 @@ def test_dqn_steps_count_ticks_and_the_target_discounts_the_whole_hold():
     learner.model.learn(5)
     assert learner.steps == 3 * learner.model.num_timesteps
     assert learner.model.gamma == pytest.approx(0.99**3)
+
+
+def test_mean_field_first_decision_after_an_automatic_restart_sees_the_uniform_mean():
+    """As at reset and in play (`HierarchicalPolicy`): a new match has no earlier options, so the actor's mean
+    input at its first decision is 1/8 each, not the mean the last match ended with."""
+    match = TickRecorder(make_match("tactical", team_size=4, num_matches=2, seed=0, match_length_s=1.4))  # 7 ticks
+    env = OptionVecEnv(SoccerVecEnv(match, scripted_team("static"), 0), MeanFieldActorCritic(HighLevelSettings()),
+                       delta_ticks=5, seed=0)
+    env.reset()
+    np.testing.assert_array_equal(env._open["mean_before"], uniform_mean_option(env.num_envs))
+    for tick in range(1, 8):
+        env.step(np.zeros(env.num_envs, dtype=np.int64))
+        if tick == 5:  # a decision inside the match takes the neighbours' options, thirds for 4v4
+            assert not np.allclose(env._open["mean_before"], 1.0 / OPTION_COUNT)
+    assert match.referee.ticks.tolist() == [0, 0]  # both matches just restarted from kick-off
+    np.testing.assert_array_equal(env._open["mean_before"], uniform_mean_option(env.num_envs))
