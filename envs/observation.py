@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .field import Field
+from .field import MAX_TEAM_SIZE, MIN_TEAM_SIZE, Field
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,18 @@ class ObservationLayout:
         low[self.control] = 0.0
         low[self.busy] = 0.0
         return low, high
+
+
+_TEAM_SIZE_OF_LENGTH = {ObservationLayout(n).size: n for n in range(MIN_TEAM_SIZE, MAX_TEAM_SIZE + 1)}
+
+
+def team_size_of(observations: np.ndarray) -> int:
+    """N from the length of observation rows (..., 6N + 5), the inverse of `ObservationLayout.size`, or a
+    ValueError."""
+    d = observations.shape[-1]
+    if d not in _TEAM_SIZE_OF_LENGTH:
+        raise ValueError(f"observation length {d} is not 6N + 5 for a team size N in {MIN_TEAM_SIZE}..{MAX_TEAM_SIZE}")
+    return _TEAM_SIZE_OF_LENGTH[d]
 
 
 def viewing_order(team_size: int) -> np.ndarray:

@@ -3,10 +3,9 @@
 Prints the paper's table (goals for and against, ball control %, passes completed, passing accuracy) plus
 each robot's mean distance to the ball, every number a mean over matches with its 95% confidence interval
 (Student t), as markdown; with --json the last line is one JSON object keyed by algorithm. Matches are
-played side-balanced: half with the evaluated team as blue (which kicks off the match), half as red, since
-blue's opening kick-off is worth about a goal in the tactical world. Each match lasts the env's default
-600 s (3,000 decision ticks). --crossplay adds a matrix: every method and scripted team against every
-other, goal difference of the row team.
+played side-balanced: half with the evaluated team as blue, half as red (a seeded coin toss decides each
+match's opening kick-off, `envs.referee`). Each match lasts the env's default 600 s (3,000 decision ticks).
+--crossplay adds a matrix: every method and scripted team against every other, goal difference of the row team.
 """
 
 from __future__ import annotations
@@ -22,7 +21,9 @@ from envs import WORLDS, make_match
 from envs.referee import MATCH_LENGTH_S
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, require
+from tactics.match_loop import play_out
 from tactics.scripted import SCRIPTED_TEAMS
+from tactics.transfer import play_physics_matches
 
 METRICS = ("goals_for", "goals_against", "goal_difference", "ball_control", "passes", "passes_attempted",
            "passing_accuracy")
@@ -31,36 +32,15 @@ PAPER_TABLE = {"dqn": (2.96, 74.3, 22.34, None), "ppo": (4.32, 82.9, 47.26, None
                "hrl": (5.26, 88.2, 52.18, 84.6), "mfac": (5.93, 89.1, 60.72, 92.3)}
 
 
-def _act(policy, obs: np.ndarray) -> np.ndarray:
-    return np.asarray(policy.act(obs), dtype=np.int64)
-
-
 def play_matches(blue, red, num_matches: int, seed: int, team_size: int = 4,
                  match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
     """Play num_matches batched matches, blue vs red (policies with act/reset); each match's statistics.
     world "physics" plays them one after another in MuJoCo (`tactics.transfer`)."""
     if world == "physics":
-        from tactics.transfer import play_physics_matches
-
         return play_physics_matches(blue, red, num_matches, seed, team_size, match_length_s)
     match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
                        match_length_s=match_length_s)
     return play_out(match, match.reset(), blue, red, seed)
-
-
-def play_out(match, obs: np.ndarray, blue, red, seed: int) -> list[dict]:
-    """Play a freshly reset match (any world, B batched matches, obs (B, 2N, D) its first observation) to
-    full time, blue vs red, the policies reset with seed and seed + 1; each of the B matches' statistics."""
-    b, n = match.num_matches, match.team_size
-    for policy, offset in ((blue, 0), (red, 1)):
-        if callable(getattr(policy, "reset", None)):
-            policy.reset(seed + offset)
-    primitives = np.empty((b, 2 * n), dtype=np.int64)
-    for _ in range(match.referee.match_ticks):
-        primitives[:, :n] = _act(blue, obs[:, :n].reshape(b * n, -1)).reshape(b, n)
-        primitives[:, n:] = _act(red, obs[:, n:].reshape(b * n, -1)).reshape(b, n)
-        obs = match.step(primitives).observation
-    return [match.stats.summary(m) for m in range(b)]
 
 
 def match_row(summary: dict, side: int, team_size: int = 4) -> dict:

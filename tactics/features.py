@@ -27,8 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from envs.field import field_for_team_size
-from envs.observation import ObservationLayout
-from tactics.scripted import team_size_of
+from envs.observation import ObservationLayout, team_size_of
 
 NEIGHBOURS = 3  # nearest teammates and nearest opponents a robot sees, each
 PAD_DISTANCE = 2.0  # a missing neighbour (a team smaller than K + 1) sits this far, in half lengths, straight behind

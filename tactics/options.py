@@ -27,9 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from envs.observation import ObservationLayout
+from envs.observation import ObservationLayout, team_size_of
 from tactics.features import FEATURE_SIZE, NEIGHBOURS, robot_features
-from tactics.scripted import team_size_of
 from tactics.team_env import FeatureVecEnv, feature_space
 
 OPTION_COUNT = 8

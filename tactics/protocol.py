@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
+from envs.observation import ObservationLayout
 from nao_wbc.primitives import Primitive
 
 SCHEMA_VERSION = 1
@@ -290,14 +291,9 @@ _PARSERS = {"hello": _parse_hello, "obs": _parse_observation, "bye": _parse_bye,
             "cmd": _parse_command, "error": _parse_error}
 
 
-def observation_length(team_size: int) -> int:
-    """6N + 5, as envs.observation.ObservationLayout(N).size."""
-    return 6 * team_size + 5
-
-
 def check_observation(values: np.ndarray, team_size: int) -> None:
     """A ProtocolError unless values is a flat vector of 6N + 5 finite floats."""
-    expected = observation_length(team_size)
+    expected = ObservationLayout(team_size).size
     if values.ndim != 1 or values.shape[0] != expected:
         raise ProtocolError("bad_observation", f"observation of shape {values.shape}; expected ({expected},) "
                             f"= 6N + 5 for team size {team_size}")

@@ -12,7 +12,7 @@ import numpy as np
 
 from envs.calibration import Calibration, load_calibration
 from envs.field import Field, field_for_team_size
-from envs.observation import ObservationLayout
+from envs.observation import ObservationLayout, team_size_of
 from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Primitive
 
@@ -23,14 +23,6 @@ ARRIVED_M = 0.15  # a robot this close to its spot stops walking [m]
 SHOOT_RANGE_M = 3.5  # the formation shoots from this close to the goal, else passes [m]
 PRESS_COUNT = 2  # field players nearest the ball that go for it; all of them while it is in our half
 PASS_RANGE_M = 3.5  # ... to a teammate this close to the ball and ahead of it [m]
-
-
-def team_size_of(observations: np.ndarray) -> int:
-    """N from an observation row's length 6N + 5, or a ValueError."""
-    d = observations.shape[-1]
-    if (d - 5) % 6 or d < 11:
-        raise ValueError(f"observation length {d} is not 6N + 5 for a team size N >= 1")
-    return (d - 5) // 6
 
 
 class _View:

@@ -73,6 +73,8 @@ from typing import Protocol
 import numpy as np
 import zmq
 
+from envs.observation import ObservationLayout
+
 from .protocol import (
     LIVENESS_CHECK_INTERVAL_S,
     MAX_TICKS_AHEAD,
@@ -90,7 +92,6 @@ from .protocol import (
     check_observation,
     decode,
     encode,
-    observation_length,
     quoted,
     robot_name,
 )
@@ -554,7 +555,7 @@ class PolicyServer:
         return decisions
 
     def _batch(self, rows: list[RobotKey]) -> np.ndarray:
-        zeros = np.zeros(observation_length(self.team_size), dtype=np.float32)
+        zeros = np.zeros(ObservationLayout(self.team_size).size, dtype=np.float32)
         return np.stack([self._latest.get(key, zeros) for key in rows])
 
     def _run_policy(self, policy: Policy, batch: np.ndarray) -> list[int] | None:

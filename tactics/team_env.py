@@ -33,10 +33,10 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from envs import make_match
-from envs.observation import ObservationLayout
+from envs.observation import ObservationLayout, team_size_of
 from envs.vec_env import SoccerVecEnv
 from tactics.features import FEATURE_SIZE, robot_features
-from tactics.scripted import SCRIPTED_TEAMS, scripted_team, team_size_of
+from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 
 OPPONENTS = (*SCRIPTED_TEAMS, "mixed", "self")
 

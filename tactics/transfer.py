@@ -12,7 +12,7 @@ import sys
 from tqdm import tqdm
 
 from envs import make_match
-from tactics.evaluate import play_out
+from tactics.match_loop import play_out
 
 PHYSICS_MATCH_LENGTH_S = 60.0  # default physics evaluation match [s] (the tactical one is 600 s)
 

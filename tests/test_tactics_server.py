@@ -17,6 +17,7 @@ import umsgpack
 import zmq
 
 import envs
+from envs.field import MAX_TEAM_SIZE
 from envs.observation import ObservationLayout
 from envs.pettingzoo_env import TEAM_NAMES as ENV_TEAM_NAMES
 from nao_wbc.primitives import Primitive
@@ -135,9 +136,7 @@ def test_shared_constants_match_their_sources():
     assert TEAM_NAMES == ENV_TEAM_NAMES
     assert client_module.DEFAULT_PORT == serve.DEFAULT_PORT
     assert protocol.PRIMITIVE_VALUES == tuple(int(p) for p in Primitive)
-    for n in (1, 4, 11):
-        assert protocol.observation_length(n) == ObservationLayout(n).size
-    assert 8 * protocol.observation_length(11) + 200 < MAX_MESSAGE_BYTES  # the largest real message fits
+    assert 8 * ObservationLayout(MAX_TEAM_SIZE).size + 200 < MAX_MESSAGE_BYTES  # the largest real message fits
 
 
 @pytest.mark.parametrize("message", [
@@ -181,7 +180,7 @@ class Evil:
         return open, (self.path, "w")
 
 
-GOOD_OBS = np.zeros(protocol.observation_length(TEAM_SIZE))
+GOOD_OBS = np.zeros(ObservationLayout(TEAM_SIZE).size)
 BAD_PAYLOADS = {
     "garbage bytes": (b"\xc1\xff\x00garbage", "malformed"),
     "trailing bytes": (pack(type="hello", team="blue", robot=0) + b"\x00", "malformed"),
