@@ -25,12 +25,21 @@ def field_docs(cls) -> dict[str, str]:
     return docs
 
 
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """--help with every option's default, except where there is none to show (None, or a required option)."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is argparse.SUPPRESS:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def parser_for(cls, description: str, choices: dict[str, tuple] | None = None,
                prog: str | None = None) -> argparse.ArgumentParser:
     """An ArgumentParser with one --option per field of the dataclass cls (bool fields are flags); prog names the
     command in the usage line (e.g. "python -m tactics.train")."""
     parser = argparse.ArgumentParser(prog=prog, description=description,
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=DefaultsHelpFormatter)
     docs, choices = field_docs(cls), choices or {}
     for f in dataclasses.fields(cls):
         name = "--" + f.name.replace("_", "-")

@@ -75,6 +75,7 @@ import zmq
 
 from envs.observation import ObservationLayout
 
+from .cli import DefaultsHelpFormatter
 from .protocol import (
     LIVENESS_CHECK_INTERVAL_S,
     MAX_TICKS_AHEAD,
@@ -578,19 +579,24 @@ class PolicyServer:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m tactics.serve", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m tactics.serve", description=__doc__.splitlines()[0],
+                                     formatter_class=DefaultsHelpFormatter)
     parser.add_argument("--policy", required=True, help=f"policy for both teams: {policy_choices()} or a learned one")
     parser.add_argument("--red-policy", help="a different policy for red (default: --policy)")
-    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default loopback; others need --token)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (loopback; others need --token)")
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (0: any free port, printed)")
     parser.add_argument("--mode", choices=MODES, default="sync", help="sync: lock-step; realtime: deadline per tick")
     parser.add_argument("--deadline-ms", type=float, default=DEFAULT_DEADLINE_MS, help="realtime tick deadline [ms]")
     parser.add_argument("--sync-timeout-s", type=float, default=DEFAULT_SYNC_TIMEOUT_S,
                         help="sync: drop robots silent this long into a round [s]")
-    parser.add_argument("--token", default=os.environ.get(TOKEN_ENV), help=f"shared token (default ${TOKEN_ENV})")
+    parser.add_argument("--token", help=f"shared token (default: ${TOKEN_ENV} if set; never shown here)")
     parser.add_argument("--team-size", type=int, default=4, help="robots per team, N (observations are 6N + 5)")
-    parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
-    return parser.parse_args(argv)
+    parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"],
+                        help="log verbosity")
+    args = parser.parse_args(argv)
+    if args.token is None:
+        args.token = os.environ.get(TOKEN_ENV)
+    return args
 
 
 def server_from_args(args: argparse.Namespace) -> PolicyServer:

@@ -53,3 +53,18 @@ def test_evaluate_refuses_bad_arguments(argv, message, capsys):
         evaluate.main(argv)
     assert stop.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_serve_help_shows_its_defaults_but_never_the_token(capsys, monkeypatch):
+    from tactics import serve
+
+    monkeypatch.setenv(serve.TOKEN_ENV, "s3cret-token")
+    monkeypatch.setenv("COLUMNS", "200")  # one line per option
+    with pytest.raises(SystemExit):
+        serve.parse_args(["--help"])
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m tactics.serve ")
+    assert "(default: sync)" in out and "(default: 50.0)" in out and "(default: INFO)" in out
+    assert "s3cret-token" not in out
+    assert serve.parse_args(["--policy", "formation"]).token == "s3cret-token"  # the environment still counts
+    assert serve.parse_args(["--policy", "formation", "--token", "given"]).token == "given"
