@@ -40,8 +40,7 @@ class SoccerMatch:
         self.reward_name = reward
         self._composite = reward_composite(reward)
         self.referee = Referee(self.num_matches, self.team_size, self.field, world.ball_radius_m, world.tick_s,
-                               match_length_s)
-        self.referee.seed(seed)
+                               match_length_s, seed)
         self.stats = MatchStatistics(self.num_matches, self.team_size)
         self.observer = ObservationBuilder(self.team_size, self.num_matches)
         self.layout = self.observer.layout
@@ -82,7 +81,7 @@ class SoccerMatch:
         goal_dist = np.sqrt(to_goal[..., 0] ** 2 + to_goal[..., 1] ** 2)
         terms = reward_terms(self.team_size, dist, goal_dist, controller, scorer)
         reward, parts = self._composite(terms, self.team_size)
-        self.stats.record(dist, controller, events.kicker, shot, scorer, out, events.fell, reward)
+        self.stats.record(dist, controller, events.kicker, shot, scorer, out, events.fell, reward, events.launched)
         return MatchTick(obs, reward, terms, parts, scorer, out, self.referee.full_time.copy(),
                          self.stats.pass_completed_by.copy(), self.stats.pass_intercepted_from.copy())
 

@@ -202,17 +202,22 @@ class PhysicsWorld:
             self._command(i, Primitive(int(p)))
         falls_before = [r.falls for r in self.squad.records]
         kicker = toucher = NO_ROBOT
+        launched = False
         for _ in range(self.control_ticks):
             self.squad.tick()
             for listener in self.control_tick_listeners:
                 listener(self.data, self.squad.time_s)
-            touched = self._ball_toucher()
+            depth = self._ball_contact_depths()
+            kicking = np.isfinite(depth) & np.array([c.mode == "kick" for c in self.squad.controllers])
+            launched |= bool(kicking.any())
+            touched = int(uncontested_robot(depth[None], self.team_size)[0])
             if touched != NO_ROBOT:
                 toucher = touched
-                if self.squad.controllers[touched].mode == "kick":
+                if kicking[touched]:
                     kicker = touched
         fell = np.array([[r.falls > f for r, f in zip(self.squad.records, falls_before, strict=True)]])
-        return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell)
+        return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell,
+                           launched=np.array([launched]))
 
     def _command(self, i: int, primitive: Primitive) -> None:
         ctrl = self.squad.controllers[i]
@@ -231,19 +236,24 @@ class PhysicsWorld:
         c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
         return float(c * rel[0] + s * rel[1]), float(-s * rel[0] + c * rel[1])
 
-    def _ball_toucher(self) -> int:
-        """The robot pressing deepest into the ball now, or NO_ROBOT: none, or both teams' robots equally deep.
-
-        Not the first contact found: MuJoCo lists contacts in body order, which would favour the lower index.
-        """
+    def _ball_contact_depths(self) -> np.ndarray:
+        """(R,) how deep each robot presses into the ball now [m] (inf: not touching it)."""
         c = self.data.contact  # arrays over this step's contacts
-        other = np.where(c.geom1 == self._ball_geom, c.geom2, np.where(c.geom2 == self._ball_geom, c.geom1, -1))
-        touching = other >= 0
-        robots = self._robot_of_geom[other[touching]]
-        on_robot = robots != NO_ROBOT
-        if not on_robot.any():
-            return NO_ROBOT
-        depth = np.full(2 * self.team_size, np.inf)
-        np.minimum.at(depth, robots[on_robot], c.dist[touching][on_robot])  # dist < 0: penetration [m]
-        return int(uncontested_robot(depth[None], self.team_size)[0])
+        return ball_contact_depths(c.geom1, c.geom2, c.dist, self._ball_geom, self._robot_of_geom, 2 * self.team_size)
 
+
+def ball_contact_depths(geom1: np.ndarray, geom2: np.ndarray, dist_m: np.ndarray, ball_geom: int,
+                        robot_of_geom: np.ndarray, robots: int) -> np.ndarray:
+    """(R,) the deepest contact of each robot with the ball [m] (MuJoCo's dist, < 0 in penetration; inf: none),
+    from a step's contact arrays and the robot each geom belongs to (NO_ROBOT for the world's geoms).
+
+    The toucher is then the deepest (`envs.possession.uncontested_robot`), not the first contact listed: MuJoCo
+    lists contacts in body order, which would favour the lower index.
+    """
+    other = np.where(geom1 == ball_geom, geom2, np.where(geom2 == ball_geom, geom1, -1))
+    touching = other >= 0
+    robot = robot_of_geom[other[touching]]
+    on_robot = robot != NO_ROBOT
+    depth = np.full(robots, np.inf)
+    np.minimum.at(depth, robot[on_robot], np.asarray(dist_m)[touching][on_robot])
+    return depth

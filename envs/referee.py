@@ -27,6 +27,7 @@ from .field import Field, kickoff_positions
 MATCH_LENGTH_S = 600.0  # default match length: one 10-minute SPL half [s]
 INSET_M = 0.1  # a restart puts the ball this far inside the line [m]
 NO_TEAM = -1
+REFEREE_STREAM = 2  # which child of the match seed's SeedSequence the coin tosses draw from (0, 1: the teams')
 
 
 def mirror_xy(xy_m: np.ndarray) -> np.ndarray:
@@ -78,7 +79,7 @@ class Referee:
     """Keeps each match's clock, score, last touch and kick-off team, and restarts play through the world."""
 
     def __init__(self, num_matches: int, team_size: int, field: Field, ball_radius_m: float, tick_s: float,
-                 match_length_s: float = MATCH_LENGTH_S):
+                 match_length_s: float = MATCH_LENGTH_S, seed: int | None = 0):
         if not (isinstance(match_length_s, (int, float)) and math.isfinite(match_length_s) and match_length_s > 0):
             raise ValueError(f"match_length_s must be a positive number of seconds, got {match_length_s!r}")
         self.team_size, self.field, self.ball_radius_m = team_size, field, ball_radius_m
@@ -87,11 +88,12 @@ class Referee:
         self.ticks = np.zeros(num_matches, dtype=np.int64)
         self.score = np.zeros((num_matches, 2), dtype=np.int64)
         self.last_touch_team = np.full(num_matches, NO_TEAM)
-        self.seed(None)
+        self.seed(seed)
 
     def seed(self, seed: int | None) -> None:
-        """The coin tosses' stream; independent of the world's streams drawn from the same seed."""
-        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+        """The coin tosses' stream: child REFEREE_STREAM of SeedSequence(seed), whose children 0 and 1 are the
+        tactical world's team streams, so one seed gives independent streams for both."""
+        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(REFEREE_STREAM,)))
 
     def kick_off(self, world, mask: np.ndarray, kicking_team: np.ndarray) -> None:
         """Place robots and ball of the masked matches for a kick-off by kicking_team (B,)."""

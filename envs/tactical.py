@@ -144,19 +144,23 @@ class TacticalWorld:
         pushed = self._separate_robots()
         self._keep_on_pitch()
         robot_v = (self._xy - start_xy) * (1.0 / self.tick_s)
-        kicker = self._kick_ball()
+        kicker, launched = self._kick_ball()
         toucher = self._roll_ball(robot_v)
         toucher = np.where(kicker != NO_ROBOT, kicker, toucher)
         fell = self._falls(walking & pushed)
         self._kick_left -= self._kick_left > 0
         self._down_left -= self._down_left > 0
-        return WorldEvents(kicker=kicker, toucher=toucher, fell=fell)
+        return WorldEvents(kicker=kicker, toucher=toucher, fell=fell, launched=launched)
 
     def _turn(self, a: np.ndarray, free: np.ndarray) -> None:
         turn = (free & (a == _LEFT)).astype(np.float64) - (free & (a == _RIGHT))
+        turning = turn != 0.0
+        if not turning.any():
+            return
         c, s = self._turn_cos, turn * self._turn_sin
         fx, fy = self._facing[..., 0], self._facing[..., 1]
-        self._facing = _unit(np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1))
+        turned = _unit(np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1))
+        self._facing = np.where(turning[..., None], turned, self._facing)
 
     def _walk(self, walking: np.ndarray) -> None:
         self._xy += (walking * self._walk_step_m)[..., None] * self._facing
@@ -175,29 +179,41 @@ class TacticalWorld:
         apart = dist > 1e-9
         half_overlap = np.where(touching, 0.5 * (self._body_gap_m - dist), 0.0)
         scale = half_overlap / np.where(apart, dist, 1.0)
-        # two robots on one spot part along the difference of their headings (no push if they face alike)
-        ux = self._facing[:, i, 0] - self._facing[:, j, 0]
-        uy = self._facing[:, i, 1] - self._facing[:, j, 1]
-        u_scale = half_overlap / np.maximum(np.sqrt(ux * ux + uy * uy), 1e-9)
-        px = np.where(apart, dx * scale, ux * u_scale)
-        py = np.where(apart, dy * scale, uy * u_scale)
+        part = self._parting_directions() * half_overlap[..., None]  # for two robots on one spot
+        px = np.where(apart, dx * scale, part[..., 0])
+        py = np.where(apart, dy * scale, part[..., 1])
         push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (B, R, R - 1, 2)
         self._xy += push.sum(axis=2)
         return touching[:, self._pairs_seen].any(axis=2)
+
+    def _parting_directions(self) -> np.ndarray:
+        """(B, P, 2) unit direction in which pair (i, j) would move i away from j, were they on one spot: along
+        the difference of their headings, else (facing alike) sideways to it, to the left for the lower-numbered
+        teammate, and between opponents to the left for the one attacking the half the spot is in (none on the
+        halfway line). Every choice maps onto itself in the mirror: no team is favoured."""
+        i, j = self._pair_i, self._pair_j
+        u = self._facing[:, i] - self._facing[:, j]
+        norm = np.sqrt(u[..., 0] ** 2 + u[..., 1] ** 2)
+        left = np.stack([-self._facing[:, i, 1], self._facing[:, i, 0]], axis=-1)
+        n = self.team_size
+        attack = np.where(i < n, 1.0, -1.0)  # i's attacking direction along x
+        side = np.where(i // n == j // n, 1.0, np.sign(self._xy[:, i, 0] * attack))
+        return np.where((norm > 1e-9)[..., None], u / np.maximum(norm, 1e-9)[..., None], side[..., None] * left)
 
     def _keep_on_pitch(self) -> None:
         np.clip(self._xy[..., 0], -self._x_limit_m, self._x_limit_m, out=self._xy[..., 0])
         np.clip(self._xy[..., 1], -self._y_limit_m, self._y_limit_m, out=self._xy[..., 1])
 
-    def _kick_ball(self) -> np.ndarray:
-        """The nearest robot whose foot meets the ball now launches it; (B,) kicker index or NO_ROBOT.
+    def _kick_ball(self) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest robot whose foot meets the ball now launches it; (B,) kicker index or NO_ROBOT, and (B,)
+        whether the ball was launched.
 
         Robots kicking it at the same distance launch it together (the mean of their launches: kicks from
         both sides block each other), and a kick contested by both teams is nobody's.
         """
         contact = self._kick_left == self._contact_left
         if not contact.any():
-            return np.full(self.num_matches, NO_ROBOT)
+            return np.full(self.num_matches, NO_ROBOT), np.zeros(self.num_matches, dtype=bool)
         to_ball = self._ball_xy[:, None, :] - self._xy
         dist = np.sqrt(to_ball[..., 0] ** 2 + to_ball[..., 1] ** 2)
         ahead = to_ball[..., 0] * self._facing[..., 0] + to_ball[..., 1] * self._facing[..., 1]
@@ -208,7 +224,7 @@ class TacticalWorld:
         launch = self._sum_over_robots(self._launch_velocities() * kicking[..., None])
         launch /= np.maximum(kicking.sum(axis=1), 1)[:, None]
         self._ball_v = np.where(kicked[:, None], launch, self._ball_v)
-        return uncontested_robot(score, self.team_size)
+        return uncontested_robot(score, self.team_size), kicked
 
     def _launch_velocities(self) -> np.ndarray:
         """(B, R, 2) the ball's launch velocity if each robot kicked it now [m/s]; a team's spread draws from its
@@ -287,8 +303,9 @@ class TacticalWorld:
 
 
 def facing_of(heading_rad: np.ndarray) -> np.ndarray:
-    """(..., 2) unit vectors (cos, sin) of headings, with a heading half a turn away mapped to the exact negative
-    (so pi gives (-1, -0), not sin(pi) = 1.2e-16): kick-off layouts stay mirror images to the bit."""
+    """(..., 2) unit vectors (cos, sin) of headings, reduced to a half turn either side of the nearer of 0 and pi,
+    so that 0 and pi give exact negatives ((1, 0) and (-1, -0), not sin(pi) = 1.2e-16): the kick-off layouts
+    (all robots facing along x) stay mirror images to the bit. Other pairs h, h + pi only round to negatives."""
     h = (np.asarray(heading_rad, dtype=np.float64) + math.pi) % (2.0 * math.pi) - math.pi
     back = np.abs(h) > 0.5 * math.pi
     r = np.where(back, h - np.copysign(math.pi, h), h)

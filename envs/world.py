@@ -15,6 +15,7 @@ class WorldEvents:
     kicker: np.ndarray  # (B,) int: robot whose kick launched the ball this tick, -1 if none
     toucher: np.ndarray  # (B,) int: last robot to touch the ball this tick (kick or bounce), -1 if none
     fell: np.ndarray  # (B, R) bool: robots that fell this tick
+    launched: np.ndarray  # (B,) bool: a kick met the ball this tick (kicker is -1 when both teams' kicks did)
 
 
 class World(Protocol):

@@ -13,7 +13,8 @@ import pytest
 from envs import make_match
 from envs.possession import NO_ROBOT, ball_controller
 from envs.referee import NO_TEAM
-from envs.tactical import TacticalWorld
+from envs.tactical import TacticalWorld, facing_of
+from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Primitive
 from tactics import scripted_team
 
@@ -35,10 +36,6 @@ def mirror_team(team: np.ndarray) -> np.ndarray:
     return np.where(team == NO_TEAM, NO_TEAM, 1 - team)
 
 
-def wrap(h):
-    return (h + math.pi) % (2 * math.pi) - math.pi
-
-
 def set_state(w: TacticalWorld, xy, facing, kick_left, down_left, ball_xy, ball_v) -> None:
     """Bodies, kick and fall timers, ball; facing (B, R, 2) unit vectors of the headings."""
     w._xy[:], w._kick_left[:], w._down_left[:] = xy, kick_left, down_left
@@ -47,11 +44,10 @@ def set_state(w: TacticalWorld, xy, facing, kick_left, down_left, ball_xy, ball_
 
 
 def mirrored_state(xy, facing, kick_left, down_left, ball_xy, ball_v):
-    return swap_teams(-xy), swap_teams(-facing), swap_teams(kick_left), swap_teams(down_left), -ball_xy, -ball_v
+    n = xy.shape[1] // 2
+    return (swap_teams(-xy, n), swap_teams(-facing, n), swap_teams(kick_left, n), swap_teams(down_left, n), -ball_xy,
+            -ball_v)
 
-
-def facing(heading_rad: np.ndarray) -> np.ndarray:
-    return np.stack([np.cos(heading_rad), np.sin(heading_rad)], axis=-1)
 
 
 def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
@@ -59,7 +55,7 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
     b, r = w.num_matches, 2 * w.team_size
     centre = rng.uniform([-2.0, -1.5], [2.0, 1.5], (b, 1, 2))
     xy = centre + rng.normal(0.0, 0.35, (b, r, 2))
-    heading = facing(rng.uniform(-math.pi, math.pi, (b, r)))
+    heading = facing_of(rng.uniform(-math.pi, math.pi, (b, r)))
     kick_left = np.where(rng.random((b, r)) < 0.2, rng.integers(1, w._kick_ticks + 1, (b, r)), 0)
     down_left = np.where(rng.random((b, r)) < 0.05, rng.integers(1, w._down_ticks + 1, (b, r)), 0)
     ball_xy = centre[:, 0] + rng.normal(0.0, 0.2, (b, 2))
@@ -68,7 +64,8 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
 
 
 def mirror_pair(state, seed: int, b: int):
-    w, m = TacticalWorld(b, N, seed=seed), TacticalWorld(b, N, seed=seed)
+    n = state[0].shape[1] // 2
+    w, m = TacticalWorld(b, n, seed=seed), TacticalWorld(b, n, seed=seed)
     m.team_rng = m.team_rng[::-1]  # each team keeps its own stream
     set_state(w, *state)
     set_state(m, *mirrored_state(*state))
@@ -76,10 +73,12 @@ def mirror_pair(state, seed: int, b: int):
 
 
 def assert_mirrored_bodies(w: TacticalWorld, m: TacticalWorld) -> None:
-    np.testing.assert_array_equal(m.robot_xy_m, swap_teams(-w.robot_xy_m))  # to the bit
-    np.testing.assert_allclose(wrap(m.robot_heading_rad - swap_teams(w.robot_heading_rad) - math.pi), 0, atol=ATOL)
-    np.testing.assert_array_equal(m.robot_busy, swap_teams(w.robot_busy))
-    np.testing.assert_array_equal(m.robot_fallen, swap_teams(w.robot_fallen))
+    n = w.team_size
+    np.testing.assert_array_equal(m.robot_xy_m, swap_teams(-w.robot_xy_m, n))  # to the bit
+    turned = m.robot_heading_rad - swap_teams(w.robot_heading_rad, n) - math.pi
+    np.testing.assert_allclose(wrap_rad(turned), 0, atol=ATOL)
+    np.testing.assert_array_equal(m.robot_busy, swap_teams(w.robot_busy, n))
+    np.testing.assert_array_equal(m.robot_fallen, swap_teams(w.robot_fallen, n))
     np.testing.assert_array_equal(m.ball_xy_m, -w.ball_xy_m)
     np.testing.assert_array_equal(m.ball_velocity_mps, -w.ball_velocity_mps)
 
@@ -88,7 +87,7 @@ def test_a_ball_squeezed_between_two_teams_is_nobodys():
     """The review's case: blue 0 and red 0 face each other 0.3 m apart, the ball between them rolling sideways.
     Blue used to get the touch (argmin of two zero contact times picks index 0) in the state and its mirror."""
     w = TacticalWorld(1, 1, seed=0)
-    state = (np.array([[[-0.15, 0.0], [0.15, 0.0]]]), facing(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
+    state = (np.array([[[-0.15, 0.0], [0.15, 0.0]]]), facing_of(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
              np.zeros((1, 2), int), np.zeros((1, 2)), np.array([[0.0, 0.3]]))
     set_state(w, *state)
     assert w._bounce_gap_m > 0.15  # the ball overlaps both footprints
@@ -108,17 +107,47 @@ def test_equidistant_ball_is_controlled_by_nobody_but_teammates_resolve():
     np.testing.assert_array_equal(ball_controller(dist[:, [2, 3, 0, 1]], standing), [NO_ROBOT, 2, NO_ROBOT])
 
 
-def test_two_kicks_from_both_sides_block_each_other_and_are_nobodys():
+def kicks_at_a_ball_between_them(blue_kicks: bool, red_kicks: bool):
+    """Blue 0 and red 0 face each other, the ball midway and within both kicks' reach: (kickers, launched) of
+    every tick of the kick, and the ball's speed after it [m/s]."""
     w = TacticalWorld(1, 1, seed=0)
     gap = w._bounce_gap_m + 0.5 * w.calibration.kick_reach_m
-    state = (np.array([[[-gap, 0.5], [gap, 0.5]]]), facing(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
-             np.zeros((1, 2), int), np.array([[0.0, 0.5]]), np.zeros((1, 2)))
-    set_state(w, *state)
-    kick = np.full((1, 2), int(Primitive.KICK))
-    kickers = [w.step(kick).kicker[0] for _ in range(w._kick_ticks)]
-    assert kickers == [NO_ROBOT] * w._kick_ticks
-    speed = np.linalg.norm(w.ball_velocity_mps[0])
-    assert speed < 0.5 * w.calibration.ball_launch_speed_mps  # the two launches met head-on
+    set_state(w, np.array([[[-gap, 0.5], [gap, 0.5]]]), facing_of(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
+              np.zeros((1, 2), int), np.array([[0.0, 0.5]]), np.zeros((1, 2)))
+    choice = [int(Primitive.KICK if k else Primitive.STAY) for k in (blue_kicks, red_kicks)]
+    events = [w.step(np.array([choice])) for _ in range(w._kick_ticks)]
+    return [e.kicker[0] for e in events], [e.launched[0] for e in events], np.linalg.norm(w.ball_velocity_mps[0])
+
+
+def test_two_kicks_from_both_sides_block_each_other_and_are_nobodys():
+    launch_speed = TacticalWorld(1, 1).calibration.ball_launch_speed_mps
+    for blue_kicks, kicker in ((True, 0), (False, 1)):  # either kick alone reaches the ball and launches it
+        kickers, launched, speed = kicks_at_a_ball_between_them(blue_kicks, not blue_kicks)
+        assert kickers.count(kicker) == 1 and sum(launched) == 1
+        assert speed > 0.5 * launch_speed
+    kickers, launched, speed = kicks_at_a_ball_between_them(True, True)
+    assert kickers == [NO_ROBOT] * len(kickers) and sum(launched) == 1  # both met it, on the same tick
+    assert speed < 0.5 * launch_speed  # the two launches met head-on
+
+
+@pytest.mark.parametrize("red", [False, True])
+def test_two_robots_on_one_spot_facing_alike_part(red):
+    """Teammates (or, with red, opponents) clipped into the same corner spot, facing the same way, come apart,
+    and the mirrored pair comes apart in the mirrored way."""
+    limits = TacticalWorld(1, 2)
+    corner = [limits._x_limit_m, limits._y_limit_m]
+    xy = np.array([[corner, [-1.0, 0.0], [1.0, 0.0], [-1.0, 1.0]]])
+    pair = [0, 2 if red else 1]
+    xy[0, pair[1]] = corner
+    state = (xy, facing_of(np.zeros((1, 4))), np.zeros((1, 4), int), np.zeros((1, 4), int), np.zeros((1, 2)),
+             np.zeros((1, 2)))
+    w, m = mirror_pair(state, 0, 1)
+    stay = np.full((1, 4), int(Primitive.STAY))
+    for _ in range(5):
+        w.step(stay)
+        m.step(stay)
+    assert np.linalg.norm(w.robot_xy_m[0, pair[0]] - w.robot_xy_m[0, pair[1]]) > 0.05
+    assert_mirrored_bodies(w, m)
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import envs
-from envs.physics import POST_RADIUS_M, PhysicsWorld
-from envs.possession import NO_ROBOT
+from envs.physics import POST_RADIUS_M, PhysicsWorld, ball_contact_depths
+from envs.possession import NO_ROBOT, uncontested_robot
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.primitives import Primitive
 
@@ -102,3 +102,16 @@ def test_events_name_no_robot_when_nobody_touches_the_ball(world):
     world.place_ball(np.ones(1, bool), np.array([[0.0, -1.5]]))
     events = world.step(np.full((1, 2), int(Primitive.STAY)))
     assert events.kicker[0] == NO_ROBOT and events.toucher[0] == NO_ROBOT
+
+
+def test_the_ball_toucher_is_the_deepest_contact_not_the_first_listed():
+    """Contacts (geom1, geom2, dist) as MuJoCo lists them: robot 1's shallow touch comes before robot 6's deep
+    one; geom 0 is the floor (no robot), geom 9 the ball."""
+    robot_of_geom = np.array([NO_ROBOT, 0, 1, 1, 4, 5, 6, 7, 7, NO_ROBOT])
+    ball = 9
+    geom1, geom2 = np.array([0, 2, 9, 3]), np.array([9, 9, 6, 9])
+    depth = ball_contact_depths(geom1, geom2, np.array([-1e-3, -1e-4, -2e-3, -5e-4]), ball, robot_of_geom, 8)
+    np.testing.assert_array_equal(depth, [np.inf, -5e-4, np.inf, np.inf, np.inf, np.inf, -2e-3, np.inf])
+    assert uncontested_robot(depth[None], 4)[0] == 6
+    level = ball_contact_depths(geom1, geom2, np.array([0.0, -2e-3, -2e-3, 0.0]), ball, robot_of_geom, 8)
+    assert uncontested_robot(level[None], 4)[0] == NO_ROBOT  # blue 1 and red 2 equally deep: nobody's touch

@@ -9,11 +9,13 @@ from envs.stats import MatchStatistics, is_shot
 N = 2  # robots 0, 1 blue; 2, 3 red
 
 
-def tick(stats, controller, kicker=NO_ROBOT, shot=False, scorer=-1, out=False, dist=None, reward=None):
+def tick(stats, controller, kicker=NO_ROBOT, shot=False, scorer=-1, out=False, dist=None, reward=None,
+         launched=None):
     stats.record(np.full((1, 2 * N), 1.0) if dist is None else np.array([dist], dtype=float),
                  np.array([controller]), np.array([kicker]), np.array([shot]), np.array([scorer]),
                  np.array([out]), np.zeros((1, 2 * N), dtype=bool),
-                 np.zeros((1, 2 * N)) if reward is None else np.array([reward], dtype=float))
+                 np.zeros((1, 2 * N)) if reward is None else np.array([reward], dtype=float),
+                 None if launched is None else np.array([launched]))
 
 
 def blue_pass(stats, passer, receiver):
@@ -89,3 +91,15 @@ def test_pass_events_name_the_team_on_the_tick_the_pass_is_resolved():
         intercepted.append(int(s.pass_intercepted_from[0]))
     assert completed == [-1, -1, -1, 0, -1, -1, -1]
     assert intercepted == [-1, -1, -1, -1, -1, -1, 0]
+
+
+def test_a_kick_contested_by_both_teams_ends_the_pending_pass():
+    s = MatchStatistics(1, N)
+    tick(s, 0)
+    tick(s, 0, kicker=0)  # blue 0 passes
+    tick(s, NO_ROBOT)
+    tick(s, NO_ROBOT, kicker=NO_ROBOT, launched=True)  # blue 1 and red 0 kick it at once: nobody's kick
+    tick(s, NO_ROBOT)
+    tick(s, 1)  # blue 1 gets it, but not from blue 0's pass
+    blue = s.summary(0)["teams"][0]
+    assert (blue["passes_attempted"], blue["passes_completed"]) == (1, 0)
