@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from tactics.checkpoint import ALGOS
+from tactics.cli import DefaultsHelpFormatter
 from tactics.play import MatchRequest, check_request, play_match, statistics_table
 from tactics.scripted import SCRIPTED_TEAMS
 from tactics.serve import MODES
@@ -20,7 +21,7 @@ from tactics.serve import MODES
 TEAM_CHOICES = f"{', '.join(ALGOS)} (trained, models/), {', '.join(SCRIPTED_TEAMS)} (scripted), or a checkpoint file"
 
 
-class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+class _HelpFormatter(DefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """--help with every default shown and the module docstring kept as written."""
 
 

@@ -57,15 +57,18 @@ def match_row(summary: dict, side: int, team_size: int = 4) -> dict:
 
 def evaluate_against(make_team, make_opponent, matches: int, seed: int, team_size: int = 4,
                      match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
-    """Rows of `match_row` for the team made by make_team(): ceil(matches / 2) as blue, the rest as red."""
+    """Rows of `match_row` for the team made by make_team(): ceil(matches / 2) as blue, the rest as red.
+
+    Both halves play the same match seeds, so each match's coin toss (and every other draw of the world) falls
+    alike on both sides: over an even number of matches the team takes exactly half the opening kick-offs."""
     as_blue = math.ceil(matches / 2)
     rows = []
     if as_blue:
         summaries = play_matches(make_team(), make_opponent(), as_blue, seed, team_size, match_length_s, world)
         rows += [match_row(s, 0, team_size) for s in summaries]
     if matches - as_blue:
-        summaries = play_matches(make_opponent(), make_team(), matches - as_blue, seed + 1, team_size,
-                                 match_length_s, world)
+        summaries = play_matches(make_opponent(), make_team(), matches - as_blue, seed, team_size, match_length_s,
+                                 world)
         rows += [match_row(s, 1, team_size) for s in summaries]
     return rows
 

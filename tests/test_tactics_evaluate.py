@@ -7,6 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from envs.field import KICKOFF_BALL_GAP_M
+from envs.observation import ObservationLayout, team_size_of
+from nao_wbc.primitives import Primitive
 from tactics.checkpoint import ALGOS
 from tactics.evaluate import (
     JSON_METRICS,
@@ -105,3 +108,32 @@ def test_the_physics_world_evaluates_side_balanced_with_the_same_rows():
 def test_evaluate_rejects_an_unknown_world():
     with pytest.raises(SystemExit, match="unknown world"):
         evaluate_main(EvaluateArgs(algo="ppo", world="webots"))
+
+
+class KickOffCounter:
+    """The static team, counting the matches in which it takes the opening kick-off (one of its robots stands
+    at the ball in its first observation)."""
+
+    def __init__(self):
+        self.kick_offs = self.matches = 0
+        self.fresh = False
+
+    def reset(self, seed=None):
+        self.fresh = True
+
+    def act(self, obs):
+        if self.fresh:
+            lay = ObservationLayout(team_size_of(obs))
+            at_ball = np.linalg.norm(obs[:, 0:2] - obs[:, lay.ball], axis=1) <= KICKOFF_BALL_GAP_M + 1e-6
+            per_match = at_ball.reshape(-1, lay.team_size).any(axis=1)
+            self.kick_offs += int(per_match.sum())
+            self.matches += per_match.size
+            self.fresh = False
+        return np.full(len(obs), int(Primitive.STAY))
+
+
+def test_side_balanced_evaluation_gives_the_team_half_the_opening_kick_offs():
+    team = KickOffCounter()
+    evaluate_against(lambda: team, lambda: scripted_team("static"), 16, seed=3, match_length_s=1.0)
+    assert team.matches == 16
+    assert team.kick_offs == 8  # the coin tosses of the blue half fall the other way in the red half
