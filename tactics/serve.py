@@ -21,7 +21,7 @@ that reported get their rows' primitives.
   observation; the commands are those of calling the policy directly on the same rows. Rule for a robot that
   stops answering: sync_timeout_s after a round opened, the robots that have not reported are dropped from the
   lock-step set (a log line; they get not_registered, and PolicyClient says hello again by itself) and the
-  round closes for the others.
+  round closes for the others. One whose connection is gone goes sooner (below: a robot missing from a round).
 - realtime (matches): a round closes when every registered robot has sent its tick, when deadline_ms has
   passed since its first observation, or when an observation of a later tick arrives; a robot that missed it
   gets nothing and its client falls back to STAY.
@@ -40,10 +40,16 @@ Who is which robot (a robot is held by one connection, its ZeroMQ routing id, at
   HEARTBEAT_TIMEOUT_MS is closed). A robot that crashes, restarts or reconnects (DEALER's new connection has a
   new routing id) gets its robot back as soon as the old connection is gone; PolicyClient retries its hello
   until then. The robot is free at once after a bye from its holder, or a sync drop.
+- a robot missing from a round open LIVENESS_CHECK_INTERVAL_S (or the realtime deadline, if shorter) has its
+  connection checked the same way (rate-limited): one that is gone (a process that died without a bye) is
+  unregistered with a log line, so that it costs the others a deadline for a round or two (realtime; if its host
+  vanished without closing the connection, until the heartbeat closes it) or a fraction of a second (sync), not
+  a deadline every tick or sync_timeout_s; one that lives but is slow stays registered and ignores the welcome
+  (PolicyClient skips it).
 - on a server with a token, a hello with the token takes the robot over even from a live connection (with a
   log line): every token holder is one of the team's own robots, e.g. one whose old link hangs.
 - only the connection that holds a robot can send its observations or its bye (unknown_robot otherwise).
-A registered robot is a participant: in sync mode one that goes silent holds each round for sync_timeout_s,
+A registered robot is a participant: in sync mode a live one that goes silent holds a round for sync_timeout_s,
 and in realtime one whose ticks run ahead closes rounds early, so that the others are late and get STAY. On a
 loopback server without a token any local process may register a robot that no one holds: give a token where
 that matters.
@@ -204,6 +210,7 @@ class ServerStats:
     late: int = 0  # observations of a tick already closed, answered STAY
     policy_failures: int = 0  # policy calls that raised or returned something wrong (their robots got STAY)
     dropped: int = 0  # sync: robots dropped from the lock step for missing a round
+    gone: int = 0  # robots unregistered because ZeroMQ found their connection gone (no bye)
     rejected: Counter = field(default_factory=Counter)  # error replies by code
 
 
@@ -339,6 +346,7 @@ class PolicyServer:
             try:
                 if sock.poll(self._poll_timeout_ms(), zmq.POLLIN):
                     self._drain(sock)
+                self._check_missing_robots()
                 self._close_round_if_due()
             except Exception:  # noqa: BLE001 - log a bug and keep serving the robots
                 LOG.exception("policy server: internal error; serving on")
@@ -408,7 +416,9 @@ class PolicyServer:
     def _connection_gone(self, identity: bytes) -> None:
         key = self._robot_of.get(identity)
         if key is not None:
-            LOG.info("policy server: %s's connection is gone", robot_name(*key))
+            self.stats.gone += 1
+            LOG.warning("policy server: %s's connection is gone: unregistered (it must say hello again)",
+                        robot_name(*key))
             self._unregister(key)
             self._close_round_if_complete()
 
@@ -512,6 +522,18 @@ class PolicyServer:
     def _close_round_if_complete(self) -> None:
         if self._round is not None and self._round.reports and self._registered.keys() <= self._round.reports.keys():
             self._close_round()
+
+    def _check_missing_robots(self) -> None:
+        """Check the connections of the robots missing from a round open LIVENESS_CHECK_INTERVAL_S (or the realtime
+        deadline, if shorter) as a hello for them would (_holder_alive, rate-limited): a robot whose process died
+        without a bye is unregistered at once, not waited for at every deadline (realtime) or for sync_timeout_s
+        (sync); one that is alive but slow stays registered."""
+        if self._round is None or time.monotonic() < self._round.opened_s + min(self.wait_s, LIVENESS_CHECK_INTERVAL_S):
+            return
+        for key in [key for key in self._registered if key not in self._round.reports]:
+            holder = self._registered.get(key)
+            if holder is not None:
+                self._holder_alive(key, holder)  # a gone one is unregistered, which may complete the round
 
     def _close_round_if_due(self) -> None:
         if self._round is None or time.monotonic() < self._round.opened_s + self.wait_s:

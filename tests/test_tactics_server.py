@@ -350,14 +350,15 @@ def test_sync_mode_drops_a_silent_robot_then_lets_it_back(start_server, connect,
     assert server.stats.dropped == 1
 
 
-def test_sync_mode_drops_an_abruptly_disconnected_robot(start_server, connect, rollout):
-    server = start_server(sync_timeout_s=0.3)
+def test_sync_mode_drops_an_abruptly_disconnected_robot_without_waiting_for_the_timeout(start_server, connect,
+                                                                                       rollout):
+    server = start_server(sync_timeout_s=WAIT_S)
     clients = connect(server)
     act_all(clients, rollout[0])
     clients[7]._socket.close(linger=0)  # red_3's process dies: no bye
     others = clients[:7]
     assert_tick_served(others, rollout[1][:7], FORMATION.act(np.concatenate([rollout[1][:7], rollout[0][7:]]))[:7])
-    assert server.stats.dropped == 1
+    assert server.stats.gone == 1 and server.stats.dropped == 0  # found gone, not timed out
     (back,) = connect(server, [("red", 3)])  # red_3 restarts and reconnects
     assert_tick_served(others + [back], rollout[2], FORMATION.act(rollout[2]))
 
@@ -371,7 +372,7 @@ def test_realtime_silent_robot_others_get_commands_at_the_deadline(start_server,
     silent, others = clients[6], clients[:6] + clients[7:]
     for tick, frame in enumerate(rollout[:4]):
         assert_tick_served(others, np.delete(frame, 6, axis=0), np.delete(FORMATION.act(frame), 6), tick)
-    assert server.stats.rounds_by_deadline == 4
+    assert server.stats.rounds_by_deadline == 4 and server.stats.gone == 0  # alive, only slow: still registered
     late = silent.act(rollout[0][6])  # it wakes up, far behind: its tick 0 is over
     assert late == STAY and silent.last_command.default and server.stats.late == 1
     assert silent.tick == 4  # the command told it where the match is
@@ -388,12 +389,38 @@ def test_realtime_robot_reconnects_after_dropping(start_server, connect, rollout
     assert_tick_served(others, np.delete(rollout[1], 1, axis=0),
                        np.delete(FORMATION.act(np.concatenate([rollout[1][:1], rollout[0][1:2], rollout[1][2:]])), 1),
                        1)
-    assert server.stats.rounds_by_deadline == 1
+    by_deadline = server.stats.rounds_by_deadline  # 0: its connection was found gone at the deadline
+    assert by_deadline <= 1
     (back,) = connect(server, [("blue", 1)])
     assert back.tick == 2  # the welcome tells it where the match is
     team = clients[:1] + [back] + clients[2:]
     assert_tick_served(team, rollout[2], FORMATION.act(rollout[2]), 2)
-    assert server.stats.rounds_by_deadline == 1  # the new connection replaced the old: no more waiting
+    assert server.stats.rounds_by_deadline == by_deadline  # the new connection replaced the old: no more waiting
+    assert server.stats.gone == 1
+
+
+def test_realtime_a_dead_robot_stops_costing_the_others_their_deadline(start_server, connect, rollout, caplog):
+    """blue_1's process dies without a bye: within a few rounds closed by the deadline the server finds its
+    connection gone and unregisters it (a log line); later rounds close as soon as the others have reported."""
+    server = start_server(mode="realtime", deadline_ms=100)
+    clients = connect(server)
+    act_all(clients, rollout[0], 0)
+    clients[1]._socket.close(linger=0)  # blue_1's process dies: no bye, and it never reports again
+    others = clients[:1] + clients[2:]
+
+    def serve_others(tick: int) -> None:
+        rows = np.concatenate([rollout[tick][:1], rollout[0][1:2], rollout[tick][2:]])  # blue_1: its last row
+        assert_tick_served(others, np.delete(rollout[tick], 1, axis=0), np.delete(FORMATION.act(rows), 1), tick)
+
+    tick = 1
+    while server.stats.gone == 0 and tick <= 6:  # blue_1 is checked at deadlines, each LIVENESS_CHECK_INTERVAL_S
+        serve_others(tick)
+        tick += 1
+    assert server.stats.gone == 1 and "blue_1's connection is gone" in caplog.text
+    by_deadline = server.stats.rounds_by_deadline
+    for later in range(tick, tick + 4):
+        serve_others(later)
+    assert server.stats.rounds_by_deadline == by_deadline  # no more waiting for blue_1
 
 
 def test_realtime_later_tick_closes_the_open_round(start_server, connect, rollout):
