@@ -66,7 +66,8 @@ TICK_LIMIT = 2**62  # ticks are 0 .. TICK_LIMIT - 1: far more than any match, an
 # unreadable). A robot further ahead gets tick_ahead and says hello again to learn the tick.
 MAX_TICKS_AHEAD = 50
 # The server checks whether the connection holding a robot still lives at most this often [s], when another
-# connection asks for that robot: a flood of such hellos costs the holder a few welcomes a second, no more.
+# connection asks for that robot or when the robot is missing from a round: a flood of such hellos costs the
+# holder a few welcomes a second, no more, and a robot that died without a bye is found within a round or two.
 LIVENESS_CHECK_INTERVAL_S = 0.2
 MAX_ENTRIES = 32  # entries in one msgpack map or array (the largest message has 8 fields)
 MAX_ERROR_TEXT = 300  # characters of an error reply's message (it may quote what the robot sent)
