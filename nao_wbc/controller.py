@@ -27,10 +27,13 @@ from .primitives import Command, Primitive
 from .urdf import urdf_file
 
 CONTROL_DT_S = 0.01  # 100 Hz: PlaCo at 50 Hz fell, 200 Hz gains nothing (WBC notes)
-# PlaCo sums its tasks in an address-dependent order, so two controllers fed the same inputs differ by ~1e-15
-# rad. Targets are rounded to this grid so a seeded run repeats in one process: at 1e-9 a difference still
-# crossed a rounding edge now and then in an 8-robot match; 1e-6 rad is far below the NAO encoders' 1.7e-3.
+# Targets (and placements, in body.py) are rounded to this grid, 1e-6 rad, far below the NAO encoders' 1.7e-3.
+# It was added when two controllers fed the same inputs differed by ~1e-15 rad; the cause was PlaCo's
+# reach_initial_pose, whose noise comes from the C library's process-wide rand() (see `_reach_stand_pose`).
 TARGET_RESOLUTION_DECIMALS = 6
+# Solver iterations that bring the QP robot from its bent-knee start onto the stand tasks (PlaCo's
+# reach_initial_pose runs as many).
+STAND_POSE_ITERATIONS = 100
 PLANNED_STEPS = 12  # footsteps in a walking plan (3.6 s; replanned long before it runs out)
 # A stop finishes the step in the air, then one closing step sets the other foot beside it. A stop with no
 # closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
@@ -227,8 +230,7 @@ class WholeBodyController:
             robot.set_joint(f"{side}AnklePitch", -0.3)
         for name, value in ARM_POSTURE.items():
             robot.set_joint(name, value)
-        robot.update_kinematics()
-        self.tasks.reach_initial_pose(np.eye(4), s.feet_spacing_m, s.com_height_m, s.trunk_pitch_rad)
+        self._reach_stand_pose()
         for side in "LR":  # only once the posture is inside the new limits (WBC pitfall 3)
             lower, upper = robot.get_joint_limits(f"{side}KneePitch")
             robot.set_joint_limits(f"{side}KneePitch", max(lower, s.knee_min_rad), upper)
@@ -246,6 +248,28 @@ class WholeBodyController:
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
         self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
+
+    def _reach_stand_pose(self) -> None:
+        """Solve the QP robot onto the stand tasks: left sole at the origin, the right one feet_spacing_m to its
+        right, CoM at com_height_m above their middle, trunk pitched by trunk_pitch_rad.
+
+        PlaCo's WalkTasks.reach_initial_pose does the same, but first nudges q toward random configurations
+        (pinocchio's randomConfiguration, which draws on the C library's rand()). That state is shared with the
+        whole process and reseeded from the clock by libuuid (imported with meshcat), so the stand pose, and with
+        it every match, differed in its last bits from process to process. The knees start bent (reset), so
+        the noise has no singularity to get out of here.
+        """
+        s = self.settings
+        T_left = np.eye(4)
+        T_right = np.eye(4)
+        T_right[1, 3] = -s.feet_spacing_m
+        com = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
+        com[2] = s.com_height_m
+        c, sn = math.cos(s.trunk_pitch_rad), math.sin(s.trunk_pitch_rad)
+        R_trunk = np.array([[c, 0.0, sn], [0.0, 1.0, 0.0], [-sn, 0.0, c]])
+        self.tasks.update_tasks(T_left, T_right, com, R_trunk)
+        for _ in range(STAND_POSE_ITERATIONS):
+            self._solve()
 
     # ----------------------------------------------------------------- commands
     def set_command(self, command: Command | Primitive | str) -> None:

@@ -1,8 +1,10 @@
 """The primitive command contract: Primitive.parse, Command's own validation, the controller's WALK
-speed range, and the controller refusing a broken robot description before PlaCo sees it."""
+speed range, the controller refusing a broken robot description before PlaCo sees it, and a controller that
+repeats itself to the bit (after a reset, whatever the process's C random state)."""
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
 
@@ -179,7 +181,22 @@ def test_reset_mid_kick_behaves_like_a_new_controller():
     for primitive, ticks in [(Primitive.STAY, 45), (Primitive.KICK, 200), (Primitive.WALK, 100)]:
         fresh_targets = _run(fresh, primitive, ticks, sensors)
         used_targets = _run(used, primitive, ticks, sensors)
-        np.testing.assert_allclose(used_targets, fresh_targets, atol=1e-9, err_msg=primitive.name)
+        assert np.array_equal(used_targets, fresh_targets), primitive.name  # to the bit: a match replays
+
+
+def test_the_stand_pose_does_not_depend_on_the_c_librarys_random_state():
+    """PlaCo's reach_initial_pose nudges q with pinocchio's randomConfiguration, i.e. the C library's rand(), whose
+    state the whole process shares (libuuid reseeds it from the clock when meshcat is imported): the stand pose,
+    and so every match, differed in its last bits from process to process."""
+    libc = ctypes.CDLL(None)
+    poses = []
+    for seed in (1, 2):
+        libc.srand(seed)
+        poses.append(WholeBodyController().robot.state.q.tobytes())
+    libc.srand(3)
+    restarted = WholeBodyController()
+    restarted.reset()  # as the referee does after a fall
+    assert poses[0] == poses[1] == restarted.robot.state.q.tobytes()
 
 
 # ----------------------------------------------------------------- a stop PlaCo cannot plan

@@ -1,10 +1,15 @@
 """The full match (tactics.play, examples/match.py): physics through the policy server, checked requests, the
-progress line, the example's --help and its '' for no recording."""
+progress line, the example's --help and its '' for no recording, and the same seed giving the same match to the
+bit in fresh processes."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
+import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -44,6 +49,53 @@ def test_same_seed_same_match():
     req = MatchRequest(home="chaser", away="chaser", minutes=0.1, html=None, team_size=2, progress=False)
     first, second = play_match(req), play_match(req)
     assert first == second
+
+
+# Plays a match (MatchRequest fields as JSON in argv[1]) and prints, as JSON, the md5 of the physics state
+# (qpos, qvel, ctrl: the sign of a zero target included) after every control tick, and the summary.
+_FINGERPRINT = """
+import hashlib, json, sys
+import envs
+from tactics.play import MatchRequest, play_match
+ticks, make_match = [], envs.make_match
+def fingerprinted_match(*args, **kwargs):
+    match = make_match(*args, **kwargs)
+    state = lambda d: d.qpos.tobytes() + d.qvel.tobytes() + d.ctrl.tobytes()
+    match.world.control_tick_listeners.append(lambda d, time_s: ticks.append(hashlib.md5(state(d)).hexdigest()))
+    return match
+envs.make_match = fingerprinted_match
+summary = play_match(MatchRequest(**json.loads(sys.argv[1])))
+print(json.dumps({"ticks": ticks, "summary": summary}))
+"""
+
+
+def _fingerprint_in_a_fresh_process(req: MatchRequest) -> dict:
+    fields = {**dataclasses.asdict(req), "html": None, "progress": False}
+    run = subprocess.run([sys.executable, "-c", _FINGERPRINT, json.dumps(fields)], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).parent.parent)
+    return json.loads(run.stdout.splitlines()[-1])
+
+
+def _assert_same_match(first: dict, second: dict) -> None:
+    assert len(first["ticks"]) == len(second["ticks"]) > 0
+    differ = [i for i, (a, b) in enumerate(zip(first["ticks"], second["ticks"], strict=True)) if a != b]
+    assert not differ, f"the physics state first differs after control tick {differ[0]} of {len(first['ticks'])}"
+    assert first["summary"] == second["summary"]
+
+
+def test_same_seed_same_match_to_the_bit_in_two_processes():
+    """The controllers' stand pose drew on process-wide C random state (seeded from the clock): two processes
+    differed from the first tick, in the sign of zero targets and the last bits of the state, and ~40 s in a
+    robot's heading differed enough for the match to go another way. The state must match from the first tick."""
+    req = MatchRequest(home="chaser", away="formation", minutes=2 / 60, team_size=2, seed=3)
+    _assert_same_match(_fingerprint_in_a_fresh_process(req), _fingerprint_in_a_fresh_process(req))
+
+
+@pytest.mark.slow
+def test_the_readme_match_replays_to_the_bit_in_two_processes():
+    """examples/match.py --home mfac --away formation --minutes 2 --seed 1, twice (about a minute each)."""
+    req = MatchRequest(home="mfac", away="formation", minutes=2.0, seed=1)
+    _assert_same_match(_fingerprint_in_a_fresh_process(req), _fingerprint_in_a_fresh_process(req))
 
 
 @pytest.mark.parametrize("changes, message", [
