@@ -50,7 +50,8 @@ def test_side_balanced_rows_are_always_the_evaluated_teams():
     gd = np.array([r["goal_difference"] for r in rows])
     # 2 matches as blue, 2 as red: a team that stands still loses on both sides, seen from its own side
     assert len(rows) == 4 and (gd[:2] < 0).all() and (gd[2:] < 0).all()
-    assert all(r["ball_control"] < 50.0 for r in rows)
+    # and it has the ball less, on the whole (in a match it kicks off after every goal it stands at the ball)
+    assert np.mean([r["ball_control"] for r in rows]) < 50.0
 
 
 def test_crossplay_matrix_is_antisymmetric():
@@ -61,7 +62,9 @@ def test_crossplay_matrix_is_antisymmetric():
     _, again = crossplay_matrix({"chaser": teams["chaser"]}, 2, seed=0, match_length_s=120.0)
     same = evaluate_against(teams["chaser"], teams["chaser"], 2, seed=0, match_length_s=120.0)
     measured = np.mean([r["goal_difference"] for r in same])
-    assert measured != 0 and again["chaser"]["chaser"]["mean"] == pytest.approx(measured)  # the diagonal keeps its sign
+    # a team against itself, both sides on the same match seeds: the same matches seen from either side, level
+    assert measured == 0.0 and again["chaser"]["chaser"]["mean"] == measured
+    assert sorted(r["goal_difference"] for r in same) == sorted(-r["goal_difference"] for r in same)
 
 
 @pytest.mark.skipif(not all(shipped_policy_path(a).is_file() for a in ALGOS), reason="models not trained yet")
