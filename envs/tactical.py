@@ -179,9 +179,11 @@ class TacticalWorld:
         apart = dist > 1e-9
         half_overlap = np.where(touching, 0.5 * (self._body_gap_m - dist), 0.0)
         scale = half_overlap / np.where(apart, dist, 1.0)
-        part = self._parting_directions() * half_overlap[..., None]  # for two robots on one spot
-        px = np.where(apart, dx * scale, part[..., 0])
-        py = np.where(apart, dy * scale, part[..., 1])
+        px, py = dx * scale, dy * scale
+        if (touching & ~apart).any():  # two robots on one spot
+            part = self._parting_directions() * half_overlap[..., None]
+            px = np.where(apart, px, part[..., 0])
+            py = np.where(apart, py, part[..., 1])
         push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (B, R, R - 1, 2)
         self._xy += push.sum(axis=2)
         return touching[:, self._pairs_seen].any(axis=2)
