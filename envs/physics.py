@@ -208,7 +208,10 @@ class PhysicsWorld:
             for listener in self.control_tick_listeners:
                 listener(self.data, self.squad.time_s)
             depth = self._ball_contact_depths()
-            kicking = np.isfinite(depth) & np.array([c.mode == "kick" for c in self.squad.controllers])
+            touching = np.isfinite(depth)
+            if not touching.any():  # most control ticks: nobody at the ball
+                continue
+            kicking = touching & np.array([c.mode == "kick" for c in self.squad.controllers])
             launched |= bool(kicking.any())
             touched = int(uncontested_robot(depth[None], self.team_size)[0])
             if touched != NO_ROBOT:
