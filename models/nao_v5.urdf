@@ -181,63 +181,63 @@
     <child link="Neck"/>
     <origin xyz="0 0 0.1265" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.08566846" upper="2.08566846" effort="1.547" velocity="8.26797"/>
+    <limit lower="-2.08566846" upper="2.08566846" effort="2.148861" velocity="7.45658734"/>
   </joint>
   <joint name="HeadPitch" type="revolute">
     <parent link="Neck"/>
     <child link="Head"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.671951762" upper="0.514872129" effort="1.532" velocity="7.19407"/>
+    <limit lower="-0.671951762" upper="0.514872129" effort="2.477046" velocity="6.46866055"/>
   </joint>
   <joint name="LHipYawPitch" type="revolute">
     <parent link="torso"/>
     <child link="LPelvis"/>
     <origin xyz="0 0.05 -0.085" rpy="0 0 0"/>
     <axis xyz="0 0.707106781 -0.707106781"/>
-    <limit lower="-1.14528506" upper="0.740717735" effort="3.348" velocity="4.16174"/>
+    <limit lower="-1.14528506" upper="0.740717735" effort="13.6884" velocity="4.31780411"/>
   </joint>
   <joint name="LHipRoll" type="revolute">
     <parent link="LPelvis"/>
     <child link="LHip"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.379434579" upper="0.790459618" effort="3.348" velocity="4.16174"/>
+    <limit lower="-0.379434579" upper="0.790459618" effort="13.6884" velocity="4.31780411"/>
   </joint>
   <joint name="LHipPitch" type="revolute">
     <parent link="LHip"/>
     <child link="LThigh"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.53588974" upper="0.483979802" effort="3.023" velocity="6.40239"/>
+    <limit lower="-1.53588974" upper="0.483979802" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="LKneePitch" type="revolute">
     <parent link="LThigh"/>
     <child link="LTibia"/>
     <origin xyz="0 0 -0.1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.0923279174" upper="2.11254653" effort="3.023" velocity="6.40239"/>
+    <limit lower="-0.0923279174" upper="2.11254653" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="LAnklePitch" type="revolute">
     <parent link="LTibia"/>
     <child link="LAnklePitch"/>
     <origin xyz="0 0 -0.1029" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.18944189" upper="0.922581043" effort="3.023" velocity="6.40239"/>
+    <limit lower="-1.18944189" upper="0.922581043" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="LAnkleRoll" type="revolute">
     <parent link="LAnklePitch"/>
     <child link="LAnkleRoll"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.397760537" upper="0.768992068" effort="3.348" velocity="4.16174"/>
+    <limit lower="-0.397760537" upper="0.768992068" effort="13.6884" velocity="4.31780411"/>
   </joint>
   <joint name="RHipYawPitch" type="revolute">
     <parent link="torso"/>
     <child link="RPelvis"/>
     <origin xyz="0 -0.05 -0.085" rpy="0 0 0"/>
     <axis xyz="0 0.707106781 0.707106781"/>
-    <limit lower="-1.14528506" upper="0.740717735" effort="3.348" velocity="4.16174"/>
+    <limit lower="-1.14528506" upper="0.740717735" effort="13.6884" velocity="4.31780411"/>
     <mimic joint="LHipYawPitch" multiplier="1" offset="0"/>
   </joint>
   <joint name="RHipRoll" type="revolute">
@@ -245,105 +245,105 @@
     <child link="RHip"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.790459618" upper="0.379434579" effort="3.348" velocity="4.16174"/>
+    <limit lower="-0.790459618" upper="0.379434579" effort="13.6884" velocity="4.31780411"/>
   </joint>
   <joint name="RHipPitch" type="revolute">
     <parent link="RHip"/>
     <child link="RThigh"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.53588974" upper="0.483979802" effort="3.023" velocity="6.40239"/>
+    <limit lower="-1.53588974" upper="0.483979802" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="RKneePitch" type="revolute">
     <parent link="RThigh"/>
     <child link="RTibia"/>
     <origin xyz="0 0 -0.1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.0923279174" upper="2.11254653" effort="3.023" velocity="6.40239"/>
+    <limit lower="-0.0923279174" upper="2.11254653" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="RAnklePitch" type="revolute">
     <parent link="RTibia"/>
     <child link="RAnklePitch"/>
     <origin xyz="0 0 -0.1029" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.18630029" upper="0.932005821" effort="3.023" velocity="6.40239"/>
+    <limit lower="-1.18630029" upper="0.932005821" effort="8.8978" velocity="6.64252172"/>
   </joint>
   <joint name="RAnkleRoll" type="revolute">
     <parent link="RAnklePitch"/>
     <child link="RAnkleRoll"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.768992068" upper="0.397935069" effort="3.348" velocity="4.16174"/>
+    <limit lower="-0.768992068" upper="0.397935069" effort="13.6884" velocity="4.31780411"/>
   </joint>
   <joint name="LShoulderPitch" type="revolute">
     <parent link="torso"/>
     <child link="LShoulder"/>
     <origin xyz="0 0.098 0.1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.08566846" upper="2.08566846" effort="1.329" velocity="8.26797"/>
+    <limit lower="-2.08566846" upper="2.08566846" effort="2.148861" velocity="7.45658734"/>
   </joint>
   <joint name="LShoulderRoll" type="revolute">
     <parent link="LShoulder"/>
     <child link="LBicep"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.314159265" upper="1.32645023" effort="1.7835" velocity="7.19407"/>
+    <limit lower="-0.314159265" upper="1.32645023" effort="2.477046" velocity="6.46866055"/>
   </joint>
   <joint name="LElbowYaw" type="revolute">
     <parent link="LBicep"/>
     <child link="LElbow"/>
     <origin xyz="0.105 0.015 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.08566846" upper="2.08566846" effort="1.547" velocity="8.26797"/>
+    <limit lower="-2.08566846" upper="2.08566846" effort="2.148861" velocity="7.45658734"/>
   </joint>
   <joint name="LElbowRoll" type="revolute">
     <parent link="LElbow"/>
     <child link="LForeArm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.54461639" upper="-0.034906585" effort="1.532" velocity="7.19407"/>
+    <limit lower="-1.54461639" upper="-0.034906585" effort="2.477046" velocity="6.46866055"/>
   </joint>
   <joint name="LWristYaw" type="revolute">
     <parent link="LForeArm"/>
     <child link="LHand"/>
     <origin xyz="0.05595 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.82386907" upper="1.82386907" effort="0.4075" velocity="24.6229"/>
+    <limit lower="-1.82386907" upper="1.82386907" effort="0.475734" velocity="17.3808722"/>
   </joint>
   <joint name="RShoulderPitch" type="revolute">
     <parent link="torso"/>
     <child link="RShoulder"/>
     <origin xyz="0 -0.098 0.1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.08566846" upper="2.08566846" effort="1.329" velocity="8.26797"/>
+    <limit lower="-2.08566846" upper="2.08566846" effort="2.148861" velocity="7.45658734"/>
   </joint>
   <joint name="RShoulderRoll" type="revolute">
     <parent link="RShoulder"/>
     <child link="RBicep"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.32645023" upper="0.314159265" effort="1.7835" velocity="7.19407"/>
+    <limit lower="-1.32645023" upper="0.314159265" effort="2.477046" velocity="6.46866055"/>
   </joint>
   <joint name="RElbowYaw" type="revolute">
     <parent link="RBicep"/>
     <child link="RElbow"/>
     <origin xyz="0.105 -0.015 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.08566846" upper="2.08566846" effort="1.547" velocity="8.26797"/>
+    <limit lower="-2.08566846" upper="2.08566846" effort="2.148861" velocity="7.45658734"/>
   </joint>
   <joint name="RElbowRoll" type="revolute">
     <parent link="RElbow"/>
     <child link="RForeArm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="0.034906585" upper="1.54461639" effort="1.532" velocity="7.19407"/>
+    <limit lower="0.034906585" upper="1.54461639" effort="2.477046" velocity="6.46866055"/>
   </joint>
   <joint name="RWristYaw" type="revolute">
     <parent link="RForeArm"/>
     <child link="RHand"/>
     <origin xyz="0.05595 -0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.82386907" upper="1.82386907" effort="0.4075" velocity="24.6229"/>
+    <limit lower="-1.82386907" upper="1.82386907" effort="0.475734" velocity="17.3808722"/>
   </joint>
   <link name="trunk"/>
   <joint name="trunk_fixed" type="fixed">

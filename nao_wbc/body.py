@@ -11,7 +11,8 @@ import math
 import mujoco
 import numpy as np
 
-from .controller import TARGET_RESOLUTION_DECIMALS, SensorReading, WholeBodyController
+from .actuators import MotorLimits
+from .controller import CONTROL_DT_S, TARGET_RESOLUTION_DECIMALS, SensorReading, WholeBodyController
 from .mujoco_model import FSR_NAMES, robot_prefix
 from .nao_v5 import RobotDescription, nao_v5
 from .planar import yaw_rad
@@ -39,6 +40,9 @@ class SimulatedNao:
         self.joint_dof = np.array([model.jnt_dofadr[model.joint(p + n).id] for n in self.desc.joint_names])
         self.actuators = np.array([model.actuator(p + n).id for n in self.desc.motor_names])
         self._ctrl_lo, self._ctrl_hi = model.actuator_ctrlrange[self.actuators].T.copy()
+        motor_joints = [next(j for j in self.desc.joints if j.name == n) for n in self.desc.motor_names]
+        self.motors = MotorLimits(motor_joints)
+        self._motor_dof = np.array([model.jnt_dofadr[model.joint(p + n).id] for n in self.desc.motor_names])
         self._quat = _sensor_slice(model, p + "imu_quat")
         self._gyro = _sensor_slice(model, p + "imu_gyro")
         self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
@@ -60,6 +64,13 @@ class SimulatedNao:
     def apply(self, targets: np.ndarray) -> None:
         """Joint position targets [rad] in motor order, clipped to the servos' ranges."""
         self.data.ctrl[self.actuators] = np.clip(targets, self._ctrl_lo, self._ctrl_hi)
+
+    def update_motors(self, dt_s: float = CONTROL_DT_S) -> None:
+        """Heat the motors by the torques of the last `dt_s` and set the torque each may give next."""
+        self.motors.heat(self.data.actuator_force[self.actuators], dt_s)
+        lo, hi = self.motors.force_range(self.data.qvel[self._motor_dof])
+        self.model.actuator_forcerange[self.actuators, 0] = lo
+        self.model.actuator_forcerange[self.actuators, 1] = hi
 
     # --------------------------------------------------------------- pose
     def torso_rotation(self) -> np.ndarray:

@@ -20,10 +20,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import placo
 
+from .approach import ApproachSettings, BallApproach, in_frame
 from .kick import KickMotion, KickSettings
+from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
-from .planar import rot_z, yaw_rad
-from .primitives import Command, Primitive
+from .planar import rot_z, wrap_rad, yaw_rad
+from .primitives import MAX_KICK_OFF_FACING_RAD, Command, Primitive
 from .urdf import urdf_file
 
 CONTROL_DT_S = 0.01  # 100 Hz: PlaCo at 50 Hz fell, 200 Hz gains nothing (WBC notes)
@@ -39,6 +41,7 @@ PLANNED_STEPS = 12  # footsteps in a walking plan (3.6 s; replanned long before 
 # closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
 # last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
 CLOSING_STEPS = 1
+CURVE_TURN_RATE_RADPS = 0.05  # a WALK turning faster than this walks a curve, at most max_curve_speed_mps
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,9 @@ class WalkSettings:
     double_support_ratio: float = 0.0  # [-] of single support
     startend_double_support_ratio: float = 1.5  # [-] of single support, at start and end of a walk
     planned_timesteps: int = 48  # preview horizon [ticks of single_support_duration / timesteps]
-    com_height_m: float = 0.26
+    # 0.26 veered and rocked once the pitch joints had their real torque-speed line: a lower CoM bends the
+    # knees more and the swing needs less joint speed (0.25: straight, 0.296 m/s; 0.24 walked too, slower).
+    com_height_m: float = 0.25
     foot_height_m: float = 0.02  # swing foot apex [m]; 0.025 rolled the soles onto their edges
     foot_rise_ratio: float = 0.2
     trunk_pitch_rad: float = 0.0  # 0.1 fell
@@ -59,9 +64,16 @@ class WalkSettings:
     foot_width_m: float = 0.075  # ZMP support width [m] (the sole is 0.088; the rest is margin)
     zmp_margin_m: float = 0.015
     walk_speed_mps: float = 0.30  # WALK's default forward speed
+    # Side steps of more than 0.13 m/s slipped and rocked (tilt 0.2 rad at 0.15): the hip and ankle roll
+    # motors are at the slow end of their torque-speed line.
+    max_sideways_speed_mps: float = 0.13
+    # Turning at full speed fell (0.30 m/s with 0.3 rad/s); 0.25 m/s curved cleanly at 0.3-0.5 rad/s.
+    max_curve_speed_mps: float = 0.25
     max_step_dx_m: float = 0.10  # longest step; max speed = max_step_dx_m / single_support_duration_s
-    max_step_dy_m: float = 0.03
-    turn_step_rad: float = 0.30  # yaw per step for TURN_LEFT / TURN_RIGHT
+    max_step_dx_backward_m: float = 0.08  # longest backward step (WBC notes: -0.08 walked, -0.11 fell)
+    # The sideways cap also clips a turn's feet spread: at 0.03 turns were held to 0.22 rad a step (WBC notes).
+    max_step_dy_m: float = 0.2
+    turn_step_rad: float = 0.60  # yaw per step for TURN_LEFT / TURN_RIGHT: 1.8 rad/s
     max_step_dtheta_rad: float = 0.8
     # The footstep planner shrinks any step whose foot would overlap the other one; turning in place
     # rotates the heel into the support foot, and with no lateral room the turn was capped at
@@ -71,8 +83,10 @@ class WalkSettings:
     # A new step is reached over several steps, at most this much change per step: reversing a
     # turn or turning out of a full-speed walk in one step tipped the robot over.
     ramp_dx_m: float = 0.05
+    ramp_dy_m: float = 0.04
     ramp_dtheta_rad: float = 0.15
     stand_settle_s: float = 0.3  # stand this long after a walk or kick before the next one starts
+    kick_after_landing_s: float = 0.1  # a walk-up kick starts this long after the stop's closing step lands
     # ... and until the torso rocks slower than this (a kick started mid-sway tipped over), or at most
     settled_gyro_radps: float = 0.15
     stand_settle_max_s: float = 1.0  # [s]
@@ -91,6 +105,14 @@ class WalkSettings:
     @property
     def max_speed_mps(self) -> float:
         return self.max_step_dx_m / self.single_support_duration_s
+
+    @property
+    def max_backward_speed_mps(self) -> float:
+        return self.max_step_dx_backward_m / self.single_support_duration_s
+
+    @property
+    def max_turn_rate_radps(self) -> float:
+        return self.max_step_dtheta_rad / self.single_support_duration_s
 
     @property
     def slow_down_steps(self) -> int:
@@ -135,6 +157,8 @@ class ControllerStats:
     kicks: int = 0
     touchdown_waits: int = 0
     failed_replans: int = 0  # PlaCo found no CoM plan; the old plan went on and the replan was retried
+    kick_realignments: int = 0  # walk-up kicks that stopped off the line and stepped up again
+    kicks_given_up: int = 0  # walk-up kicks abandoned (ball out of reach, moved away, not lined up in time)
     last_tick_s: float = field(default=0.0)
 
 
@@ -163,9 +187,10 @@ class WholeBodyController:
     """Turns primitive commands into joint targets for one NAO. See the module docstring."""
 
     def __init__(self, settings: WalkSettings | None = None, kick: KickSettings | None = None,
-                 desc: RobotDescription | None = None) -> None:
+                 desc: RobotDescription | None = None, approach: ApproachSettings | None = None) -> None:
         self.settings = s = settings or WalkSettings()
         self.kick_settings = kick or KickSettings()
+        self.approach_settings = approach or ApproachSettings()
         self.desc = validate(desc) if desc is not None else nao_v5()
         self.motor_names = self.desc.motor_names
         self.robot = placo.HumanoidRobot(str(urdf_file(self.desc)))
@@ -192,7 +217,7 @@ class WholeBodyController:
         p.foot_width = s.foot_width_m
         p.zmp_margin = s.zmp_margin_m
         p.walk_max_dx_forward = s.max_step_dx_m
-        p.walk_max_dx_backward = 0.04
+        p.walk_max_dx_backward = s.max_step_dx_backward_m
         p.walk_max_dy = s.max_step_dy_m
         p.walk_max_dtheta = s.max_step_dtheta_rad
         p.walk_dtheta_spacing = s.dtheta_spacing_m_per_rad
@@ -241,6 +266,8 @@ class WholeBodyController:
         self.kick_t = 0.0
         self.command = Command(Primitive.STAY)
         self._kick_request: Command | None = None
+        self._approach: BallApproach | None = None
+        self.kick_outcome: str | None = None  # what became of the last walk-up kick ("kicked", "gave up: ...")
         self._walk_config: tuple[float, float, float] | None = None
         self._t_last_replan = 0.0
         self._touchdown_wait = 0.0
@@ -248,6 +275,8 @@ class WholeBodyController:
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
         self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
+        # The left sole's centre in the torso's frame, standing: where the approach puts a kicking foot.
+        self._foot_in_torso = in_frame(self.torso_pose(), placo.flatten_on_floor(self.robot.get_T_world_left())[:2, 3])
 
     def _reach_stand_pose(self) -> None:
         """Solve the QP robot onto the stand tasks: left sole at the origin, the right one feet_spacing_m to its
@@ -276,27 +305,67 @@ class WholeBodyController:
         """Take a new command; it can arrive at any tick. A KICK while kicking is ignored (busy)."""
         if not isinstance(command, Command):
             command = Command(Primitive.parse(command))
-        if command.speed_mps is not None and not 0.0 < command.speed_mps <= self.settings.max_speed_mps + 1e-9:
-            raise ValueError(f"WALK speed_mps must be in (0, {self.settings.max_speed_mps:.2f}] m/s, "
-                             f"got {command.speed_mps}")
+        if command.velocity is not None:
+            check_velocity(self.settings, command)
         if command.primitive is Primitive.KICK:
-            if not self.busy:
+            if self.busy:
+                return
+            if self._approach is None:
+                check_kick_direction(command)
+            if command.ball_xy_m is None:  # a kick where the robot stands
+                self._approach = None
                 self._kick_request = command
-        else:
+            else:
+                self._sight_ball(command)
+        elif not self.busy:
             self._kick_request = None
+            self._approach = None
         self.command = command
+
+    def _sight_ball(self, command: Command) -> None:
+        """Start or update a walk-up kick from a KICK that says where the ball (and the target) lie."""
+        pose = self.torso_pose()
+        ball = _to_plan(pose, command.ball_xy_m)
+        if command.target_xy_m is not None:
+            target = _to_plan(pose, command.target_xy_m)
+        else:  # straight ahead, along the robot's facing
+            target = ball + np.array([math.cos(pose[2]), math.sin(pose[2])])
+        approach = self._approach
+        if approach is None:
+            approach = BallApproach(ball, target, self._foot_in_torso, pose, self.approach_settings)
+            reason = approach.give_up_reason(pose)
+        else:
+            reason = approach.give_up_reason(pose, ball)
+            approach.sight(ball, target, pose)
+        approach.strength_m = command.strength_m
+        self._kick_request = None
+        self._approach = approach
+        if reason:
+            self._give_up(reason)
+
+    def _give_up(self, reason: str) -> None:
+        self.kick_outcome = f"gave up: {reason}"
+        self.stats.kicks_given_up += 1
+        self._approach = None
+        self.command = Command(Primitive.STAY)
+
+    def torso_pose(self) -> np.ndarray:
+        """The plan's torso (x [m], y [m], yaw [rad]) in the controller's frame."""
+        T = self.robot.get_T_world_frame("trunk")
+        return np.array([T[0, 3], T[1, 3], yaw_rad(T)])
 
     @property
     def busy(self) -> bool:
-        """True while a kick is in progress: new commands wait until it ends."""
-        return self.mode == "kick"
+        """True while committed to a kick (lined up and stopping, or kicking): new commands wait until it ends.
+        Walking up to the ball is not committed: a new command replaces it."""
+        return self.mode == "kick" or (self._approach is not None and self._approach.committed)
 
     def _walk_step(self, command: Command) -> tuple[float, float, float] | None:
         """(dx [m], dy [m], dtheta [rad]) per step for a walking command, None for STAY/KICK."""
         s = self.settings
         if command.primitive is Primitive.WALK:
-            speed = command.speed_mps if command.speed_mps is not None else s.walk_speed_mps
-            return (speed * s.single_support_duration_s, 0.0, 0.0)
+            vx, vy, wz = command.velocity or (s.walk_speed_mps, 0.0, 0.0)
+            return step_for_velocity(s, vx, vy, wz)
         if command.primitive is Primitive.TURN_LEFT:
             return (0.0, 0.0, s.turn_step_rad)
         if command.primitive is Primitive.TURN_RIGHT:
@@ -307,10 +376,18 @@ class WholeBodyController:
     def step(self, sensors: SensorReading) -> np.ndarray:
         """One 100 Hz tick: joint position targets [rad] in `motor_names` order."""
         t0 = time.perf_counter()
-        wanted = None if self._kick_request else self._walk_step(self.command)
+        self._follow_approach()
+        wanted = self._wanted_step()
         if self.mode == "stand":
             self._stand_s += CONTROL_DT_S
-        if self.mode == "stand" and self._settled(sensors):
+        if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling
+            if self._ball_in_kick_window():
+                self._start_kick(self._kick_request)
+            else:  # the stop carried the feet off the line: step up again
+                self._approach.committed = False
+                self._kick_request = None
+                self.stats.kick_realignments += 1
+        elif self.mode == "stand" and self._settled(sensors):
             if self._kick_request is not None:
                 self._start_kick(self._kick_request)
             elif wanted is not None:
@@ -327,6 +404,41 @@ class WholeBodyController:
         self.stats.last_tick_s = time.perf_counter() - t0
         self.stats.solve_s += self.stats.last_tick_s
         return targets
+
+    def _follow_approach(self) -> None:
+        """Walking up to a ball: give up, or commit to the kick once lined up."""
+        approach = self._approach
+        if approach is None or approach.committed:
+            return
+        approach.elapsed_s += CONTROL_DT_S
+        pose = self.torso_pose()
+        reason = approach.give_up_reason(pose)
+        if reason:
+            self._give_up(reason)
+        elif approach.lined_up(pose) or (self.mode == "stand" and self._ball_in_kick_window()):
+            approach.committed = True  # (a ball already at the foot is kicked at once, without a step)
+            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, approach.ball_xy)),
+                                         strength_m=approach.strength_m)
+
+    def _ball_in_kick_window(self) -> bool:
+        """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
+        a, k = self._approach, self.kick_settings
+        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
+        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_kick, T_support = (T_left, T_right) if a.kick_left else (T_right, T_left)
+        foot_to_ball = in_frame(np.array([*T_kick[:2, 3], yaw_rad(T_support)]), a.ball_xy)
+        toe_gap = foot_to_ball[0] - (FOOT_LENGTH_M / 2 + BALL_RADIUS_M)
+        facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
+        return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and abs(foot_to_ball[1]) <= k.aim_limit_m
+                and facing_error <= self.approach_settings.kick_facing_tolerance_rad)
+
+    def _wanted_step(self) -> tuple[float, float, float] | None:
+        """The step the walk should take now: toward the ball's kick pose, the command's, or None (stand)."""
+        if self._approach is not None and not self._approach.committed:
+            return step_for_velocity(self.settings, *self._approach.velocity(self.torso_pose()))
+        if self._kick_request is not None:
+            return None
+        return self._walk_step(self.command)
 
     def joint_positions(self) -> np.ndarray:
         """The QP's current joint angles [rad] in `motor_names` order (no feedback offsets)."""
@@ -359,7 +471,9 @@ class WholeBodyController:
     def _start_walk(self, step: tuple[float, float, float]) -> None:
         self.planner.configure(*step, PLANNED_STEPS)
         self._walk_config = step
-        flying = placo.HumanoidRobot_Side.right if step[2] < 0 else placo.HumanoidRobot_Side.left
+        # The leading foot first: the one on the side the robot steps or turns to.
+        right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0)
+        flying = placo.HumanoidRobot_Side.right if right_first else placo.HumanoidRobot_Side.left
         T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
         T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
         footsteps = self.planner.plan(flying, T_left, T_right)
@@ -387,8 +501,16 @@ class WholeBodyController:
         if self._waiting_for_touchdown(traj, sensors):
             return
         self.t += CONTROL_DT_S
-        if self.t >= traj.t_end:
+        if self.t >= traj.t_end or (self.busy and self._closing_step_landed(traj)):
             self._enter_stand()
+
+    def _closing_step_landed(self, traj) -> bool:
+        """In a stop's final double support, `kick_after_landing_s` after the closing step landed: a committed
+        kick starts here instead of waiting for the CoM to come to rest between the feet."""
+        s = self.settings
+        final_double = s.startend_double_support_ratio * s.single_support_duration_s
+        return (self._walk_config is None and traj.support_is_both(self.t)
+                and traj.t_end - self.t <= final_double - s.kick_after_landing_s + 1e-9)
 
     def _enter_stand(self) -> None:
         self.mode = "stand"
@@ -403,10 +525,11 @@ class WholeBodyController:
         s = self.settings
         dx, dy, dth = self._walk_config
         if wanted is None:
-            if abs(dx) <= s.ramp_dx_m and abs(dth) <= s.ramp_dtheta_rad:
+            if abs(dx) <= s.ramp_dx_m and abs(dy) <= s.ramp_dy_m and abs(dth) <= s.ramp_dtheta_rad:
                 return None
             wanted = (0.0, 0.0, 0.0)
-        return (dx + float(np.clip(wanted[0] - dx, -s.ramp_dx_m, s.ramp_dx_m)), wanted[1],
+        return (dx + float(np.clip(wanted[0] - dx, -s.ramp_dx_m, s.ramp_dx_m)),
+                dy + float(np.clip(wanted[1] - dy, -s.ramp_dy_m, s.ramp_dy_m)),
                 dth + float(np.clip(wanted[2] - dth, -s.ramp_dtheta_rad, s.ramp_dtheta_rad)))
 
     def _replan_to(self, step: tuple[float, float, float] | None) -> bool:
@@ -452,13 +575,17 @@ class WholeBodyController:
         T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
         T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
         kick_left = ball is None or ball[1] >= 0.0
+        if self._approach is not None:  # where the ball lies now that the robot has stopped
+            kick_left = self._approach.kick_left
+            ball = tuple(in_frame(self.torso_pose(), self._approach.ball_xy))
         T_kick, T_support = (T_left, T_right) if kick_left else (T_right, T_left)
         aim = 0.0
         if ball is not None:  # the ball's lateral offset from the kicking foot, in the robot's frame
             mid = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
             foot_y = (T_kick[:3, 3] - mid) @ T_support[:3, 1]
             aim = ball[1] - foot_y
-        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, self.kick_settings)
+        settings = self.kick_settings.for_strength(command.strength_m)
+        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, settings)
         self.kick_t = 0.0
         self._kick_request = None
         self.robot.update_support_side("right" if kick_left else "left")
@@ -475,6 +602,9 @@ class WholeBodyController:
         self.kick_t += CONTROL_DT_S
         if self.kick_t > kick.duration_s:
             self._enter_stand()
+            if self._approach is not None:
+                self.kick_outcome = "kicked"
+                self._approach = None
             if self.command.primitive is Primitive.KICK:
                 self.command = Command(Primitive.STAY)
 
@@ -523,6 +653,44 @@ class WholeBodyController:
     def joint_angles(self) -> dict[str, float]:
         """Every joint's QP angle [rad], followers of couplings included."""
         return {n: self.robot.get_joint(n) for n in self.desc.joint_names}
+
+
+def _to_plan(pose: np.ndarray, xy: tuple[float, float]) -> np.ndarray:
+    """A point given in the torso's frame (forward, left) [m], in the plan's frame."""
+    c, sn = math.cos(pose[2]), math.sin(pose[2])
+    return pose[:2] + np.array([c * xy[0] - sn * xy[1], sn * xy[0] + c * xy[1]])
+
+
+def check_kick_direction(command: Command) -> None:
+    """A clear error for a new kick whose target lies behind the robot (more than 90 degrees off its facing)."""
+    if command.target_xy_m is None:
+        return
+    dx, dy = (t - b for t, b in zip(command.target_xy_m, command.ball_xy_m, strict=True))
+    if abs(math.atan2(dy, dx)) > MAX_KICK_OFF_FACING_RAD:
+        raise ValueError(f"KICK target_xy_m {command.target_xy_m} is behind the robot, seen from the ball "
+                         f"{command.ball_xy_m}: a kick goes at most 90 degrees off the robot's facing")
+
+
+def step_for_velocity(s: WalkSettings, vx: float, vy: float, wz: float) -> tuple[float, float, float]:
+    """PlaCo's (dx, dy, dtheta) per step for a velocity in the robot's frame. A side step needs two steps (the
+    leading foot steps out, the other follows), so dy is twice the distance covered in one step."""
+    t = s.single_support_duration_s
+    if abs(wz) > CURVE_TURN_RATE_RADPS:
+        vx = float(np.clip(vx, -s.max_curve_speed_mps, s.max_curve_speed_mps))
+    return (vx * t, 2.0 * vy * t, wz * t)
+
+
+def check_velocity(s: WalkSettings, command: Command) -> None:
+    """A clear error naming the component of a WALK velocity the body cannot walk."""
+    vx, vy, wz = command.velocity
+    limits = (("forward speed", vx, -s.max_backward_speed_mps, s.max_speed_mps, "m/s"),
+              ("sideways speed", vy, -s.max_sideways_speed_mps, s.max_sideways_speed_mps, "m/s"),
+              ("turn rate", wz, -s.max_turn_rate_radps, s.max_turn_rate_radps, "rad/s"))
+    for name, value, lo, hi, unit in limits:
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            raise ValueError(f"WALK velocity: {name} {value:g} {unit} is outside [{lo:.2f}, {hi:.2f}] {unit}")
+    if vx == vy == wz == 0.0:
+        raise ValueError("WALK velocity (0, 0, 0) does not move: command STAY to stand")
 
 
 def _mean_yaw(T_a: np.ndarray, T_b: np.ndarray) -> float:

@@ -10,7 +10,7 @@ minimum-jerk blends, so velocities are zero at each keyframe and the QP never se
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from .planar import rot_z, wrap_rad, yaw_rad
 class KickSettings:
     """Timing [s] and geometry [m] of the kick (WBC notes: a first probe of this shape stayed upright)."""
 
-    shift_s: float = 0.55  # CoM to the support foot
+    shift_s: float = 0.55  # CoM to the support foot (0.35 reached the ball in 0.61 s but hopped: both feet off)
     lift_s: float = 0.25  # kicking foot back and up
     swing_s: float = 0.12  # through the ball
     retract_s: float = 0.25  # back above its start
@@ -32,11 +32,28 @@ class KickSettings:
     lift_z_m: float = 0.03
     swing_x_m: float = 0.12
     swing_z_m: float = 0.035
-    aim_limit_m: float = 0.025  # the foot aims sideways at the ball by at most this much
+    aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much
+    # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe)
+    min_toe_gap_m: float = -0.005
+    max_toe_gap_m: float = 0.07
 
     @property
     def duration_s(self) -> float:
         return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
+
+    def for_strength(self, strength_m: float | None) -> KickSettings:
+        """These settings with the swing timed so the ball rolls about `strength_m` [m] (None: the strongest)."""
+        if strength_m is None:
+            return self
+        roll = np.array(STRENGTH_TABLE_ROLL_M)
+        swing = float(np.interp(strength_m, roll, np.array(STRENGTH_TABLE_SWING_S)))
+        return replace(self, swing_s=max(self.swing_s, swing))
+
+
+# Roll-out [m] of a standing kick against its swing time [s], measured on the body (bench/kick_strength.py
+# prints it); for_strength interpolates in it. Increasing roll-out, decreasing swing time.
+STRENGTH_TABLE_ROLL_M = (0.5, 2.9)
+STRENGTH_TABLE_SWING_S = (0.5, 0.12)
 
 
 def _min_jerk(u: float) -> float:

@@ -2,8 +2,8 @@
 
 One robot is an MjSpec whose root body `torso` carries a free joint. Scenes attach copies under name
 prefixes ("r0/", "r1/", ...). Every geom of robot i collides with the floor, the ball and the other
-robots but not with robot i itself (a bit per robot in contype/conaffinity): legs that brush each other
-in a turn are the walk engine's business, not a contact to resolve.
+robots (a bit per robot in contype/conaffinity); within a robot, only its two legs collide (explicit contact
+pairs, thigh, shin and foot against the other side's), so a foot cannot pass through the other unseen.
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ class ActuatorSettings:
     dampratio: float = 1.0
     armature_kgm2: float = 0.005  # reflected rotor inertia; 0 made the walk fall
     joint_damping_nms: float = 0.05
-    force_factor: float = 1.5  # force limit = factor x the table's nominal torque
     foot_friction: float = 1.0
 
 
@@ -109,7 +108,8 @@ def robot_spec(desc: RobotDescription | None = None, act: ActuatorSettings | Non
         a.set_to_position(kp=act.kp_nm_per_rad, dampratio=act.dampratio)
         a.ctrlrange = np.array([j.lower_rad, j.upper_rad])
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        a.forcerange = np.array([-1.0, 1.0]) * act.force_factor * j.effort_nm
+        # The stall torque; nao_wbc.actuators narrows it every tick (torque-speed line, heat).
+        a.forcerange = np.array([-1.0, 1.0]) * j.effort_nm
         a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     for follower, leader, ratio in desc.coupled_joints:
         eq = spec.add_equality(name=f"{follower}_coupling", type=mujoco.mjtEq.mjEQ_JOINT)
@@ -168,6 +168,17 @@ def _set_collision_bits(spec: mujoco.MjSpec, prefix: str, bit: int) -> None:
             g.conaffinity = all_bits & ~(1 << bit)
 
 
+LEG_LINKS = ("Thigh", "Tibia", "AnkleRoll")  # the links whose shapes collide with the other leg's
+
+
+def _add_leg_pairs(spec: mujoco.MjSpec, prefix: str) -> None:
+    """Contacts between robot `prefix`'s left and right legs (its own geoms otherwise never collide)."""
+    for left in LEG_LINKS:
+        for right in LEG_LINKS:
+            spec.add_pair(name=f"{prefix}L{left}_R{right}", geomname1=f"{prefix}L{left}_geom0",
+                          geomname2=f"{prefix}R{right}_geom0", condim=3)
+
+
 def floor_scene(n_robots: int, spacing_m: float = 1.5, balls: int = 0,
                 act: ActuatorSettings | None = None) -> mujoco.MjSpec:
     """A flat floor with n NAOs in a row along y (facing +x), `spacing_m` apart, and `balls` balls
@@ -189,6 +200,7 @@ def floor_scene(n_robots: int, spacing_m: float = 1.5, balls: int = 0,
         frame = spec.worldbody.add_frame(pos=np.array([0.0, (i - (n_robots - 1) / 2) * spacing_m, 0.0]))
         frame.attach_body(robot_spec(act=act).body("torso"), robot_prefix(i), "")
         _set_collision_bits(spec, robot_prefix(i), i + 1)
+        _add_leg_pairs(spec, robot_prefix(i))
     for k in range(balls):
         add_ball(spec, f"ball{k}", (-1.0 - 0.3 * k, 0.0))
     return spec

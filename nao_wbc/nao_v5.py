@@ -6,8 +6,9 @@ is generated from this module. Units are SI: metres, radians, kilograms, newton-
 Sources (Aldebaran / SoftBank Robotics NAOqi 2.x documentation, "NAO H25 V5"):
   [links]   family/nao_h25/links_h25.html    link offsets (HipOffsetZ 85 mm, ThighLength 100 mm, ...)
   [joints]  family/nao_h25/joints_h25.html   joint axes, ranges [deg, converted to rad]
-  [motors]  family/robots/motors_robot.html  motor type per joint: nominal torque x reduction ratio
-            gives the effort [N m], no-load speed / reduction ratio gives the velocity limit [rad/s]
+  [motors]  family/robots/motors_robot.html  motor types (model, no-load speed, stall and nominal torque)
+            and the motor type and reduction ratio of each joint; torque x ratio gives the joint's torque
+            [N m], no-load speed / ratio its speed limit [rad/s]
   [masses]  family/robots/masses_robot.html  mass [kg] and centre of mass [m] of each solid,
             in the local frame of the joint that moves it, zero posture (legs straight, arms forward)
   [approx]  our approximation, stated where used: the inertia tensor of a uniform box of the
@@ -47,16 +48,58 @@ IMU_POSITION_M = (-0.008, 0.006, 0.027)  # inertial unit in the torso frame [m],
 # rotation here).
 CAMERA_TOP_POSITION_M = (0.05871, 0.0, 0.06364)
 
-# Motor types [motors]: (effort [N m], velocity limit [rad/s]) at the joint.
-MOTOR_1 = (3.023, 6.40239)  # legs' pitch joints (type 1, reduction ratio A)
-MOTOR_1B = (3.348, 4.16174)  # legs' roll and yaw-pitch joints (type 1, reduction ratio B)
-MOTOR_2_HEAD_YAW = (1.547, 8.26797)
-MOTOR_2_HEAD_PITCH = (1.532, 7.19407)
-MOTOR_2_SHOULDER_PITCH = (1.329, 8.26797)
-MOTOR_2_SHOULDER_ROLL = (1.7835, 7.19407)
-MOTOR_2_ELBOW_YAW = (1.547, 8.26797)
-MOTOR_2_ELBOW_ROLL = (1.532, 7.19407)
-MOTOR_3_WRIST = (0.4075, 24.6229)
+@dataclass(frozen=True)
+class Motor:
+    """A NAO V5 motor type [motors], at its own shaft: brushed coreless DC (no-load speed, stall and nominal
+    torque are the datasheet's; nominal is the torque it may give continuously)."""
+
+    model: str
+    no_load_rpm: float
+    stall_torque_nm: float
+    nominal_torque_nm: float
+
+
+MOTOR_TYPE_1 = Motor("22NT82213P", 8300.0, 0.068, 0.0161)  # legs
+MOTOR_TYPE_2 = Motor("17N88208E", 8400.0, 0.0094, 0.0049)  # wrists (and hands, not modelled)
+MOTOR_TYPE_3 = Motor("16GT83210E", 10700.0, 0.0143, 0.0062)  # head, shoulders, elbows
+
+# The heat (I2t) model of every motor [approx]: two thermal nodes, the winding on the motor's body, as small
+# coreless DC motor datasheets give them (Portescap 22N/16G, Maxon RE 16-25: winding time constants of
+# 10-20 s, body 400-900 s, the winding-to-body resistance about a fifth of the total). Running at nominal
+# torque the winding settles at its rated temperature rise (1.0); above it the joint may give more only
+# until that rise is reached, then nominal until it cools (see nao_wbc.actuators).
+WINDING_TIME_CONSTANT_S = 12.0
+BODY_TIME_CONSTANT_S = 600.0
+WINDING_SHARE_OF_RISE = 0.2
+
+
+@dataclass(frozen=True)
+class Drive:
+    """A motor behind its gearbox [motors]: the joint's torques and speed (gear losses not modelled)."""
+
+    motor: Motor
+    reduction: float
+
+    @property
+    def stall_nm(self) -> float:
+        return self.motor.stall_torque_nm * self.reduction
+
+    @property
+    def nominal_nm(self) -> float:
+        return self.motor.nominal_torque_nm * self.reduction
+
+    @property
+    def no_load_radps(self) -> float:
+        return self.motor.no_load_rpm * 2.0 * math.pi / 60.0 / self.reduction
+
+
+# Motor type and reduction ratio per joint [motors] (V5: ratio A 201.3 / B 130.85 for type 1, A 150.27 /
+# B 173.22 for type 3, 50.61 for the wrist's type 2).
+LEG_PITCH_DRIVE = Drive(MOTOR_TYPE_1, 130.85)  # HipPitch, KneePitch, AnklePitch: 8.9 N m stall, 6.6 rad/s
+LEG_ROLL_DRIVE = Drive(MOTOR_TYPE_1, 201.3)  # HipYawPitch, HipRoll, AnkleRoll: 13.7 N m stall, 4.3 rad/s
+ARM_A_DRIVE = Drive(MOTOR_TYPE_3, 150.27)  # HeadYaw, ShoulderPitch, ElbowYaw
+ARM_B_DRIVE = Drive(MOTOR_TYPE_3, 173.22)  # HeadPitch, ShoulderRoll, ElbowRoll
+WRIST_DRIVE = Drive(MOTOR_TYPE_2, 50.61)  # WristYaw
 
 
 @dataclass(frozen=True)
@@ -97,8 +140,17 @@ class Joint:
     axis: Vec3
     lower_rad: float
     upper_rad: float
-    effort_nm: float
-    velocity_radps: float
+    drive: Drive
+
+    @property
+    def effort_nm(self) -> float:
+        """The most the joint can give [N m]: its motor's stall torque through the gearbox."""
+        return self.drive.stall_nm
+
+    @property
+    def velocity_radps(self) -> float:
+        """The joint's no-load speed [rad/s]: no servo target moves faster."""
+        return self.drive.no_load_radps
 
 
 @dataclass(frozen=True)
@@ -161,14 +213,14 @@ def _left_leg() -> tuple[list[Link], list[Joint], list[Frame]]:
     ankle = "LAnkleRoll"
     joints = [
         Joint("LHipYawPitch", "torso", "LPelvis", (0.0, HIP_OFFSET_Y_M, -HIP_OFFSET_Z_M),
-              (0.0, _SQRT_HALF, -_SQRT_HALF), _deg(-65.62), _deg(42.44), *MOTOR_1B),
-        Joint("LHipRoll", "LPelvis", "LHip", (0, 0, 0), (1, 0, 0), _deg(-21.74), _deg(45.29), *MOTOR_1B),
-        Joint("LHipPitch", "LHip", "LThigh", (0, 0, 0), (0, 1, 0), _deg(-88.00), _deg(27.73), *MOTOR_1),
+              (0.0, _SQRT_HALF, -_SQRT_HALF), _deg(-65.62), _deg(42.44), LEG_ROLL_DRIVE),
+        Joint("LHipRoll", "LPelvis", "LHip", (0, 0, 0), (1, 0, 0), _deg(-21.74), _deg(45.29), LEG_ROLL_DRIVE),
+        Joint("LHipPitch", "LHip", "LThigh", (0, 0, 0), (0, 1, 0), _deg(-88.00), _deg(27.73), LEG_PITCH_DRIVE),
         Joint("LKneePitch", "LThigh", "LTibia", (0, 0, -THIGH_LENGTH_M), (0, 1, 0),
-              _deg(-5.29), _deg(121.04), *MOTOR_1),
+              _deg(-5.29), _deg(121.04), LEG_PITCH_DRIVE),
         Joint("LAnklePitch", "LTibia", "LAnklePitch", (0, 0, -TIBIA_LENGTH_M), (0, 1, 0),
-              _deg(-68.15), _deg(52.86), *MOTOR_1),
-        Joint("LAnkleRoll", "LAnklePitch", ankle, (0, 0, 0), (1, 0, 0), _deg(-22.79), _deg(44.06), *MOTOR_1B),
+              _deg(-68.15), _deg(52.86), LEG_PITCH_DRIVE),
+        Joint("LAnkleRoll", "LAnklePitch", ankle, (0, 0, 0), (1, 0, 0), _deg(-22.79), _deg(44.06), LEG_ROLL_DRIVE),
     ]
     frames = [
         Frame("l_sole", ankle, (0.0, 0.0, -SOLE_HEIGHT_M)),
@@ -193,15 +245,15 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[Frame]]:
     ]
     joints = [
         Joint("LShoulderPitch", "torso", "LShoulder", (0.0, SHOULDER_OFFSET_Y_M, SHOULDER_OFFSET_Z_M),
-              (0, 1, 0), _deg(-119.5), _deg(119.5), *MOTOR_2_SHOULDER_PITCH),
+              (0, 1, 0), _deg(-119.5), _deg(119.5), ARM_A_DRIVE),
         Joint("LShoulderRoll", "LShoulder", "LBicep", (0, 0, 0), (0, 0, 1), _deg(-18.0), _deg(76.0),
-              *MOTOR_2_SHOULDER_ROLL),
+              ARM_B_DRIVE),
         Joint("LElbowYaw", "LBicep", "LElbow", (UPPER_ARM_LENGTH_M, ELBOW_OFFSET_Y_M, 0.0), (1, 0, 0),
-              _deg(-119.5), _deg(119.5), *MOTOR_2_ELBOW_YAW),
+              _deg(-119.5), _deg(119.5), ARM_A_DRIVE),
         Joint("LElbowRoll", "LElbow", "LForeArm", (0, 0, 0), (0, 0, 1), _deg(-88.5), _deg(-2.0),
-              *MOTOR_2_ELBOW_ROLL),
+              ARM_B_DRIVE),
         Joint("LWristYaw", "LForeArm", "LHand", (LOWER_ARM_LENGTH_M, 0.0, 0.0), (1, 0, 0),
-              _deg(-104.5), _deg(104.5), *MOTOR_3_WRIST),
+              _deg(-104.5), _deg(104.5), WRIST_DRIVE),
     ]
     return links, joints, []
 
@@ -235,7 +287,7 @@ def _mirror(links: list[Link], joints: list[Joint], frames: list[Frame]):
         lower, upper = (j.lower_rad, j.upper_rad) if keeps_range else (-j.upper_rad, -j.lower_rad)
         m_joints.append(Joint(_mirror_name(j.name), _mirror_name(j.parent), _mirror_name(j.child),
                               _mirror_vec(j.origin_m), _mirror_axis(j.axis), lower, upper,
-                              j.effort_nm, j.velocity_radps))
+                              j.drive))
     m_frames = [Frame(_mirror_name(f.name), _mirror_name(f.parent), _mirror_vec(f.origin_m)) for f in frames]
     return m_links, m_joints, m_frames
 
@@ -264,8 +316,8 @@ def nao_v5() -> RobotDescription:
     links = [torso, neck, head]
     joints = [
         Joint("HeadYaw", "torso", "Neck", (0.0, 0.0, NECK_OFFSET_Z_M), (0, 0, 1), _deg(-119.5), _deg(119.5),
-              *MOTOR_2_HEAD_YAW),
-        Joint("HeadPitch", "Neck", "Head", (0, 0, 0), (0, 1, 0), _deg(-38.5), _deg(29.5), *MOTOR_2_HEAD_PITCH),
+              ARM_A_DRIVE),
+        Joint("HeadPitch", "Neck", "Head", (0, 0, 0), (0, 1, 0), _deg(-38.5), _deg(29.5), ARM_B_DRIVE),
     ]
     frames = [Frame("trunk", "torso", (0.0, 0.0, 0.0)), Frame("imu", "torso", IMU_POSITION_M),
               # PlaCo's names for the head's pan and tilt axes and its camera (for camera_look_at, unused here)
@@ -330,8 +382,10 @@ def _validate_joints(desc: RobotDescription, names: list[str]) -> None:
             raise DescriptionError(f"joint {j.name}: axis must be a unit vector, got {j.axis} (norm {norm:.4f})")
         if not j.lower_rad < j.upper_rad:
             raise DescriptionError(f"joint {j.name}: lower_rad {j.lower_rad} must be below upper_rad {j.upper_rad}")
-        if not (j.effort_nm > 0 and j.velocity_radps > 0):
-            raise DescriptionError(f"joint {j.name}: effort_nm and velocity_radps must be positive")
+        m = j.drive.motor
+        if not (j.drive.reduction > 0 and m.no_load_rpm > 0 and m.stall_torque_nm > m.nominal_torque_nm > 0):
+            raise DescriptionError(f"joint {j.name}: its drive needs a positive reduction and no-load speed, and a "
+                                   f"stall torque above a positive nominal one, got {j.drive}")
     if set(names) - children != {desc.root}:
         raise DescriptionError(f"links not attached by any joint: {sorted(set(names) - children - {desc.root})}")
     joint_names = set(desc.joint_names)
@@ -353,4 +407,4 @@ def _validate_frames(desc: RobotDescription, names: list[str]) -> None:
 
 
 def _with_range(j: Joint, lower: float, upper: float) -> Joint:
-    return Joint(j.name, j.parent, j.child, j.origin_m, j.axis, lower, upper, j.effort_nm, j.velocity_radps)
+    return Joint(j.name, j.parent, j.child, j.origin_m, j.axis, lower, upper, j.drive)

@@ -67,6 +67,8 @@ class Squad:
                 self._serve_penalty(i, rec)
                 continue
             nao.apply(ctrl.step(nao.read_sensors()))
+        for nao in self.robots:
+            nao.update_motors()
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.time_s += CONTROL_DT_S
         for nao, rec in zip(self.robots, self.records, strict=True):

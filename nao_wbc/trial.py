@@ -1,10 +1,16 @@
 """Run one primitive (or random switching) on N robots on a floor and print what the body achieved.
 
     python -m nao_wbc.trial --primitive walk --seconds 20 --robots 1 --seed 0 [--json]
+    python -m nao_wbc.trial --primitive walk --vx 0 --vy 0.12 --wz 0     (omnidirectional WALK)
+    python -m nao_wbc.trial --primitive kick_at --seconds 600 [--strength-m 3]
 
-Kick trials put a ball in front of a foot (alternating feet), kick, let the ball roll out, measure,
-and put it back: a ball boy, so a 60 s trial is many kicks. `random` switches primitive at random every
-0.5-3 s (seeded). With --json the summary is one JSON object on the last line.
+`kick` trials put a ball in front of a foot (alternating feet), kick where the robot stands, let the ball
+roll out, measure, and put it back: a ball boy, so a 60 s trial is many kicks. `kick_at` trials are the
+walk-up kick: the ball boy puts the ball at a random spot within KICK_AT_RANGE_M and +-60 degrees of the
+robot's facing, picks a target direction within +-90 degrees, and the robot walks up and kicks; it sees the
+ball again every SIGHTING_PERIOD_S while it walks, as it would with its camera. `random` switches primitive
+at random every 0.5-3 s (seeded), walk-up kicks at a ball placed before it included. With --json the summary
+is one JSON object on the last line.
 """
 
 from __future__ import annotations
@@ -24,9 +30,17 @@ from .planar import wrap_rad
 from .primitives import Command, Primitive
 from .squad import Squad
 
-PRIMITIVES = [*Primitive.choices(), "random"]
+PRIMITIVES = [*Primitive.choices(), "kick_at", "random"]
 BALL_SETTLE_S = 0.3  # before each kick, the ball lies still this long
 BALL_ROLL_S = 6.0  # a kicked ball is measured when it stops, or after this long
+KICK_AT_RANGE_M = (0.18, 0.6)  # ball distance from the torso for kick_at (nearer would overlap the feet)
+KICK_AT_BALL_ANGLE_RAD = math.radians(60.0)
+KICK_AT_TARGET_ANGLE_RAD = math.radians(90.0)
+KICK_AT_TARGET_M = 3.0  # the target lies this far beyond the ball
+KICK_AT_GIVE_UP_S = 12.0  # no contact by then: the trial counts a failure and places the ball anew
+SIGHTING_PERIOD_S = 0.1
+SUCCESS_ANGLE_RAD = math.radians(10.0)  # a kick succeeds if the ball goes within this of the target
+CONTACT_MOVE_M = 0.005  # the ball has been touched once it moved this far
 
 
 @dataclass
@@ -65,6 +79,101 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
         track.phase, track.timer_s = "place", 0.0
 
 
+@dataclass
+class KickAtTrack:
+    """The ball boy's state for one robot in a kick_at trial, and what it measured."""
+
+    phase: str = "place"
+    timer_s: float = 0.0
+    start_xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    target_rad: float = 0.0
+    ball_offset: tuple[float, float] = (0.0, 0.0)  # the ball in the robot's frame when commanded
+    contact_s: float | None = None
+    kicks: list[dict] = field(default_factory=list)
+
+
+def _robot_frame(squad: Squad, i: int, xy: np.ndarray) -> tuple[float, float]:
+    nao = squad.robots[i]
+    c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
+    d = xy - nao.position_xy()
+    return float(c * d[0] + s * d[1]), float(-s * d[0] + c * d[1])
+
+
+def _kick_at_command(squad: Squad, i: int, track: KickAtTrack, strength_m: float | None) -> Command:
+    ball = squad.ball_xy(i)
+    target = ball + KICK_AT_TARGET_M * np.array([math.cos(track.target_rad), math.sin(track.target_rad)])
+    return Command(Primitive.KICK, ball_xy_m=_robot_frame(squad, i, ball), target_xy_m=_robot_frame(squad, i, target),
+                   strength_m=strength_m)
+
+
+def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Generator,
+                  strength_m: float | None) -> None:
+    nao, ctrl = squad.robots[i], squad.controllers[i]
+    track.timer_s += CONTROL_DT_S
+    if track.phase == "place" and not ctrl.busy and ctrl.mode == "stand":
+        yaw = nao.yaw_rad()
+        dist = float(rng.uniform(*KICK_AT_RANGE_M))
+        angle = yaw + float(rng.uniform(-KICK_AT_BALL_ANGLE_RAD, KICK_AT_BALL_ANGLE_RAD))
+        squad.place_ball(i, *(nao.position_xy() + dist * np.array([math.cos(angle), math.sin(angle)])))
+        track.target_rad = yaw + float(rng.uniform(-KICK_AT_TARGET_ANGLE_RAD, KICK_AT_TARGET_ANGLE_RAD))
+        track.start_xy = squad.ball_xy(i)
+        track.ball_offset = _robot_frame(squad, i, track.start_xy)
+        ctrl.kick_outcome = None
+        squad.set_command(i, _kick_at_command(squad, i, track, strength_m))
+        track.phase, track.timer_s, track.contact_s = "approach", 0.0, None
+    elif track.phase == "approach":
+        moved = float(np.linalg.norm(squad.ball_xy(i) - track.start_xy))
+        if track.contact_s is None and moved > CONTACT_MOVE_M:
+            track.contact_s = track.timer_s
+        if ctrl.kick_outcome is not None and not ctrl.busy or track.timer_s > KICK_AT_GIVE_UP_S:
+            track.phase, track.roll_s = "rolling", 0.0
+        elif (not ctrl.busy and track.contact_s is None
+              and round(track.timer_s / CONTROL_DT_S) % round(SIGHTING_PERIOD_S / CONTROL_DT_S) == 0):
+            squad.set_command(i, _kick_at_command(squad, i, track, strength_m))
+    elif track.phase == "rolling":
+        track.roll_s += CONTROL_DT_S
+        if squad.ball_speed_mps(i) < 0.01 or track.roll_s > BALL_ROLL_S:
+            d = squad.ball_xy(i) - track.start_xy
+            travel = float(np.linalg.norm(d))
+            error = wrap_rad(math.atan2(d[1], d[0]) - track.target_rad) if travel > 0.05 else math.pi
+            track.kicks.append({"outcome": ctrl.kick_outcome or "no contact", "contact_s": track.contact_s,
+                                "travel_m": travel, "direction_error_rad": error,
+                                "ball_offset_m": track.ball_offset})
+            squad.set_command(i, Command(Primitive.STAY))
+            track.phase, track.timer_s = "place", 0.0
+
+
+def _kick_at_summary(tracks: list[KickAtTrack], strength_m: float | None) -> dict:
+    kicks = [k for t in tracks for k in t.kicks]
+    if not kicks:
+        return {"kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
+                "ball_travel_error_rel": None}
+    kicked = [k for k in kicks if k["outcome"] == "kicked" and k["travel_m"] > 0.05]
+    ok = [k for k in kicked if abs(k["direction_error_rad"]) <= SUCCESS_ANGLE_RAD]
+    contact = np.array([k["contact_s"] for k in kicks if k["contact_s"] is not None])
+    near = np.array([k["contact_s"] for k in kicks if k["contact_s"] is not None
+                     and math.hypot(*k["ball_offset_m"]) <= 0.2 and abs(k["ball_offset_m"][1]) <= 0.08])
+    far = np.array([k["contact_s"] for k in kicks if k["contact_s"] is not None
+                    and math.hypot(*k["ball_offset_m"]) >= 0.5])
+
+    def spread(v: np.ndarray) -> dict | None:
+        return {"median": float(np.median(v)), "p90": float(np.percentile(v, 90)), "n": len(v)} if len(v) else None
+
+    errors = np.array([k["direction_error_rad"] for k in kicked])
+    travel = np.array([k["travel_m"] for k in kicked])
+    return {
+        "kick_success_rate": len(ok) / len(kicks),
+        "kick_direction_error_sd_rad": float(np.sqrt(np.mean(errors ** 2))) if len(errors) else None,
+        "time_to_contact_s": spread(contact),
+        "time_to_contact_near_s": spread(near),
+        "time_to_contact_far_s": spread(far),
+        "kicks_given_up": sum(k["outcome"].startswith("gave up") for k in kicks),
+        "ball_travel_m": float(np.mean(travel)) if len(travel) else None,
+        "ball_travel_error_rel": (float(np.mean(np.abs(travel - strength_m)) / strength_m)
+                                  if strength_m is not None and len(travel) else None),
+    }
+
+
 def _closest_pair_m(squad: Squad) -> float:
     """Smallest torso-to-torso distance [m] between two robots (inf for one robot)."""
     xy = np.array([n.position_xy() for n in squad.robots])
@@ -73,27 +182,59 @@ def _closest_pair_m(squad: Squad) -> float:
     return float(d.min())
 
 
-def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
-              spacing_m: float = 10.0) -> dict:
-    """Run the trial and return the summary (see the module docstring for the keys)."""
+def _random_command(squad: Squad, i: int, rng: np.random.Generator) -> Command:
+    """A random primitive for the soak; WALK with a random velocity half the time, KICK at a ball put down
+    within reach toward a random target."""
+    primitive = Primitive(int(rng.integers(len(Primitive))))
+    if primitive is Primitive.WALK and rng.random() < 0.5:
+        s = squad.controllers[i].settings
+        return Command(Primitive.WALK, velocity=(float(rng.uniform(-s.max_backward_speed_mps, s.max_speed_mps)),
+                                                 float(rng.uniform(-1, 1) * s.max_sideways_speed_mps),
+                                                 float(rng.uniform(-1, 1) * s.max_turn_rate_radps * 0.75)))
+    if primitive is Primitive.KICK:
+        track = KickAtTrack()
+        nao = squad.robots[i]
+        dist = float(rng.uniform(*KICK_AT_RANGE_M))
+        angle = nao.yaw_rad() + float(rng.uniform(-KICK_AT_BALL_ANGLE_RAD, KICK_AT_BALL_ANGLE_RAD))
+        squad.place_ball(i, *(nao.position_xy() + dist * np.array([math.cos(angle), math.sin(angle)])))
+        track.target_rad = nao.yaw_rad() + float(rng.uniform(-KICK_AT_TARGET_ANGLE_RAD, KICK_AT_TARGET_ANGLE_RAD))
+        return _kick_at_command(squad, i, track, None)
+    return Command(primitive)
+
+
+def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength_m) -> None:
     if primitive not in PRIMITIVES:
         raise ValueError(f"unknown primitive {primitive!r}; choose one of {', '.join(PRIMITIVES)}")
     if not (seconds > 0 and math.isfinite(seconds)):
         raise ValueError(f"--seconds must be a positive number, got {seconds}")
     if not 1 <= robots <= 30:
         raise ValueError(f"--robots must be in 1..30, got {robots}")
+    if velocity is not None and primitive != "walk":
+        raise ValueError(f"--vx/--vy/--wz are for --primitive walk, not {primitive}")
+    if strength_m is not None and primitive != "kick_at":
+        raise ValueError(f"--strength-m is for --primitive kick_at, not {primitive}")
+
+
+def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
+              spacing_m: float = 10.0, velocity: tuple[float, float, float] | None = None,
+              strength_m: float | None = None) -> dict:
+    """Run the trial and return the summary (see the module docstring for the keys)."""
+    _check_trial(primitive, seconds, robots, velocity, strength_m)
     rng = np.random.default_rng(seed)
     kicking = primitive == "kick"
-    squad = Squad(robots, balls=robots if kicking else 0, spacing_m=spacing_m)
+    squad = Squad(robots, balls=robots if primitive in ("kick", "kick_at", "random") else 0, spacing_m=spacing_m)
+    for i in range(len(squad.ball_qpos)):  # balls start out of the way, behind their robot
+        squad.place_ball(i, *(squad.robots[i].position_xy() + np.array([-3.0, 0.0])))
+    at_tracks = [KickAtTrack() for _ in range(robots)]
     start_xy = [n.position_xy() for n in squad.robots]
     start_yaw = [n.yaw_rad() for n in squad.robots]
     yaw_total = [0.0] * robots
     prev_yaw = list(start_yaw)
     tracks = [KickTrack() for _ in range(robots)]
     next_switch = [0.0] * robots
-    if primitive not in ("random", "kick"):
-        for i in range(robots):
-            squad.set_command(i, Command(Primitive.parse(primitive)))
+    if primitive not in ("random", "kick", "kick_at"):
+        for i in range(robots):  # validated here: a bad velocity is a clear error before any simulation
+            squad.set_command(i, Command(Primitive.parse(primitive), velocity=velocity))
     n_ticks = round(seconds / CONTROL_DT_S)
     closest_m = math.inf
     t0 = time.perf_counter()
@@ -102,8 +243,10 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         for i in range(robots):
             if kicking:
                 _kick_tick(squad, i, tracks[i])
-            elif primitive == "random" and squad.time_s >= next_switch[i]:
-                squad.set_command(i, Command(Primitive(int(rng.integers(len(Primitive))))))
+            elif primitive == "kick_at":
+                _kick_at_tick(squad, i, at_tracks[i], rng, strength_m)
+            elif primitive == "random" and squad.time_s >= next_switch[i] and not squad.controllers[i].busy:
+                squad.set_command(i, _random_command(squad, i, rng))
                 next_switch[i] = squad.time_s + float(rng.uniform(0.5, 3.0))
         squad.tick()
         for i, nao in enumerate(squad.robots):
@@ -115,26 +258,35 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
     sim_s = n_ticks * CONTROL_DT_S
     forward = [float((n.position_xy() - p) @ np.array([math.cos(y0), math.sin(y0)])) / sim_s
                for n, p, y0 in zip(squad.robots, start_xy, start_yaw, strict=True)]
+    sideways = [float((n.position_xy() - p) @ np.array([-math.sin(y0), math.cos(y0)])) / sim_s
+                for n, p, y0 in zip(squad.robots, start_xy, start_yaw, strict=True)]
     travels = [v for t in tracks for v in t.travels_m]
     errors = [v for t in tracks for v in t.errors_rad]
     durations = [v for t in tracks for v in t.durations_s]
     stats = [c.stats for c in squad.controllers]
-    return {
+    kick_at = _kick_at_summary(at_tracks, strength_m) if primitive == "kick_at" else {}
+    n_kicks = len(travels) if kicking else sum(len(t.kicks) for t in at_tracks)
+    summary = {
         "primitive": primitive, "seconds": sim_s, "robots": robots, "seed": seed,
         "falls": squad.falls,
         "max_tilt_rad": max(r.max_tilt_rad for r in squad.records),
         "forward_speed_mps": float(np.mean(forward)),
+        "sideways_speed_mps": float(np.mean(sideways)),
         "yaw_rate_radps": float(np.mean(yaw_total)) / sim_s,
         "ball_travel_m": float(np.mean(travels)) if travels else None,
         "kick_direction_error_rad": float(np.mean(errors)) if errors else None,
-        "kicks": len(travels),
+        "kicks": n_kicks,
         "min_ball_travel_m": float(np.min(travels)) if travels else None,
         "max_kick_direction_error_rad": float(np.max(errors)) if errors else None,
         "kick_duration_s": float(np.mean(durations)) if durations else None,
         "min_robot_distance_m": closest_m if robots > 1 else None,
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
         "rtf": sim_s / wall,
+        "kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
+        "ball_travel_error_rel": None,
     }
+    summary.update(kick_at)
+    return summary
 
 
 def _print_summary(r: dict) -> None:
@@ -145,12 +297,23 @@ def _print_summary(r: dict) -> None:
     print(f"  falls                      {r['falls']}")
     print(f"  max torso tilt             {fmt(r['max_tilt_rad'], ' rad')}")
     print(f"  mean forward speed         {fmt(r['forward_speed_mps'], ' m/s')}")
+    print(f"  mean sideways speed (left) {fmt(r['sideways_speed_mps'], ' m/s')}")
     print(f"  mean yaw rate (+ = left)   {fmt(r['yaw_rate_radps'], ' rad/s')}")
     print(f"  kicks                      {r['kicks']}")
     print(f"  ball travel (mean / min)   {fmt(r['ball_travel_m'], ' m')} / {fmt(r['min_ball_travel_m'], ' m')}")
     print(f"  kick direction error       {fmt(r['kick_direction_error_rad'], ' rad')} mean, "
           f"{fmt(r['max_kick_direction_error_rad'], ' rad')} max")
     print(f"  kick duration              {fmt(r['kick_duration_s'], ' s')}")
+    if r["kick_success_rate"] is not None:
+        def spread(v):
+            return "-" if v is None else f"{v['median']:.2f} s median, {v['p90']:.2f} s p90 ({v['n']} kicks)"
+        print(f"  walk-up kick success       {r['kick_success_rate']:.1%} within 10 deg of the target "
+              f"({r['kicks_given_up']} given up)")
+        print(f"  kick direction error (rms) {fmt(r['kick_direction_error_sd_rad'], ' rad')}")
+        print(f"  command to ball contact    {spread(r['time_to_contact_s'])}")
+        print(f"    ball within 0.2 m ahead  {spread(r['time_to_contact_near_s'])}")
+        print(f"    ball 0.5 m or farther    {spread(r['time_to_contact_far_s'])}")
+        print(f"  roll-out error (relative)  {fmt(r['ball_travel_error_rel'])}")
     print(f"  closest two robots came    {fmt(r['min_robot_distance_m'], ' m')}")
     print(f"  controller tick (QP)       {fmt(r['solve_ms'], ' ms')}")
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")
@@ -166,14 +329,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spacing", type=float, default=10.0,
                         help="distance between neighbours [m]; far enough that 10 min of random walk "
                              "does not bring two together (the summary reports the closest approach)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random primitive schedule")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random schedule and ball placements")
+    parser.add_argument("--vx", type=float, default=None, help="WALK forward speed [m/s] (with --vy, --wz)")
+    parser.add_argument("--vy", type=float, default=None, help="WALK leftward speed [m/s]")
+    parser.add_argument("--wz", type=float, default=None, help="WALK turn rate [rad/s], + = left")
+    parser.add_argument("--strength-m", type=float, default=None,
+                        help="kick_at: how far the ball should roll [m]; default the strongest kick")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)
     try:
         if not args.spacing > 0.5:
             raise ValueError(f"--spacing must be above 0.5 m (robots would start overlapping), got {args.spacing}")
+        given = (args.vx, args.vy, args.wz)
+        velocity = None if given == (None, None, None) else tuple(v or 0.0 for v in given)
         result = run_trial(args.primitive, args.seconds, args.robots, args.seed, progress=True,
-                           spacing_m=args.spacing)
+                           spacing_m=args.spacing, velocity=velocity, strength_m=args.strength_m)
     except ValueError as e:
         parser.error(str(e))
     _print_summary(result)

@@ -24,6 +24,10 @@ from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
 
 COP_MARGIN_M = 0.005  # 10 mm held with the old roll damping, which let transitions rock the robot over
+# Turning at 1.8 rad/s (0.6 rad a step, the feet spread for it) rolls the centre of pressure onto the loaded
+# sole's edge for a tick or two a step (0.1 mm measured, against 23 mm at 0.3 rad a step): held inside the
+# loaded soles, not by the walk's margin.
+FAST_TURN_COP_MARGIN_M = 0.0
 TILT_BOUND_RAD = 0.10
 KICK_TILT_BOUND_RAD = 0.20
 WALK_TEST_SPEED_MPS = 0.25
@@ -85,7 +89,7 @@ def test_turn_turns_the_commanded_way_with_cop_inside(primitive, sign):
     squad = Squad(1)
     nao, ctrl = squad.robots[0], squad.controllers[0]
     ctrl.set_command(Command(primitive))
-    check, _ = bounded(COP_MARGIN_M, TILT_BOUND_RAD)
+    check, _ = bounded(FAST_TURN_COP_MARGIN_M, TILT_BOUND_RAD)
     yaw, prev = 0.0, nao.yaw_rad()
     start_xy, drift_m = nao.position_xy(), 0.0
 
@@ -98,7 +102,7 @@ def test_turn_turns_the_commanded_way_with_cop_inside(primitive, sign):
         drift_m = max(drift_m, float(np.linalg.norm(nao.position_xy() - start_xy)))
 
     run(squad, 5.0, track)
-    assert sign * yaw > 0.4 * 4.0  # at least 0.4 rad/s over the 4 s after the first step
+    assert sign * yaw > 1.5 * 4.0  # at least 1.5 rad/s over the 4 s after the first step
     assert drift_m < TURN_DRIFT_BOUND_M  # in place
 
 

@@ -116,14 +116,59 @@ def test_unknown_primitive_in_command_rejected():
 MAX_SPEED_MPS = WalkSettings().max_speed_mps
 
 
-@pytest.mark.parametrize("speed", [0.0, -0.1, MAX_SPEED_MPS + 0.1])
-def test_walk_speed_out_of_range_rejected(wbc, speed):
+@pytest.mark.parametrize(("velocity", "named"), [
+    ((MAX_SPEED_MPS + 0.1, 0.0, 0.0), "forward speed"),
+    ((-WalkSettings().max_backward_speed_mps - 0.1, 0.0, 0.0), "forward speed"),
+    ((0.0, WalkSettings().max_sideways_speed_mps + 0.05, 0.0), "sideways speed"),
+    ((0.0, -WalkSettings().max_sideways_speed_mps - 0.05, 0.0), "sideways speed"),
+    ((0.1, 0.0, WalkSettings().max_turn_rate_radps + 0.5), "turn rate"),
+    ((0.0, 0.0, 0.0), "STAY"),
+])
+def test_walk_velocity_out_of_range_rejected(wbc, velocity, named):
     before = wbc.command
-    with pytest.raises(ValueError) as err:
-        wbc.set_command(Command(Primitive.WALK, speed_mps=speed))
-    message = str(err.value)
-    assert f"(0, {wbc.settings.max_speed_mps:.2f}]" in message, message
+    with pytest.raises(ValueError, match=named) as err:
+        wbc.set_command(Command(Primitive.WALK, velocity=velocity))
+    assert "WALK velocity" in str(err.value)
     assert wbc.command == before, "a rejected command must not replace the current one"
+
+
+def test_walk_speed_is_forward_velocity():
+    assert Command(Primitive.WALK, speed_mps=0.2).velocity == (0.2, 0.0, 0.0)
+    with pytest.raises(ValueError, match="not both"):
+        Command(Primitive.WALK, speed_mps=0.2, velocity=(0.2, 0.0, 0.0))
+
+
+@pytest.mark.parametrize("velocity", [(0.1, math.nan, 0.0), (math.inf, 0.0, 0.0), (0.1, 0.0), ("a", 0, 0)])
+def test_bad_velocity_rejected(velocity):
+    with pytest.raises(ValueError, match="velocity must be 3 finite numbers"):
+        Command(Primitive.WALK, velocity=velocity)
+
+
+@pytest.mark.parametrize("strength", [-1.0, 0.0, math.nan])
+def test_bad_kick_strength_rejected(strength):
+    with pytest.raises(ValueError, match="strength_m must be a positive distance"):
+        Command(Primitive.KICK, ball_xy_m=(0.2, 0.0), strength_m=strength)
+
+
+def test_kick_target_on_the_ball_rejected():
+    with pytest.raises(ValueError, match="target_xy_m .* on the ball"):
+        Command(Primitive.KICK, ball_xy_m=(0.2, 0.0), target_xy_m=(0.21, 0.0))
+
+
+@pytest.mark.parametrize("target", [(-1.0, 0.0), (-2.0, 1.0), (0.1, -2.0)])
+def test_kick_target_behind_the_robot_rejected(wbc, target):
+    wbc.set_command(Primitive.STAY)  # no walk-up under way: its later sightings may see any direction
+    before = wbc.command
+    with pytest.raises(ValueError, match="target_xy_m .* behind the robot"):
+        wbc.set_command(Command(Primitive.KICK, ball_xy_m=(0.2, 0.0), target_xy_m=target))
+    assert wbc.command == before
+    wbc.set_command(Command(Primitive.KICK, ball_xy_m=(0.2, 0.0), target_xy_m=(0.2, 1.0)))  # 90 degrees: fine
+    assert wbc.command.primitive is Primitive.KICK
+
+
+def test_kick_target_needs_the_ball():
+    with pytest.raises(ValueError, match="needs ball_xy_m"):
+        Command(Primitive.KICK, target_xy_m=(1.0, 0.0))
 
 
 def test_walk_speed_at_the_limit_accepted(wbc):

@@ -14,7 +14,8 @@ from nao_wbc.primitives import Primitive
 from nao_wbc.trial import PRIMITIVES, main, run_trial
 
 SUMMARY_KEYS = {"falls", "max_tilt_rad", "forward_speed_mps", "yaw_rate_radps", "ball_travel_m",
-                "kick_direction_error_rad", "solve_ms", "rtf"}
+                "kick_direction_error_rad", "solve_ms", "rtf", "sideways_speed_mps", "kick_success_rate",
+                "kick_direction_error_sd_rad", "time_to_contact_s", "ball_travel_error_rel", "kicks"}
 TIMING_KEYS = {"rtf", "solve_ms"}  # wall-clock measurements: the only keys allowed to differ between runs
 
 
@@ -51,7 +52,7 @@ def test_stay_json_summary(capsys):
 
 
 def test_cli_choices_cover_every_primitive():
-    assert PRIMITIVES == [*Primitive.choices(), "random"]
+    assert PRIMITIVES == [*Primitive.choices(), "kick_at", "random"]
 
 
 # ----------------------------------------------------------------- argument errors (subprocess)
