@@ -42,18 +42,11 @@ class KickSettings:
         return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
 
     def for_strength(self, strength_m: float | None) -> KickSettings:
-        """These settings with the swing timed so the ball rolls about `strength_m` [m] (None: the strongest)."""
-        if strength_m is None:
-            return self
-        roll = np.array(STRENGTH_TABLE_ROLL_M)
-        swing = float(np.interp(strength_m, roll, np.array(STRENGTH_TABLE_SWING_S)))
-        return replace(self, swing_s=max(self.swing_s, swing))
-
-
-# Roll-out [m] of a standing kick against its swing time [s], measured on the body (bench/kick_strength.py
-# prints it); for_strength interpolates in it. Increasing roll-out, decreasing swing time.
-STRENGTH_TABLE_ROLL_M = (0.5, 2.9)
-STRENGTH_TABLE_SWING_S = (0.5, 0.12)
+        """The settings for a kick that should roll `strength_m` [m]. Not yet honoured: the kick is always the
+        strongest. Measured on the body, neither the swing's time (0.08-0.5 s: 2.5, 2.8, 2.7, 1.9, 2.1, 2.2, 2.6,
+        2.9 m) nor its length (0.02-0.10 m: 0.8-2.2 m, not in order) sets the roll-out monotonically; a kick
+        that controls the foot's speed at contact is still to be written (issue 12)."""
+        return self
 
 
 def _min_jerk(u: float) -> float:

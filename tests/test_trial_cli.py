@@ -113,3 +113,32 @@ def test_random_different_seeds_differ():
     speed_gap = abs(a["forward_speed_mps"] - b["forward_speed_mps"])
     yaw_gap = abs(a["yaw_rate_radps"] - b["yaw_rate_radps"])
     assert speed_gap > 0.02 or yaw_gap > 0.05, (a, b)
+
+
+@pytest.mark.parametrize(("args", "named"), [
+    (["--primitive", "walk", "--vx", "1.0"], "forward speed"),
+    (["--primitive", "walk", "--vy", "nan"], "velocity must be 3 finite numbers"),
+    (["--primitive", "kick", "--wz", "1.0"], "--vx/--vy/--wz are for --primitive walk"),
+    (["--primitive", "walk", "--strength-m", "2"], "--strength-m is for --primitive kick_at"),
+    (["--primitive", "kick_at", "--strength-m", "-1"], "strength_m must be a positive distance"),
+])
+def test_bad_skill_input_names_the_field(capsys, args, named):
+    with pytest.raises(SystemExit) as exit_info:
+        main([*args, "--seconds", "0.1"])
+    assert exit_info.value.code == 2
+    assert named in capsys.readouterr().err
+
+
+def test_omnidirectional_walk_goes_sideways():
+    r = run_trial("walk", 6.0, 1, 0, velocity=(0.0, 0.12, 0.0))
+    assert r["falls"] == 0
+    assert r["sideways_speed_mps"] > 0.08
+    assert abs(r["forward_speed_mps"]) < 0.03
+
+
+def test_kick_at_walks_up_and_kicks_toward_the_target():
+    r = run_trial("kick_at", 40.0, 1, 0)
+    assert r["falls"] == 0
+    assert r["kicks"] >= 2
+    assert r["kick_success_rate"] >= 0.5
+    assert r["time_to_contact_s"]["median"] < 8.0
