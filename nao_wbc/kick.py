@@ -10,7 +10,7 @@ minimum-jerk blends, so velocities are zero at each keyframe and the QP never se
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
