@@ -49,19 +49,22 @@ class MotorLimits:
     def hot(self) -> np.ndarray:
         return self.temperature_rise >= 1.0
 
-    def heat(self, torque_nm: np.ndarray, dt_s: float) -> None:
-        """Integrate the heating of `dt_s` seconds at these joint torques (losses go with torque squared)."""
+    def heat(self, torque_nm: np.ndarray, dt_s: float) -> bool:
+        """Integrate the heating of `dt_s` seconds at these joint torques (losses go with torque squared).
+        True if a joint turned hot or cooled down, i.e. its force range changed."""
+        was_hot = self.hot
         load = np.square(torque_nm / self.nominal_nm)  # 1.0 at nominal torque
         self.winding_rise += dt_s / WINDING_TIME_CONSTANT_S * (WINDING_SHARE_OF_RISE * load - self.winding_rise)
         self.body_rise += dt_s / BODY_TIME_CONSTANT_S * ((1.0 - WINDING_SHARE_OF_RISE) * load - self.body_rise)
+        return bool((self.hot != was_hot).any())
 
     def force_range(self, velocity_radps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lowest, highest) torque [N m] each joint may give now, moving at these speeds."""
+        cap = np.where(self.hot, self.nominal_nm, self.stall_nm)
         if not self.torque_speed_line:
-            velocity_radps = np.zeros_like(velocity_radps)
+            return -cap, cap
         drive_limit = self.stall_nm * np.clip(1.0 - np.abs(velocity_radps) / self.no_load_radps, 0.0, 1.0)
         driving_up = velocity_radps > 0.0
         hi = np.where(driving_up, drive_limit, self.stall_nm)
         lo = -np.where(driving_up, self.stall_nm, drive_limit)
-        cap = np.where(self.hot, self.nominal_nm, self.stall_nm)
         return np.maximum(lo, -cap), np.minimum(hi, cap)

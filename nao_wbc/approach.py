@@ -17,7 +17,7 @@ import numpy as np
 
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M
-from .planar import wrap_rad
+from .planar import in_frame, wrap_rad
 
 
 @dataclass(frozen=True)
@@ -68,13 +68,6 @@ def kick_pose(ball_xy: np.ndarray, direction_rad: float, left_foot: bool, foot_i
     return np.array([torso[0], torso[1], direction_rad])
 
 
-def in_frame(pose: np.ndarray, point_xy: np.ndarray) -> np.ndarray:
-    """A point [m] in the frame of a pose (x, y, yaw): (forward, left)."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    d = point_xy - pose[:2]
-    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-
-
 class BallApproach:
     """One walk-up: the ball and target it aims for, the foot it chose, how long it has walked."""
 
@@ -85,7 +78,6 @@ class BallApproach:
         self.elapsed_s = 0.0
         self.kick_left: bool | None = None
         self.committed = False  # lined up: the robot stops and kicks, whatever it is told
-        self.strength_m: float | None = None
         self.sight(ball_xy, target_xy, torso_pose)
 
     # ------------------------------------------------------------------ what it aims for
@@ -100,13 +92,10 @@ class BallApproach:
         best = min(dist, key=lambda k: (dist[k], not k))
         if self.kick_left is None or dist[best] < dist[self.kick_left] - self.settings.switch_foot_m:
             self.kick_left = best
+        self.pose = poses[self.kick_left]  # the torso's kick pose (x, y, yaw), until the next sighting
 
     def pose_for(self, left: bool) -> np.ndarray:
         return kick_pose(self.ball_xy, self.direction_rad, left, self.foot_in_torso, self.settings)
-
-    @property
-    def pose(self) -> np.ndarray:
-        return self.pose_for(self.kick_left)
 
     def give_up_reason(self, torso_pose: np.ndarray, new_ball_xy: np.ndarray | None = None) -> str | None:
         """Why this approach should stop now, or None."""

@@ -67,7 +67,9 @@ class SimulatedNao:
 
     def update_motors(self, dt_s: float = CONTROL_DT_S) -> None:
         """Heat the motors by the torques of the last `dt_s` and set the torque each may give next."""
-        self.motors.heat(self.data.actuator_force[self.actuators], dt_s)
+        changed = self.motors.heat(self.data.actuator_force[self.actuators], dt_s)
+        if not (changed or self.motors.torque_speed_line):
+            return  # the range the model holds (stall, as built, or the last one written) still stands
         lo, hi = self.motors.force_range(self.data.qvel[self._motor_dof])
         self.model.actuator_forcerange[self.actuators, 0] = lo
         self.model.actuator_forcerange[self.actuators, 1] = hi

@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import placo
 
-from .approach import ApproachSettings, BallApproach, in_frame
+from .approach import ApproachSettings, BallApproach
 from .kick import KickMotion, KickSettings
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
-from .planar import rot_z, wrap_rad, yaw_rad
+from .planar import from_frame, in_frame, rot_z, wrap_rad, yaw_rad
 from .primitives import MAX_KICK_OFF_FACING_RAD, Command, Primitive
 from .urdf import urdf_file
 
@@ -276,7 +276,7 @@ class WholeBodyController:
         self._offsets = np.zeros(len(self.motor_names))
         self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
         # The left sole's centre in the torso's frame, standing: where the approach puts a kicking foot.
-        self._foot_in_torso = in_frame(self.torso_pose(), placo.flatten_on_floor(self.robot.get_T_world_left())[:2, 3])
+        self._foot_in_torso = in_frame(self.torso_pose(), self._feet_on_floor()[0][:2, 3])
 
     def _reach_stand_pose(self) -> None:
         """Solve the QP robot onto the stand tasks: left sole at the origin, the right one feet_spacing_m to its
@@ -325,9 +325,9 @@ class WholeBodyController:
     def _sight_ball(self, command: Command) -> None:
         """Start or update a walk-up kick from a KICK that says where the ball (and the target) lie."""
         pose = self.torso_pose()
-        ball = _to_plan(pose, command.ball_xy_m)
+        ball = from_frame(pose, command.ball_xy_m)
         if command.target_xy_m is not None:
-            target = _to_plan(pose, command.target_xy_m)
+            target = from_frame(pose, command.target_xy_m)
         else:  # straight ahead, along the robot's facing
             target = ball + np.array([math.cos(pose[2]), math.sin(pose[2])])
         approach = self._approach
@@ -337,7 +337,6 @@ class WholeBodyController:
         else:
             reason = approach.give_up_reason(pose, ball)
             approach.sight(ball, target, pose)
-        approach.strength_m = command.strength_m
         self._kick_request = None
         self._approach = approach
         if reason:
@@ -417,15 +416,12 @@ class WholeBodyController:
             self._give_up(reason)
         elif approach.lined_up(pose) or (self.mode == "stand" and self._ball_in_kick_window()):
             approach.committed = True  # (a ball already at the foot is kicked at once, without a step)
-            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, approach.ball_xy)),
-                                         strength_m=approach.strength_m)
+            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, approach.ball_xy)))
 
     def _ball_in_kick_window(self) -> bool:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
         a, k = self._approach, self.kick_settings
-        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
-        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
-        T_kick, T_support = (T_left, T_right) if a.kick_left else (T_right, T_left)
+        T_kick, T_support = self._kick_and_support_feet(a.kick_left)
         foot_to_ball = in_frame(np.array([*T_kick[:2, 3], yaw_rad(T_support)]), a.ball_xy)
         toe_gap = foot_to_ball[0] - (FOOT_LENGTH_M / 2 + BALL_RADIUS_M)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
@@ -449,10 +445,18 @@ class WholeBodyController:
         self.solver.solve(True)
 
     # ----------------------------------------------------------------- standing
+    def _feet_on_floor(self) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) sole poses of the QP robot, flattened onto the floor."""
+        return (placo.flatten_on_floor(self.robot.get_T_world_left()),
+                placo.flatten_on_floor(self.robot.get_T_world_right()))
+
+    def _kick_and_support_feet(self, kick_left: bool) -> tuple[np.ndarray, np.ndarray]:
+        T_left, T_right = self._feet_on_floor()
+        return (T_left, T_right) if kick_left else (T_right, T_left)
+
     def _stand_targets(self) -> None:
         """Feet where they are, CoM above the middle of the soles, trunk upright facing the feet's yaw."""
-        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
-        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_left, T_right = self._feet_on_floor()
         com = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
         com[2] = self.settings.com_height_m
         yaw = _mean_yaw(T_left, T_right)
@@ -474,8 +478,7 @@ class WholeBodyController:
         # The leading foot first: the one on the side the robot steps or turns to.
         right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0)
         flying = placo.HumanoidRobot_Side.right if right_first else placo.HumanoidRobot_Side.left
-        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
-        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_left, T_right = self._feet_on_floor()
         footsteps = self.planner.plan(flying, T_left, T_right)
         supports = placo.FootstepsPlanner.make_supports(footsteps, self.t, True, self.params.has_double_support(),
                                                         True)
@@ -572,8 +575,7 @@ class WholeBodyController:
     # ----------------------------------------------------------------- kicking
     def _start_kick(self, command: Command) -> None:
         ball = command.ball_xy_m
-        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
-        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_left, T_right = self._feet_on_floor()
         kick_left = ball is None or ball[1] >= 0.0
         if self._approach is not None:  # where the ball lies now that the robot has stopped
             kick_left = self._approach.kick_left
@@ -584,8 +586,7 @@ class WholeBodyController:
             mid = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
             foot_y = (T_kick[:3, 3] - mid) @ T_support[:3, 1]
             aim = ball[1] - foot_y
-        settings = self.kick_settings.for_strength(command.strength_m)
-        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, settings)
+        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, self.kick_settings)
         self.kick_t = 0.0
         self._kick_request = None
         self.robot.update_support_side("right" if kick_left else "left")
@@ -642,8 +643,7 @@ class WholeBodyController:
     # ----------------------------------------------------------------- geometry
     def base_pose_in_feet_frame(self) -> np.ndarray:
         """Torso pose relative to the frame between the soles (for placing the simulated robot)."""
-        T_left = placo.flatten_on_floor(self.robot.get_T_world_left())
-        T_right = placo.flatten_on_floor(self.robot.get_T_world_right())
+        T_left, T_right = self._feet_on_floor()
         T_mid = np.eye(4)
         T_mid[:3, :3] = rot_z(_mean_yaw(T_left, T_right))
         T_mid[:3, 3] = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
@@ -653,12 +653,6 @@ class WholeBodyController:
     def joint_angles(self) -> dict[str, float]:
         """Every joint's QP angle [rad], followers of couplings included."""
         return {n: self.robot.get_joint(n) for n in self.desc.joint_names}
-
-
-def _to_plan(pose: np.ndarray, xy: tuple[float, float]) -> np.ndarray:
-    """A point given in the torso's frame (forward, left) [m], in the plan's frame."""
-    c, sn = math.cos(pose[2]), math.sin(pose[2])
-    return pose[:2] + np.array([c * xy[0] - sn * xy[1], sn * xy[0] + c * xy[1]])
 
 
 def check_kick_direction(command: Command) -> None:

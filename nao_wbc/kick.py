@@ -41,13 +41,6 @@ class KickSettings:
     def duration_s(self) -> float:
         return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
 
-    def for_strength(self, strength_m: float | None) -> KickSettings:
-        """The settings for a kick that should roll `strength_m` [m]. Not yet honoured: the kick is always the
-        strongest. Measured on the body, neither the swing's time (0.08-0.5 s: 2.5, 2.8, 2.7, 1.9, 2.1, 2.2, 2.6,
-        2.9 m) nor its length (0.02-0.10 m: 0.8-2.2 m, not in order) sets the roll-out monotonically; a kick
-        that controls the foot's speed at contact is still to be written (issue 12)."""
-        return self
-
 
 def _min_jerk(u: float) -> float:
     u = min(max(u, 0.0), 1.0)

@@ -1,4 +1,5 @@
-"""Headings on the floor: the yaw of a pose, an angle wrapped to [-pi, pi), a rotation about z."""
+"""Headings on the floor: the yaw of a pose, an angle wrapped to [-pi, pi), a rotation about z, and points
+seen from a planar pose (x, y, yaw)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,19 @@ def wrap_rad(angle):
 def yaw_rad(T: np.ndarray) -> float:
     """Heading [rad] of a 3x3 rotation or 4x4 pose: its x axis seen from above, counter-clockwise."""
     return math.atan2(T[1, 0], T[0, 0])
+
+
+def in_frame(pose: np.ndarray, point_xy) -> np.ndarray:
+    """A point [m] in the frame of a pose (x, y, yaw): (forward, left)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    dx, dy = point_xy[0] - pose[0], point_xy[1] - pose[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy])
+
+
+def from_frame(pose: np.ndarray, xy) -> np.ndarray:
+    """A point given in the frame of a pose (forward, left) [m], in the pose's own frame of reference."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.array([pose[0] + (c * xy[0] - s * xy[1]), pose[1] + (s * xy[0] + c * xy[1])])
 
 
 def rot_z(yaw: float) -> np.ndarray:

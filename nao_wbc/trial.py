@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .controller import CONTROL_DT_S
-from .planar import wrap_rad
+from .planar import in_frame, wrap_rad
 from .primitives import Command, Primitive
 from .squad import Squad
 
@@ -89,14 +89,23 @@ class KickAtTrack:
     target_rad: float = 0.0
     ball_offset: tuple[float, float] = (0.0, 0.0)  # the ball in the robot's frame when commanded
     contact_s: float | None = None
+    roll_s: float = 0.0
     kicks: list[dict] = field(default_factory=list)
 
 
 def _robot_frame(squad: Squad, i: int, xy: np.ndarray) -> tuple[float, float]:
     nao = squad.robots[i]
-    c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
-    d = xy - nao.position_xy()
-    return float(c * d[0] + s * d[1]), float(-s * d[0] + c * d[1])
+    return tuple(float(v) for v in in_frame(np.array([*nao.position_xy(), nao.yaw_rad()]), xy))
+
+
+def _place_kick_at_ball(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Generator) -> None:
+    """Ball i at a random spot in reach of robot i, and a random target direction for it (kick_at's ranges)."""
+    nao = squad.robots[i]
+    yaw = nao.yaw_rad()
+    dist = float(rng.uniform(*KICK_AT_RANGE_M))
+    angle = yaw + float(rng.uniform(-KICK_AT_BALL_ANGLE_RAD, KICK_AT_BALL_ANGLE_RAD))
+    squad.place_ball(i, *(nao.position_xy() + dist * np.array([math.cos(angle), math.sin(angle)])))
+    track.target_rad = yaw + float(rng.uniform(-KICK_AT_TARGET_ANGLE_RAD, KICK_AT_TARGET_ANGLE_RAD))
 
 
 def _kick_at_command(squad: Squad, i: int, track: KickAtTrack, strength_m: float | None) -> Command:
@@ -108,14 +117,10 @@ def _kick_at_command(squad: Squad, i: int, track: KickAtTrack, strength_m: float
 
 def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Generator,
                   strength_m: float | None) -> None:
-    nao, ctrl = squad.robots[i], squad.controllers[i]
+    ctrl = squad.controllers[i]
     track.timer_s += CONTROL_DT_S
     if track.phase == "place" and not ctrl.busy and ctrl.mode == "stand":
-        yaw = nao.yaw_rad()
-        dist = float(rng.uniform(*KICK_AT_RANGE_M))
-        angle = yaw + float(rng.uniform(-KICK_AT_BALL_ANGLE_RAD, KICK_AT_BALL_ANGLE_RAD))
-        squad.place_ball(i, *(nao.position_xy() + dist * np.array([math.cos(angle), math.sin(angle)])))
-        track.target_rad = yaw + float(rng.uniform(-KICK_AT_TARGET_ANGLE_RAD, KICK_AT_TARGET_ANGLE_RAD))
+        _place_kick_at_ball(squad, i, track, rng)
         track.start_xy = squad.ball_xy(i)
         track.ball_offset = _robot_frame(squad, i, track.start_xy)
         ctrl.kick_outcome = None
@@ -193,11 +198,7 @@ def _random_command(squad: Squad, i: int, rng: np.random.Generator) -> Command:
                                                  float(rng.uniform(-1, 1) * s.max_turn_rate_radps * 0.75)))
     if primitive is Primitive.KICK:
         track = KickAtTrack()
-        nao = squad.robots[i]
-        dist = float(rng.uniform(*KICK_AT_RANGE_M))
-        angle = nao.yaw_rad() + float(rng.uniform(-KICK_AT_BALL_ANGLE_RAD, KICK_AT_BALL_ANGLE_RAD))
-        squad.place_ball(i, *(nao.position_xy() + dist * np.array([math.cos(angle), math.sin(angle)])))
-        track.target_rad = nao.yaw_rad() + float(rng.uniform(-KICK_AT_TARGET_ANGLE_RAD, KICK_AT_TARGET_ANGLE_RAD))
+        _place_kick_at_ball(squad, i, track, rng)
         return _kick_at_command(squad, i, track, None)
     return Command(primitive)
 
