@@ -36,7 +36,6 @@ TARGET_RESOLUTION_DECIMALS = 6
 # Solver iterations that bring the QP robot from its bent-knee start onto the stand tasks (PlaCo's
 # reach_initial_pose runs as many).
 STAND_POSE_ITERATIONS = 100
-PLANNED_STEPS = 12  # footsteps in a walking plan (3.6 s; replanned long before it runs out)
 # A stop finishes the step in the air, then one closing step sets the other foot beside it. A stop with no
 # closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
 # last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
@@ -53,6 +52,9 @@ class WalkSettings:
     double_support_ratio: float = 0.0  # [-] of single support
     startend_double_support_ratio: float = 1.5  # [-] of single support, at start and end of a walk
     planned_timesteps: int = 48  # preview horizon [ticks of single_support_duration / timesteps]
+    # Footsteps in a walking plan (1.8 s, replanned every replan_period_s). PlaCo's CoM QP grows with the plan: a
+    # replan took 12.5 ms with 12 steps, 4.5 with 6; with 5 the plan's end stop pulled the CoP to the sole edge.
+    planned_steps: int = 6
     # 0.26 veered and rocked once the pitch joints had their real torque-speed line: a lower CoM bends the
     # knees more and the swing needs less joint speed (0.25: straight, 0.296 m/s; 0.24 walked too, slower).
     com_height_m: float = 0.25
@@ -473,7 +475,7 @@ class WholeBodyController:
 
     # ----------------------------------------------------------------- walking
     def _start_walk(self, step: tuple[float, float, float]) -> None:
-        self.planner.configure(*step, PLANNED_STEPS)
+        self.planner.configure(*step, self.settings.planned_steps)
         self._walk_config = step
         # The leading foot first: the one on the side the robot steps or turns to.
         right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0)
@@ -543,7 +545,7 @@ class WholeBodyController:
         if step is None:
             self.planner.configure(0.0, 0.0, 0.0, CLOSING_STEPS)
         else:
-            self.planner.configure(*step, PLANNED_STEPS)
+            self.planner.configure(*step, self.settings.planned_steps)
         supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
         trajectory = self.walk.replan(supports, self.trajectory, self.t)
         if not trajectory.replan_success:  # PlaCo's CoM QP had no solution and returned the old plan, trimmed
