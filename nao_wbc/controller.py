@@ -21,7 +21,7 @@ import numpy as np
 import placo
 
 from .approach import ApproachSettings, BallApproach
-from .kick import KickMotion, KickSettings
+from .kick import KickMotion, KickSettings, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
 from .planar import from_frame, in_frame, rot_z, wrap_rad, yaw_rad
@@ -268,6 +268,7 @@ class WholeBodyController:
         self.kick_t = 0.0
         self.command = Command(Primitive.STAY)
         self._kick_request: Command | None = None
+        self._kick_strength_m: float | None = None  # how far the next kick should roll the ball (None: strongest)
         self._approach: BallApproach | None = None
         self.kick_outcome: str | None = None  # what became of the last walk-up kick ("kicked", "gave up: ...")
         self._walk_config: tuple[float, float, float] | None = None
@@ -314,6 +315,7 @@ class WholeBodyController:
                 return
             if self._approach is None:
                 check_kick_direction(command)
+            self._kick_strength_m = command.strength_m
             if command.ball_xy_m is None:  # a kick where the robot stands
                 self._approach = None
                 self._kick_request = command
@@ -588,7 +590,8 @@ class WholeBodyController:
             mid = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
             foot_y = (T_kick[:3, 3] - mid) @ T_support[:3, 1]
             aim = ball[1] - foot_y
-        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, self.kick_settings)
+        settings = settings_for_strength(self.kick_settings, self._kick_strength_m)
+        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, settings)
         self.kick_t = 0.0
         self._kick_request = None
         self.robot.update_support_side("right" if kick_left else "left")

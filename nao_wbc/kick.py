@@ -10,7 +10,7 @@ minimum-jerk blends, so velocities are zero at each keyframe and the QP never se
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,6 +40,33 @@ class KickSettings:
     @property
     def duration_s(self) -> float:
         return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
+
+
+# How far the ball rolls [m] after a standing kick with each swing time [s] (the ball where `kick` trials put it,
+# at the toe), measured with `python bench/kick_strength.py`, which checks it still holds. A slow swing pushes the
+# ball off the foot at the foot's top speed: from 0.35 s on, the slower the shorter. Between the fastest swing
+# and 0.35 s the roll-out is not in order (2.4-3.2 m: the ball leaves the foot at different phases of the swing),
+# so no strength between 3.2 and 3.69 m is asked of those swing times.
+SWING_ROLL_OUT = ((0.12, 3.69), (0.35, 3.20), (0.45, 2.66), (0.5, 2.30), (0.6, 1.71), (0.7, 1.31), (0.8, 1.11),
+                  (1.0, 0.81), (1.2, 0.63))
+
+
+def swing_for_strength(strength_m: float | None) -> float:
+    """The swing time [s] whose roll-out is nearest `strength_m` [m] (None: the strongest kick).
+
+    Inside the ordered part of the table it interpolates; above it the nearer of its two ends serves, and a
+    strength outside the table gets the table's strongest or weakest kick."""
+    times, roll_outs = (np.array(v) for v in zip(*SWING_ROLL_OUT, strict=True))
+    if strength_m is None or strength_m >= roll_outs[0]:
+        return float(times[0])
+    if strength_m > roll_outs[1]:
+        return float(times[0] if roll_outs[0] - strength_m < strength_m - roll_outs[1] else times[1])
+    return float(np.interp(strength_m, roll_outs[:0:-1], times[:0:-1]))
+
+
+def settings_for_strength(settings: KickSettings, strength_m: float | None) -> KickSettings:
+    """The kick, with the swing time that rolls the ball `strength_m` [m] (None: the settings as they are)."""
+    return settings if strength_m is None else replace(settings, swing_s=swing_for_strength(strength_m))
 
 
 def _min_jerk(u: float) -> float:

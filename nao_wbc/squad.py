@@ -111,14 +111,16 @@ class Squad:
         ahead = FOOT_LENGTH_M / 2 + BALL_RADIUS_M + gap_m
         self.place_ball(k, *(foot[:2] + ahead * fwd + (outward_m if left else -outward_m) * side))
 
-    def kick_at_ball(self, k: int, i: int, heading_rad: float | None = None) -> tuple[float, float]:
-        """Command robot i to KICK ball k where it lies; returns the ball in the robot's frame (x forward, y left)
-        [m] as sent. The frame is the torso's, turned to `heading_rad` (by default the robot's heading now)."""
+    def kick_at_ball(self, k: int, i: int, heading_rad: float | None = None,
+                     strength_m: float | None = None) -> tuple[float, float]:
+        """Command robot i to KICK ball k where it lies (to roll `strength_m` [m]; None: the strongest kick);
+        returns the ball in the robot's frame (x forward, y left) [m] as sent. The frame is the torso's, turned to
+        `heading_rad` (by default the robot's heading now)."""
         nao = self.robots[i]
         fwd, side = _heading_axes(nao.yaw_rad() if heading_rad is None else heading_rad)
         rel = self.ball_xy(k) - nao.position_xy()
         ball_xy_m = (float(rel @ fwd), float(rel @ side))
-        self.set_command(i, Command(Primitive.KICK, ball_xy_m=ball_xy_m))
+        self.set_command(i, Command(Primitive.KICK, ball_xy_m=ball_xy_m, strength_m=strength_m))
         return ball_xy_m
 
     def ball_xy(self, k: int) -> np.ndarray:

@@ -3,6 +3,7 @@
     python -m nao_wbc.trial --primitive walk --seconds 20 --robots 1 --seed 0 [--json]
     python -m nao_wbc.trial --primitive walk --vx 0 --vy 0.12 --wz 0     (omnidirectional WALK)
     python -m nao_wbc.trial --primitive kick_at --seconds 600 [--strength-m 3]
+    python -m nao_wbc.trial --primitive kick --seconds 60 --strength-m 1.5   (a standing kick of a given roll-out)
 
 `kick` trials put a ball in front of a foot (alternating feet), kick where the robot stands, let the ball
 roll out, measure, and put it back: a ball boy, so a 60 s trial is many kicks. `kick_at` trials are the
@@ -57,7 +58,7 @@ class KickTrack:
     durations_s: list[float] = field(default_factory=list)
 
 
-def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
+def _kick_tick(squad: Squad, i: int, track: KickTrack, strength_m: float | None) -> None:
     nao, ctrl = squad.robots[i], squad.controllers[i]
     track.timer_s += CONTROL_DT_S
     if track.phase == "place":
@@ -65,7 +66,7 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack) -> None:
         track.phase, track.timer_s = "settle", 0.0
     elif track.phase == "settle" and track.timer_s >= BALL_SETTLE_S and not ctrl.busy:
         track.facing_rad = nao.yaw_rad()
-        squad.kick_at_ball(i, i, track.facing_rad)
+        squad.kick_at_ball(i, i, track.facing_rad, strength_m)
         track.start_xy = squad.ball_xy(i)
         track.phase, track.timer_s = "kicking", 0.0
     elif track.phase == "kicking" and not ctrl.busy and track.timer_s > 0.05:
@@ -174,9 +175,15 @@ def _kick_at_summary(tracks: list[KickAtTrack], strength_m: float | None) -> dic
         "time_to_contact_far_s": spread(far),
         "kicks_given_up": sum(k["outcome"].startswith("gave up") for k in kicks),
         "ball_travel_m": float(np.mean(travel)) if len(travel) else None,
-        "ball_travel_error_rel": (float(np.mean(np.abs(travel - strength_m)) / strength_m)
-                                  if strength_m is not None and len(travel) else None),
+        "ball_travel_error_rel": _roll_out_error(travel, strength_m),
     }
+
+
+def _roll_out_error(travel_m: np.ndarray, strength_m: float | None) -> float | None:
+    """Mean |roll-out - asked| / asked over the kicks (None without an asked strength or a kick)."""
+    if strength_m is None or not len(travel_m):
+        return None
+    return float(np.mean(np.abs(travel_m - strength_m)) / strength_m)
 
 
 def _closest_pair_m(squad: Squad) -> float:
@@ -212,8 +219,8 @@ def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength
         raise ValueError(f"--robots must be in 1..30, got {robots}")
     if velocity is not None and primitive != "walk":
         raise ValueError(f"--vx/--vy/--wz are for --primitive walk, not {primitive}")
-    if strength_m is not None and primitive != "kick_at":
-        raise ValueError(f"--strength-m is for --primitive kick_at, not {primitive}")
+    if strength_m is not None and primitive not in ("kick", "kick_at"):
+        raise ValueError(f"--strength-m is for --primitive kick or kick_at, not {primitive}")
 
 
 def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
@@ -243,7 +250,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
                   file=sys.stderr, mininterval=1.0):
         for i in range(robots):
             if kicking:
-                _kick_tick(squad, i, tracks[i])
+                _kick_tick(squad, i, tracks[i], strength_m)
             elif primitive == "kick_at":
                 _kick_at_tick(squad, i, at_tracks[i], rng, strength_m)
             elif primitive == "random" and squad.time_s >= next_switch[i] and not squad.controllers[i].busy:
@@ -284,7 +291,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
         "rtf": sim_s / wall,
         "kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
-        "ball_travel_error_rel": None,
+        "ball_travel_error_rel": _roll_out_error(np.array(travels), strength_m) if kicking else None,
     }
     summary.update(kick_at)
     return summary
@@ -335,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--vy", type=float, default=None, help="WALK leftward speed [m/s]")
     parser.add_argument("--wz", type=float, default=None, help="WALK turn rate [rad/s], + = left")
     parser.add_argument("--strength-m", type=float, default=None,
-                        help="kick_at: how far the ball should roll [m]; default the strongest kick")
+                        help="kick, kick_at: how far the ball should roll [m]; default the strongest kick")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)
     try:

@@ -139,6 +139,25 @@ def test_kick_moves_the_ball_forward_and_stays_upright():
     assert squad.falls == 0
 
 
+STRENGTH_TOLERANCE_REL = 0.15  # the issue's: roll-out within 15% of the asked distance
+
+
+@pytest.mark.parametrize("strength_m", [1.0, 2.5])
+def test_a_kick_rolls_the_ball_as_far_as_asked_and_stays_upright(strength_m):
+    squad = Squad(1, balls=1)
+    ctrl = squad.controllers[0]
+    squad.place_ball_before_foot(0, 0, left=True)
+    ball0 = squad.ball_xy(0)
+    squad.kick_at_ball(0, 0, strength_m=strength_m)
+    check, _ = bounded(-0.001, KICK_TILT_BOUND_RAD)
+    run(squad, 0.05, check)
+    while ctrl.busy or squad.ball_speed_mps(0) > 0.01:
+        run(squad, squad.time_s + 0.1, check)
+        assert squad.time_s < 12.0, "the ball is still rolling"
+    assert np.linalg.norm(squad.ball_xy(0) - ball0) == pytest.approx(strength_m, rel=STRENGTH_TOLERANCE_REL)
+    assert squad.falls == 0
+
+
 def test_switching_at_any_tick_never_falls():
     """A command sequence that switches mid-step, reverses turns, and kicks out of a walk."""
     squad = Squad(1, balls=0)

@@ -13,6 +13,7 @@ import pytest
 
 from nao_wbc import controller as controller_module
 from nao_wbc.controller import WalkSettings, WholeBodyController
+from nao_wbc.kick import SWING_ROLL_OUT, swing_for_strength
 from nao_wbc.nao_v5 import DescriptionError, nao_v5
 from nao_wbc.primitives import Command, Primitive
 
@@ -259,3 +260,14 @@ def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
     _run(ctrl, Primitive.STAY, bound_ticks, sensors)
     assert ctrl.stats.failed_replans > 0, "the stop was planned at once: this test no longer provokes a failure"
     assert ctrl.mode == "stand"
+
+
+def test_a_stronger_kick_never_swings_slower():
+    asked = np.linspace(0.1, 8.0, 200)
+    swings = [swing_for_strength(m) for m in asked]
+    assert all(a >= b for a, b in zip(swings[:-1], swings[1:], strict=True))
+    fastest, slowest = SWING_ROLL_OUT[0][0], SWING_ROLL_OUT[-1][0]
+    assert swing_for_strength(None) == swing_for_strength(50.0) == fastest
+    assert swing_for_strength(0.01) == slowest
+    for swing_s, roll_out_m in SWING_ROLL_OUT:  # each measured point asks for its own swing
+        assert swing_for_strength(roll_out_m) == pytest.approx(swing_s)

@@ -119,7 +119,7 @@ def test_random_different_seeds_differ():
     (["--primitive", "walk", "--vx", "1.0"], "forward speed"),
     (["--primitive", "walk", "--vy", "nan"], "velocity must be 3 finite numbers"),
     (["--primitive", "kick", "--wz", "1.0"], "--vx/--vy/--wz are for --primitive walk"),
-    (["--primitive", "walk", "--strength-m", "2"], "--strength-m is for --primitive kick_at"),
+    (["--primitive", "walk", "--strength-m", "2"], "--strength-m is for --primitive kick or kick_at"),
     (["--primitive", "kick_at", "--strength-m", "-1"], "strength_m must be a positive distance"),
 ])
 def test_bad_skill_input_names_the_field(capsys, args, named):
