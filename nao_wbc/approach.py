@@ -1,7 +1,8 @@
 """Walking up to a ball and lining a foot up behind it: the approach half of the walk-up kick.
 
-As in SPL behaviours (B-Human's walk-to-ball-and-kick), the robot walks to a kick pose: the torso placed so
-that the kicking sole sits behind the ball on the line to the target, facing along that line. It walks there
+As in SPL behaviours (B-Human's walk-to-ball-and-kick), the robot walks to a kick pose: its stance (the frame
+between its soles) placed so that the kicking sole sits behind the ball on the line to the target, facing
+along that line. It walks there
 with omnidirectional steps: far away it turns toward where it is going, near the pose it side-steps and turns
 onto the pose's heading. A ball that lies between the robot and the pose is walked round, not through: the
 robot first goes to a point beside and behind it, which is how it circles the ball to kick sideways. The foot
@@ -27,9 +28,9 @@ class ApproachSettings:
     # Lined up, the toe is this far behind the ball: the last steps and the stop's closing step overshoot by a
     # few cm (at 0.02 m they pushed the ball away), and the swing reaches 0.12 m past the toe.
     toe_gap_m: float = 0.05
-    reach_m: float = 1.2  # a ball farther than this from the torso is out of reach: the KICK gives up
-    # Lined up: the torso within these of the kick pose, along and across the line (the torso sways about 3 cm
-    # sideways in a walk; the kick's aim takes up what is left), and facing the line within this.
+    reach_m: float = 1.2  # a ball farther than this from the stance is out of reach: the KICK gives up
+    # Lined up: the stance within these of the kick pose, along and across the line (the kick's aim takes up
+    # what is left), and facing the line within this.
     lined_up_x_m: float = 0.03
     lined_up_y_m: float = 0.03
     lined_up_yaw_rad: float = 0.06
@@ -54,55 +55,55 @@ def foot_to_ball_m(settings: ApproachSettings) -> float:
     return FOOT_LENGTH_M / 2 + settings.toe_gap_m + BALL_RADIUS_M
 
 
-def kick_pose(ball_xy: np.ndarray, direction_rad: float, left_foot: bool, foot_in_torso: np.ndarray,
+def kick_pose(ball_xy: np.ndarray, direction_rad: float, left_foot: bool, foot_in_stance: np.ndarray,
               settings: ApproachSettings) -> np.ndarray:
-    """(x, y, yaw) of the torso that puts the kicking sole's centre behind the ball on the kick line.
+    """(x, y, yaw) of the stance that puts the kicking sole's centre behind the ball on the kick line.
 
-    foot_in_torso: the kicking sole centre's (forward, left) offset from the torso when standing [m].
+    foot_in_stance: the left sole centre's (forward, left) offset from the stance [m] (the right one mirrors it).
     """
     fwd = np.array([math.cos(direction_rad), math.sin(direction_rad)])
     left = np.array([-fwd[1], fwd[0]])
     foot = ball_xy - foot_to_ball_m(settings) * fwd
-    side = foot_in_torso[1] if left_foot else -foot_in_torso[1]
-    torso = foot - foot_in_torso[0] * fwd - side * left
-    return np.array([torso[0], torso[1], direction_rad])
+    side = foot_in_stance[1] if left_foot else -foot_in_stance[1]
+    stance = foot - foot_in_stance[0] * fwd - side * left
+    return np.array([stance[0], stance[1], direction_rad])
 
 
 class BallApproach:
     """One walk-up: the ball and target it aims for, the foot it chose, how long it has walked."""
 
-    def __init__(self, ball_xy: np.ndarray, target_xy: np.ndarray, foot_in_torso: np.ndarray,
-                 torso_pose: np.ndarray, settings: ApproachSettings | None = None) -> None:
+    def __init__(self, ball_xy: np.ndarray, target_xy: np.ndarray, foot_in_stance: np.ndarray,
+                 stance: np.ndarray, settings: ApproachSettings | None = None) -> None:
         self.settings = settings or ApproachSettings()
-        self.foot_in_torso = foot_in_torso
+        self.foot_in_stance = foot_in_stance
         self.elapsed_s = 0.0
         self.kick_left: bool | None = None
         self.committed = False  # lined up: the robot stops and kicks, whatever it is told
-        self.sight(ball_xy, target_xy, torso_pose)
+        self.sight(ball_xy, target_xy, stance)
 
     # ------------------------------------------------------------------ what it aims for
-    def sight(self, ball_xy: np.ndarray, target_xy: np.ndarray, torso_pose: np.ndarray) -> None:
+    def sight(self, ball_xy: np.ndarray, target_xy: np.ndarray, stance: np.ndarray) -> None:
         """A (new) sighting of the ball and the target; picks the kicking foot (with hysteresis)."""
         self.ball_xy, self.target_xy = np.asarray(ball_xy, float), np.asarray(target_xy, float)
         d = self.target_xy - self.ball_xy
         self.direction_rad = math.atan2(d[1], d[0])
         poses = {left: self.pose_for(left) for left in (True, False)}
-        dist = {left: float(np.hypot(*(p[:2] - torso_pose[:2]))) + 0.1 * abs(wrap_rad(p[2] - torso_pose[2]))
+        dist = {left: float(np.hypot(*(p[:2] - stance[:2]))) + 0.1 * abs(wrap_rad(p[2] - stance[2]))
                 for left, p in poses.items()}
         best = min(dist, key=lambda k: (dist[k], not k))
         if self.kick_left is None or dist[best] < dist[self.kick_left] - self.settings.switch_foot_m:
             self.kick_left = best
-        self.pose = poses[self.kick_left]  # the torso's kick pose (x, y, yaw), until the next sighting
+        self.pose = poses[self.kick_left]  # the stance's kick pose (x, y, yaw), until the next sighting
 
     def pose_for(self, left: bool) -> np.ndarray:
-        return kick_pose(self.ball_xy, self.direction_rad, left, self.foot_in_torso, self.settings)
+        return kick_pose(self.ball_xy, self.direction_rad, left, self.foot_in_stance, self.settings)
 
-    def give_up_reason(self, torso_pose: np.ndarray, new_ball_xy: np.ndarray | None = None) -> str | None:
+    def give_up_reason(self, stance: np.ndarray, new_ball_xy: np.ndarray | None = None) -> str | None:
         """Why this approach should stop now, or None."""
         s = self.settings
         if new_ball_xy is not None and np.hypot(*(new_ball_xy - self.ball_xy)) > s.ball_moved_m:
             return f"the ball moved away ({np.hypot(*(new_ball_xy - self.ball_xy)):.2f} m since the last sighting)"
-        dist = float(np.hypot(*(self.ball_xy - torso_pose[:2])))
+        dist = float(np.hypot(*(self.ball_xy - stance[:2])))
         if dist > s.reach_m:
             return f"the ball is out of reach ({dist:.2f} m away, reach {s.reach_m:.2f} m)"
         if self.elapsed_s > s.timeout_s:
@@ -110,17 +111,17 @@ class BallApproach:
         return None
 
     # ------------------------------------------------------------------ how it walks there
-    def lined_up(self, torso_pose: np.ndarray) -> bool:
+    def lined_up(self, stance: np.ndarray) -> bool:
         s = self.settings
-        err = in_frame(self.pose, torso_pose[:2])
+        err = in_frame(self.pose, stance[:2])
         return (abs(err[0]) <= s.lined_up_x_m and abs(err[1]) <= s.lined_up_y_m
-                and abs(wrap_rad(torso_pose[2] - self.pose[2])) <= s.lined_up_yaw_rad)
+                and abs(wrap_rad(stance[2] - self.pose[2])) <= s.lined_up_yaw_rad)
 
-    def waypoint(self, torso_pose: np.ndarray) -> np.ndarray:
+    def waypoint(self, stance: np.ndarray) -> np.ndarray:
         """The kick pose, or a point beside and behind the ball when the ball lies in the way."""
         s = self.settings
         pose = self.pose
-        rel = in_frame(np.array([*self.ball_xy, self.direction_rad]), torso_pose[:2])  # robot seen from the ball
+        rel = in_frame(np.array([*self.ball_xy, self.direction_rad]), stance[:2])  # robot seen from the ball
         if rel[0] > -s.behind_m and abs(rel[1]) < s.detour_m + s.behind_m:
             side = math.copysign(1.0, rel[1]) if abs(rel[1]) > 1e-3 else (1.0 if not self.kick_left else -1.0)
             fwd = np.array([math.cos(self.direction_rad), math.sin(self.direction_rad)])
@@ -129,21 +130,35 @@ class BallApproach:
             return np.array([beside[0], beside[1], pose[2]])
         return pose
 
-    def velocity(self, torso_pose: np.ndarray) -> tuple[float, float, float]:
-        """(forward [m/s], leftward [m/s], turn [rad/s]) in the torso's frame toward the waypoint."""
+    def velocity(self, stance: np.ndarray, decel: tuple[float, float, float] = (np.inf, np.inf, np.inf)
+                 ) -> tuple[float, float, float]:
+        """(forward [m/s], leftward [m/s], turn [rad/s]) in the stance's frame toward the waypoint.
+
+        stance: where the feet will stand once the step in the air lands (that step can no longer change).
+        decel: how fast the walk can slow down (its step ramps) in m/s^2, m/s^2, rad/s^2: no speed is asked that
+        could not be stopped within the error left, or the robot turns past the pose while its turn ramps down,
+        and swings back."""
         s = self.settings
-        goal = self.waypoint(torso_pose)
-        err = in_frame(torso_pose, goal[:2])
+        goal = self.waypoint(stance)
+        err = in_frame(stance, goal[:2])
         dist = float(np.hypot(*err))
         # Far: face where the robot walks; near: face along the kick line.
         w = float(np.clip((dist - s.face_pose_within_m) / (s.face_travel_beyond_m - s.face_pose_within_m), 0, 1))
-        heading_err = wrap_rad(goal[2] - torso_pose[2])
+        heading_err = wrap_rad(goal[2] - stance[2])
         if w > 0:
             travel_err = math.atan2(err[1], err[0])
             heading_err = wrap_rad(heading_err + w * wrap_rad(travel_err - heading_err))
-        wz = float(np.clip(s.heading_gain_per_s * heading_err, -s.max_turn_radps, s.max_turn_radps))
-        vx = float(np.clip(s.position_gain_per_s * err[0], -s.max_backward_mps, s.max_forward_mps))
-        vy = float(np.clip(s.position_gain_per_s * err[1], -s.max_sideways_mps, s.max_sideways_mps))
+        wz = _braked(s.heading_gain_per_s * heading_err, heading_err, decel[2], s.max_turn_radps)
+        vx = _braked(s.position_gain_per_s * err[0], err[0], decel[0], s.max_forward_mps, s.max_backward_mps)
+        vy = _braked(s.position_gain_per_s * err[1], err[1], decel[1], s.max_sideways_mps)
         if abs(heading_err) > 0.6:  # turn first, then walk
             vx *= max(0.0, 1.0 - (abs(heading_err) - 0.6) / 0.6)
         return vx, vy, wz
+
+
+def _braked(v: float, error: float, decel: float, top: float, top_back: float | None = None) -> float:
+    """v clipped to [-top_back, top] and to the speed that can still stop within |error|."""
+    stoppable = math.sqrt(2.0 * decel * abs(error)) if math.isfinite(decel) else math.inf
+    hi = min(top, stoppable)
+    lo = min(top if top_back is None else top_back, stoppable)
+    return float(np.clip(v, -lo, hi))

@@ -105,6 +105,12 @@ class WalkSettings:
     touchdown_wait_s: float = 0.06  # the plan's clock waits at most this long per step
 
     @property
+    def ramp_decel(self) -> tuple[float, float, float]:
+        """How fast the step ramps let a walk slow down: forward, sideways [m/s^2], turning [rad/s^2]."""
+        t = self.single_support_duration_s
+        return (self.ramp_dx_m / t ** 2, self.ramp_dy_m / (2.0 * t ** 2), self.ramp_dtheta_rad / t ** 2)
+
+    @property
     def max_speed_mps(self) -> float:
         return self.max_step_dx_m / self.single_support_duration_s
 
@@ -278,8 +284,8 @@ class WholeBodyController:
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
         self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
-        # The left sole's centre in the torso's frame, standing: where the approach puts a kicking foot.
-        self._foot_in_torso = in_frame(self.torso_pose(), self._feet_on_floor()[0][:2, 3])
+        # The left sole's centre in the frame between the soles: where the approach puts a kicking foot.
+        self._foot_in_stance = np.array([0.0, 0.5 * self.settings.feet_spacing_m])
 
     def _reach_stand_pose(self) -> None:
         """Solve the QP robot onto the stand tasks: left sole at the origin, the right one feet_spacing_m to its
@@ -328,15 +334,16 @@ class WholeBodyController:
 
     def _sight_ball(self, command: Command) -> None:
         """Start or update a walk-up kick from a KICK that says where the ball (and the target) lie."""
-        pose = self.torso_pose()
+        pose = self.torso_pose()  # the frame the robot sees the ball in
         ball = from_frame(pose, command.ball_xy_m)
         if command.target_xy_m is not None:
             target = from_frame(pose, command.target_xy_m)
         else:  # straight ahead, along the robot's facing
             target = ball + np.array([math.cos(pose[2]), math.sin(pose[2])])
+        pose = self.stance_pose()
         approach = self._approach
         if approach is None:
-            approach = BallApproach(ball, target, self._foot_in_torso, pose, self.approach_settings)
+            approach = BallApproach(ball, target, self._foot_in_stance, pose, self.approach_settings)
             reason = approach.give_up_reason(pose)
         else:
             reason = approach.give_up_reason(pose, ball)
@@ -351,6 +358,18 @@ class WholeBodyController:
         self.stats.kicks_given_up += 1
         self._approach = None
         self.command = Command(Primitive.STAY)
+
+    def stance_pose(self) -> np.ndarray:
+        """(x [m], y [m], yaw [rad]) of the frame between the soles once the step in the air has landed: where
+        the walk goes, without the torso's sway from foot to foot (3-5 cm a step)."""
+        traj = self.trajectory
+        if self.mode != "walk" or traj.support_is_both(self.t):
+            return _mid_pose(*self._feet_on_floor())
+        feet = {}
+        for support in (traj.get_next_support(self.t, 1), traj.get_support(self.t)):  # the standing foot last
+            for footstep in support.footsteps:
+                feet[str(footstep.side)] = footstep.frame
+        return _mid_pose(feet["left"], feet["right"])
 
     def torso_pose(self) -> np.ndarray:
         """The plan's torso (x [m], y [m], yaw [rad]) in the controller's frame."""
@@ -414,13 +433,16 @@ class WholeBodyController:
         if approach is None or approach.committed:
             return
         approach.elapsed_s += CONTROL_DT_S
-        pose = self.torso_pose()
+        pose = self.stance_pose()
         reason = approach.give_up_reason(pose)
         if reason:
             self._give_up(reason)
-        elif approach.lined_up(pose) or (self.mode == "stand" and self._ball_in_kick_window()):
-            approach.committed = True  # (a ball already at the foot is kicked at once, without a step)
-            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, approach.ball_xy)))
+        elif self._ball_in_kick_window() if self.mode == "stand" else approach.lined_up(pose):
+            # Standing, only the feet count: the torso's tolerances would commit, find the foot off the
+            # ball, step up again, and commit again in the same place. A ball at the foot is kicked at once.
+            approach.committed = True
+            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(self.torso_pose(),
+                                                                                   approach.ball_xy)))
 
     def _ball_in_kick_window(self) -> bool:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
@@ -435,7 +457,9 @@ class WholeBodyController:
     def _wanted_step(self) -> tuple[float, float, float] | None:
         """The step the walk should take now: toward the ball's kick pose, the command's, or None (stand)."""
         if self._approach is not None and not self._approach.committed:
-            return step_for_velocity(self.settings, *self._approach.velocity(self.torso_pose()))
+            s = self.settings
+            v = self._approach.velocity(self.stance_pose(), s.ramp_decel)
+            return step_for_velocity(s, *v)
         if self._kick_request is not None:
             return None
         return self._walk_step(self.command)
@@ -690,6 +714,12 @@ def check_velocity(s: WalkSettings, command: Command) -> None:
             raise ValueError(f"WALK velocity: {name} {value:g} {unit} is outside [{lo:.2f}, {hi:.2f}] {unit}")
     if vx == vy == wz == 0.0:
         raise ValueError("WALK velocity (0, 0, 0) does not move: command STAY to stand")
+
+
+def _mid_pose(T_a: np.ndarray, T_b: np.ndarray) -> np.ndarray:
+    """(x, y, yaw) of the frame between two soles."""
+    mid = 0.5 * (T_a[:2, 3] + T_b[:2, 3])
+    return np.array([mid[0], mid[1], _mean_yaw(T_a, T_b)])
 
 
 def _mean_yaw(T_a: np.ndarray, T_b: np.ndarray) -> float:

@@ -33,9 +33,10 @@ class KickSettings:
     swing_x_m: float = 0.12
     swing_z_m: float = 0.035
     aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much
-    # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe)
+    # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe;
+    # the swing reaches 12 cm past the toe). The far end takes in an approach's lined-up tolerance (3 cm behind).
     min_toe_gap_m: float = -0.005
-    max_toe_gap_m: float = 0.07
+    max_toe_gap_m: float = 0.085
 
     @property
     def duration_s(self) -> float:
