@@ -32,7 +32,8 @@ class ApproachSettings:
     # Lined up: the stance within these of the kick pose, along and across the line (the kick's aim takes up
     # what is left), and facing the line within this.
     lined_up_x_m: float = 0.03
-    lined_up_y_m: float = 0.03
+    lined_up_y_m: float = 0.03  # the foot inward of its place (the kick aims it out at the ball) ...
+    lined_up_outward_y_m: float = 0.006  # ... or outward (it aims in: kick.inward_aim_limit_m, the soles 1.2 cm apart)
     lined_up_yaw_rad: float = 0.06
     kick_facing_tolerance_rad: float = 0.09  # stopped, the support foot faces the kick line within this, or re-align
     position_gain_per_s: float = 1.6  # walking speed per metre of distance to the pose
@@ -114,7 +115,8 @@ class BallApproach:
     def lined_up(self, stance: np.ndarray) -> bool:
         s = self.settings
         err = in_frame(self.pose, stance[:2])
-        return (abs(err[0]) <= s.lined_up_x_m and abs(err[1]) <= s.lined_up_y_m
+        outward = err[1] if self.kick_left else -err[1]
+        return (abs(err[0]) <= s.lined_up_x_m and -s.lined_up_y_m <= outward <= s.lined_up_outward_y_m
                 and abs(wrap_rad(stance[2] - self.pose[2])) <= s.lined_up_yaw_rad)
 
     def waypoint(self, stance: np.ndarray) -> np.ndarray:

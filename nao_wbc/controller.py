@@ -21,7 +21,7 @@ import numpy as np
 import placo
 
 from .approach import ApproachSettings, BallApproach
-from .kick import KickMotion, KickSettings, settings_for_strength
+from .kick import KickMotion, KickSettings, aim_outward_m, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
 from .planar import from_frame, in_frame, rot_z, wrap_rad, yaw_rad
@@ -451,7 +451,8 @@ class WholeBodyController:
         foot_to_ball = in_frame(np.array([*T_kick[:2, 3], yaw_rad(T_support)]), a.ball_xy)
         toe_gap = foot_to_ball[0] - (FOOT_LENGTH_M / 2 + BALL_RADIUS_M)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
-        return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and abs(foot_to_ball[1]) <= k.aim_limit_m
+        outward_m = foot_to_ball[1] if a.kick_left else -foot_to_ball[1]
+        return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and aim_outward_m(k, outward_m) == outward_m
                 and facing_error <= self.approach_settings.kick_facing_tolerance_rad)
 
     def _wanted_step(self) -> tuple[float, float, float] | None:

@@ -32,7 +32,12 @@ class KickSettings:
     lift_z_m: float = 0.03
     swing_x_m: float = 0.12
     swing_z_m: float = 0.035
-    aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much
+    aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much outward ...
+    # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
+    # and a foot aimed farther in caught the support ankle and shin and fell.
+    inward_aim_limit_m: float = 0.006
+    # Lifting, the kicking foot first moves this far out: its ankle caught the support ankle as the CoM shifted.
+    lift_clearance_m: float = 0.015
     # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe;
     # the swing reaches 12 cm past the toe). The far end takes in an approach's lined-up tolerance (3 cm behind).
     min_toe_gap_m: float = -0.005
@@ -70,6 +75,11 @@ def settings_for_strength(settings: KickSettings, strength_m: float | None) -> K
     return settings if strength_m is None else replace(settings, swing_s=swing_for_strength(strength_m))
 
 
+def aim_outward_m(settings: KickSettings, outward_m: float) -> float:
+    """A sideways aim [m] (+ away from the support foot) clipped to what the kick can reach without a collision."""
+    return float(np.clip(outward_m, -settings.inward_aim_limit_m, settings.aim_limit_m))
+
+
 def _min_jerk(u: float) -> float:
     u = min(max(u, 0.0), 1.0)
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
@@ -79,7 +89,10 @@ class KickMotion:
     """Foot and CoM targets over time for one kick, in PlaCo's world frame.
 
     T_support, T_kick: 4x4 poses of the two soles at kick start; com0: CoM [m] at start;
-    kick_left: which foot kicks; aim_y_m: lateral offset of the ball from the kicking foot [m].
+    kick_left: which foot kicks; aim_y_m: lateral offset of the ball from the kicking foot [m]. The foot moves
+    over behind the ball while it winds up (but stays `lift_clearance_m` clear of the support foot), then swings
+    ahead: a swing that moved 4 cm sideways sent the ball off by up to 25 degrees. (Turning the foot onto the
+    kick line as well, to take up the support foot's facing error, fell 3 times in 17 walk-up kicks.)
     """
 
     def __init__(self, T_support: np.ndarray, T_kick: np.ndarray, com0: np.ndarray, kick_left: bool,
@@ -88,10 +101,10 @@ class KickMotion:
         self.kick_left = kick_left
         self.T_support = T_support.copy()
         R = T_support[:3, :3]
-        inward = 1.0 if kick_left else -1.0  # the kicking foot's side, seen from the support foot
-        over_support = T_support[:3, 3] + R @ np.array([0.0, inward * s.com_inset_m, 0.0])
+        outward = 1.0 if kick_left else -1.0  # the kicking foot's side, seen from the support foot
+        over_support = T_support[:3, 3] + R @ np.array([0.0, outward * s.com_inset_m, 0.0])
         z = com0[2]
-        aim = float(np.clip(aim_y_m, -s.aim_limit_m, s.aim_limit_m))
+        aim = outward * aim_outward_m(s, outward * aim_y_m)
         fwd = R[:, 0]
         side = R[:, 1]
         up = np.array([0.0, 0.0, 1.0])
@@ -105,8 +118,9 @@ class KickMotion:
         com_mid = np.array([mid[0], mid[1], z])
         self._times = t
         self._com = [np.array([com0[0], com0[1], z]), com_over, com_over, com_over, com_over, com_over, com_mid]
-        self._foot = [start, start, k0 + s.windup_x_m * fwd + s.lift_z_m * up,
-                      k0 + s.swing_x_m * fwd + aim * side + s.swing_z_m * up,
+        wound_up = k0 + outward * max(outward * aim, s.lift_clearance_m) * side
+        self._foot = [start, start, wound_up + s.windup_x_m * fwd + s.lift_z_m * up,
+                      k0 + aim * side + s.swing_x_m * fwd + s.swing_z_m * up,
                       k0 + s.lift_z_m * up, k0, k0]
 
     @property
