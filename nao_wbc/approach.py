@@ -155,6 +155,10 @@ class BallApproach:
         vy = _braked(s.position_gain_per_s * err[1], err[1], decel[1], s.max_sideways_mps)
         if abs(heading_err) > 0.6:  # turn first, then walk
             vx *= max(0.0, 1.0 - (abs(heading_err) - 0.6) / 0.6)
+        # Full side steps and full turns together fell in the stop that followed: keep them inside an ellipse.
+        combined = math.hypot(vy / s.max_sideways_mps, wz / s.max_turn_radps)
+        if combined > 1.0:
+            vy, wz = vy / combined, wz / combined
         return vx, vy, wz
 
 

@@ -65,7 +65,8 @@ class WalkSettings:
     foot_length_m: float = FOOT_LENGTH_M
     foot_width_m: float = 0.075  # ZMP support width [m] (the sole is 0.088; the rest is margin)
     zmp_margin_m: float = 0.015
-    walk_speed_mps: float = 0.30  # WALK's default forward speed
+    # WALK's default forward speed: 0.32 walks 0.31-0.316 m/s (0.30 walked 0.291), veering 3 cm/s in 120 s.
+    walk_speed_mps: float = 0.32
     # Side steps of more than 0.13 m/s slipped and rocked (tilt 0.2 rad at 0.15): the hip and ankle roll
     # motors are at the slow end of their torque-speed line.
     max_sideways_speed_mps: float = 0.13
@@ -92,6 +93,7 @@ class WalkSettings:
     # ... and until the torso rocks slower than this (a kick started mid-sway tipped over), or at most
     settled_gyro_radps: float = 0.15
     stand_settle_max_s: float = 1.0  # [s]
+    kick_rock_max_s: float = 0.5  # a walk-up kick waits at most this long [s] for the rocking to stop
     knee_min_rad: float = 0.2  # avoids the straight-knee singularity (WBC pitfall 3)
     # Balance feedback: ankle/hip offset [rad] per rad of tilt error and per rad/s of gyro rate.
     ankle_pitch_kp: float = 0.4
@@ -402,13 +404,13 @@ class WholeBodyController:
         wanted = self._wanted_step()
         if self.mode == "stand":
             self._stand_s += CONTROL_DT_S
-        if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling
-            if self._ball_in_kick_window():
-                self._start_kick(self._kick_request)
-            else:  # the stop carried the feet off the line: step up again
+        if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling ...
+            if not self._ball_in_kick_window():  # the stop carried the feet off the line: step up again
                 self._approach.committed = False
                 self._kick_request = None
                 self.stats.kick_realignments += 1
+            elif self._rocking_stopped(sensors):  # ... unless the side steps left the torso rocking
+                self._start_kick(self._kick_request)
         elif self.mode == "stand" and self._settled(sensors):
             if self._kick_request is not None:
                 self._start_kick(self._kick_request)
@@ -491,6 +493,13 @@ class WholeBodyController:
         yaw = _mean_yaw(T_left, T_right)
         self.tasks.update_tasks(T_left, T_right, com, rot_z(yaw))
         self._T_left, self._T_right = T_left, T_right
+
+    def _rocking_stopped(self, sensors: SensorReading) -> bool:
+        """The torso rocks slower than settled_gyro_radps, or it has stood kick_rock_max_s: a kick started while
+        side steps still rocked the robot fell in its swing (4 of 233 walk-up kicks)."""
+        s = self.settings
+        rocking = float(np.hypot(sensors.gyro_radps[0], sensors.gyro_radps[1]))
+        return rocking <= s.settled_gyro_radps or self._stand_s >= s.kick_rock_max_s
 
     def _settled(self, sensors: SensorReading) -> bool:
         """Stood long enough, and the torso has stopped rocking (or it is time to go anyway)."""

@@ -36,8 +36,8 @@ class KickSettings:
     # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
     # and a foot aimed farther in caught the support ankle and shin and fell.
     inward_aim_limit_m: float = 0.006
-    # Lifting, the kicking foot first moves this far out: its ankle caught the support ankle as the CoM shifted.
-    lift_clearance_m: float = 0.015
+    # The kicking foot stays at least this far out: its ankle caught the support ankle as the CoM shifted.
+    lift_clearance_m: float = 0.01  # (1.5 cm hopped the support foot off the floor in a standing kick)
     # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe;
     # the swing reaches 12 cm past the toe). The far end takes in an approach's lined-up tolerance (3 cm behind).
     min_toe_gap_m: float = -0.005
@@ -52,8 +52,8 @@ class KickSettings:
 # at the toe), measured with `python bench/kick_strength.py`, which checks it still holds. A slow swing pushes the
 # ball off the foot at the foot's top speed: from 0.35 s on, the slower the shorter. Between the fastest swing
 # and 0.35 s the roll-out is not in order (2.4-3.2 m: the ball leaves the foot at different phases of the swing),
-# so no strength between 3.2 and 3.69 m is asked of those swing times.
-SWING_ROLL_OUT = ((0.12, 3.69), (0.35, 3.20), (0.45, 2.66), (0.5, 2.30), (0.6, 1.71), (0.7, 1.31), (0.8, 1.11),
+# so no strength between 3.2 and 3.6 m is asked of those swing times.
+SWING_ROLL_OUT = ((0.12, 3.60), (0.35, 3.20), (0.45, 2.66), (0.5, 2.30), (0.6, 1.71), (0.7, 1.31), (0.8, 1.11),
                   (1.0, 0.81), (1.2, 0.63))
 
 
@@ -91,7 +91,8 @@ class KickMotion:
     T_support, T_kick: 4x4 poses of the two soles at kick start; com0: CoM [m] at start;
     kick_left: which foot kicks; aim_y_m: lateral offset of the ball from the kicking foot [m]. The foot moves
     over behind the ball while it winds up (but stays `lift_clearance_m` clear of the support foot), then swings
-    ahead: a swing that moved 4 cm sideways sent the ball off by up to 25 degrees. (Turning the foot onto the
+    straight ahead: a swing that moved 4 cm sideways sent the ball off by up to 25 degrees, while the flat front
+    sends a ball met up to 3 cm off its centre along its own normal. (Turning the foot onto the
     kick line as well, to take up the support foot's facing error, fell 3 times in 17 walk-up kicks.)
     """
 
@@ -118,9 +119,9 @@ class KickMotion:
         com_mid = np.array([mid[0], mid[1], z])
         self._times = t
         self._com = [np.array([com0[0], com0[1], z]), com_over, com_over, com_over, com_over, com_over, com_mid]
-        wound_up = k0 + outward * max(outward * aim, s.lift_clearance_m) * side
-        self._foot = [start, start, wound_up + s.windup_x_m * fwd + s.lift_z_m * up,
-                      k0 + aim * side + s.swing_x_m * fwd + s.swing_z_m * up,
+        behind_ball = k0 + outward * max(outward * aim, s.lift_clearance_m) * side
+        self._foot = [start, start, behind_ball + s.windup_x_m * fwd + s.lift_z_m * up,
+                      behind_ball + s.swing_x_m * fwd + s.swing_z_m * up,
                       k0 + s.lift_z_m * up, k0, k0]
 
     @property
