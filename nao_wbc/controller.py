@@ -450,10 +450,9 @@ class WholeBodyController:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
         a, k = self._approach, self.kick_settings
         T_kick, T_support = self._kick_and_support_feet(a.kick_left)
-        foot_to_ball = in_frame(np.array([*T_kick[:2, 3], yaw_rad(T_support)]), a.ball_xy)
-        toe_gap = foot_to_ball[0] - (FOOT_LENGTH_M / 2 + BALL_RADIUS_M)
+        toe_gap, foot_to_ball_y = _ball_from_toe(a.ball_xy, T_kick, T_support)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
-        outward_m = foot_to_ball[1] if a.kick_left else -foot_to_ball[1]
+        outward_m = foot_to_ball_y if a.kick_left else -foot_to_ball_y
         return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and aim_outward_m(k, outward_m) == outward_m
                 and facing_error <= self.approach_settings.kick_facing_tolerance_rad)
 
@@ -615,17 +614,16 @@ class WholeBodyController:
         ball = command.ball_xy_m
         T_left, T_right = self._feet_on_floor()
         kick_left = ball is None or ball[1] >= 0.0
+        ball_xy = None if ball is None else from_frame(self.torso_pose(), ball)  # in the plan's frame
         if self._approach is not None:  # where the ball lies now that the robot has stopped
             kick_left = self._approach.kick_left
-            ball = tuple(in_frame(self.torso_pose(), self._approach.ball_xy))
+            ball_xy = self._approach.ball_xy
         T_kick, T_support = (T_left, T_right) if kick_left else (T_right, T_left)
-        aim = 0.0
-        if ball is not None:  # the ball's lateral offset from the kicking foot, in the robot's frame
-            mid = 0.5 * (T_left[:3, 3] + T_right[:3, 3])
-            foot_y = (T_kick[:3, 3] - mid) @ T_support[:3, 1]
-            aim = ball[1] - foot_y
+        toe_gap = aim = None
+        if ball_xy is not None:  # the ball seen from the kicking foot's toe, along the support foot
+            toe_gap, aim = _ball_from_toe(ball_xy, T_kick, T_support)
         settings = settings_for_strength(self.kick_settings, self._kick_strength_m)
-        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim, settings)
+        self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim or 0.0, settings, toe_gap)
         self.kick_t = 0.0
         self._kick_request = None
         self.robot.update_support_side("right" if kick_left else "left")
@@ -724,6 +722,13 @@ def check_velocity(s: WalkSettings, command: Command) -> None:
             raise ValueError(f"WALK velocity: {name} {value:g} {unit} is outside [{lo:.2f}, {hi:.2f}] {unit}")
     if vx == vy == wz == 0.0:
         raise ValueError("WALK velocity (0, 0, 0) does not move: command STAY to stand")
+
+
+def _ball_from_toe(ball_xy: np.ndarray, T_kick: np.ndarray, T_support: np.ndarray) -> tuple[float, float]:
+    """(gap [m] from the kicking toe to the ball's surface, ahead; the ball's offset [m] to the left of the
+    kicking foot), both along the support foot's heading."""
+    foot_to_ball = in_frame(np.array([*T_kick[:2, 3], yaw_rad(T_support)]), ball_xy)
+    return float(foot_to_ball[0] - (FOOT_LENGTH_M / 2 + BALL_RADIUS_M)), float(foot_to_ball[1])
 
 
 def _mid_pose(T_a: np.ndarray, T_b: np.ndarray) -> np.ndarray:

@@ -36,6 +36,7 @@ class KickSettings:
     # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
     # and a foot aimed farther in caught the support ankle and shin and fell.
     inward_aim_limit_m: float = 0.006
+    max_reach_shift_m: float = 0.05  # the swing moves ahead at most this far for a ball off the toe
     # The kicking foot stays at least this far out: its ankle caught the support ankle as the CoM shifted.
     lift_clearance_m: float = 0.01  # (1.5 cm hopped the support foot off the floor in a standing kick)
     # The swing meets the ball squarely when the toe starts this far behind it (standing kicks, 0-6 cm: WBC probe;
@@ -53,6 +54,7 @@ class KickSettings:
 # ball off the foot at the foot's top speed: from 0.35 s on, the slower the shorter. Between the fastest swing
 # and 0.35 s the roll-out is not in order (2.4-3.2 m: the ball leaves the foot at different phases of the swing),
 # so no strength between 3.2 and 3.6 m is asked of those swing times.
+STRENGTH_TOE_GAP_M = 0.01  # the table's kicks met a ball this far ahead of the toe [m]
 SWING_ROLL_OUT = ((0.12, 3.60), (0.35, 3.20), (0.45, 2.66), (0.5, 2.30), (0.6, 1.71), (0.7, 1.31), (0.8, 1.11),
                   (1.0, 0.81), (1.2, 0.63))
 
@@ -88,16 +90,21 @@ def _min_jerk(u: float) -> float:
 class KickMotion:
     """Foot and CoM targets over time for one kick, in PlaCo's world frame.
 
-    T_support, T_kick: 4x4 poses of the two soles at kick start; com0: CoM [m] at start;
-    kick_left: which foot kicks; aim_y_m: lateral offset of the ball from the kicking foot [m]. The foot moves
-    over behind the ball while it winds up (but stays `lift_clearance_m` clear of the support foot), then swings
-    straight ahead: a swing that moved 4 cm sideways sent the ball off by up to 25 degrees, while the flat front
-    sends a ball met up to 3 cm off its centre along its own normal. (Turning the foot onto the
-    kick line as well, to take up the support foot's facing error, fell 3 times in 17 walk-up kicks.)
+    T_support, T_kick: 4x4 poses of the two soles at kick start; com0: CoM [m] at start; kick_left: which foot
+    kicks; aim_y_m: lateral offset of the ball from the kicking foot [m]; toe_gap_m: how far the ball lies ahead
+    of the toe [m] (None: STRENGTH_TOE_GAP_M).
+
+    The foot moves over behind the ball while it winds up (but stays `lift_clearance_m` clear of the support
+    foot), then swings straight ahead: a swing that moved 4 cm sideways sent the ball off by up to 25 degrees,
+    while the flat front sends a ball met up to 3 cm off its centre along its own normal. (Turning the foot
+    onto the kick line as well, to take up the support foot's facing error, fell 3 times in 17 walk-up kicks.)
+    The swing moves ahead by the ball's extra distance from the toe (up to max_reach_shift_m), to meet it where
+    the strength table was measured: a walk-up kick asked for 3 m rolled 13.5% short without it, 7.3% with it
+    (1.5 m: 22% and 16%).
     """
 
     def __init__(self, T_support: np.ndarray, T_kick: np.ndarray, com0: np.ndarray, kick_left: bool,
-                 aim_y_m: float = 0.0, settings: KickSettings | None = None) -> None:
+                 aim_y_m: float = 0.0, settings: KickSettings | None = None, toe_gap_m: float | None = None) -> None:
         s = self.settings = settings or KickSettings()
         self.kick_left = kick_left
         self.T_support = T_support.copy()
@@ -119,7 +126,8 @@ class KickMotion:
         com_mid = np.array([mid[0], mid[1], z])
         self._times = t
         self._com = [np.array([com0[0], com0[1], z]), com_over, com_over, com_over, com_over, com_over, com_mid]
-        behind_ball = k0 + outward * max(outward * aim, s.lift_clearance_m) * side
+        reach = 0.0 if toe_gap_m is None else float(np.clip(toe_gap_m - STRENGTH_TOE_GAP_M, 0.0, s.max_reach_shift_m))
+        behind_ball = k0 + outward * max(outward * aim, s.lift_clearance_m) * side + reach * fwd
         self._foot = [start, start, behind_ball + s.windup_x_m * fwd + s.lift_z_m * up,
                       behind_ball + s.swing_x_m * fwd + s.swing_z_m * up,
                       k0 + s.lift_z_m * up, k0, k0]

@@ -16,13 +16,13 @@ import numpy as np
 from .balance import FALL_TILT_RAD, FALL_TORSO_HEIGHT_M
 from .body import SimulatedNao
 from .controller import CONTROL_DT_S, WalkSettings, WholeBodyController
-from .kick import KickSettings
+from .kick import STRENGTH_TOE_GAP_M, KickSettings
 from .mujoco_model import BALL_RADIUS_M, floor_scene
 from .nao_v5 import FOOT_LENGTH_M
 from .primitives import Command, Primitive
 
 REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
-KICK_BALL_GAP_M = 0.01  # a ball set up for a kick lies this far ahead of the toe [m]
+KICK_BALL_GAP_M = STRENGTH_TOE_GAP_M  # a ball set up for a kick lies this far ahead of the toe [m]
 
 
 @dataclass

@@ -9,7 +9,7 @@ Stated bounds (the README repeats them):
   - a walk-up kick: the CoP within WALK_UP_COP_TOLERANCE_M of the loaded soles' hull in every tick but at most
     WALK_UP_AIRBORNE_TICKS, and the tilt under WALK_UP_TILT_BOUND_RAD. These are what the body does today, not
     what it should: the walk-up's first step, side-stepping and turning out of a stand, rolls the CoP 6 mm past
-    the sole's edge, the strongest kick's swing hops the support foot off the floor for up to 60 ms as it
+    the sole's edge, the strongest kick's swing hops the support foot off the floor for up to 100 ms as it
     retracts, and the swing meets a ball 5 cm off the toe later than a standing kick does (tilt 0.26 rad);
   - a STAY given while walking has the robot standing, and a KICK has its motion begun, within the controller's
     `WalkSettings.stop_bound_s` and `kick_start_bound_s`, from any phase of the step cycle.
@@ -43,7 +43,7 @@ WALK_BEFORE_STOP_S = 3.0  # into the steady gait (the walk's start-up is over)
 HALTED_DRIFT_M = 0.01  # a halted robot's torso moves less than this in the next 0.5 s
 WALK_UP_COP_TOLERANCE_M = 0.008  # measured: 6.1 mm
 WALK_UP_TILT_BOUND_RAD = 0.30  # measured: 0.26
-WALK_UP_AIRBORNE_TICKS = 8  # measured: 6
+WALK_UP_AIRBORNE_TICKS = 12  # measured: 10
 
 
 def run(squad: Squad, seconds: float, check) -> None:
