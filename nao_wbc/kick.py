@@ -30,8 +30,10 @@ class KickSettings:
     com_inset_m: float = 0.012  # CoM target this far from the support foot centre, toward the other foot
     windup_x_m: float = -0.05
     lift_z_m: float = 0.03
-    swing_x_m: float = 0.12
-    swing_z_m: float = 0.035
+    # The swing ends this far ahead of the support foot and this high [m]. With the stall torques, 0.15 and 0.045
+    # rolled the ball 4.39 m (0.12 and 0.035: 3.60 m); 0.16 tilted the torso 0.22 rad, 0.18 (5.4 m) fell.
+    swing_x_m: float = 0.15
+    swing_z_m: float = 0.045
     aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much outward ...
     # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
     # and a foot aimed farther in caught the support ankle and shin and fell.
@@ -49,32 +51,43 @@ class KickSettings:
         return self.shift_s + self.lift_s + self.swing_s + self.retract_s + self.lower_s + self.unshift_s
 
 
-# How far the ball rolls [m] after a standing kick with each swing time [s] (the ball where `kick` trials put it,
-# at the toe), measured with `python bench/kick_strength.py`, which checks it still holds. A slow swing pushes the
-# ball off the foot at the foot's top speed: from 0.35 s on, the slower the shorter. Between the fastest swing
-# and 0.35 s the roll-out is not in order (2.4-3.2 m: the ball leaves the foot at different phases of the swing),
-# so no strength between 3.2 and 3.6 m is asked of those swing times.
-STRENGTH_TOE_GAP_M = 0.01  # the table's kicks met a ball this far ahead of the toe [m]
-SWING_ROLL_OUT = ((0.12, 3.60), (0.35, 3.20), (0.45, 2.66), (0.5, 2.30), (0.6, 1.71), (0.7, 1.31), (0.8, 1.11),
-                  (1.0, 0.81), (1.2, 0.63))
+STRENGTH_TOE_GAP_M = 0.01  # the kicks below met a ball this far ahead of the toe [m]
+# The pass's swing (swing_x_m, swing_z_m): a slow swing that reached as far as the long kick's fell in 3-6 of 16
+# walk-up kicks, so the weaker kicks swing shorter and lower.
+PASS_SWING_M = (0.12, 0.035)
+# How far the ball rolls [m] after a standing kick with each swing time [s], long kick (KickSettings' swing) or
+# pass (PASS_SWING_M); strongest first. Measured with `python bench/kick_strength.py --measure-table` (the ball
+# where `kick` trials put it, STRENGTH_TOE_GAP_M off the toe); without the flag it checks that asked strengths
+# still roll as far. A slow swing pushes the ball off the foot at the foot's top speed, so the passes from 0.35 s
+# on roll the shorter the slower; faster passes do not roll in order (2.4-3.2 m: the ball leaves the foot at
+# different phases of the swing), and neither do long kicks between 0.12 and 0.40 s (3.0-3.5 m).
+KICK_ROLL_OUT = ((4.39, 0.12, "long"), (3.50, 0.40, "long"), (3.20, 0.35, "pass"), (2.66, 0.45, "pass"),
+                 (2.30, 0.5, "pass"), (1.71, 0.6, "pass"), (1.31, 0.7, "pass"), (1.11, 0.8, "pass"),
+                 (0.81, 1.0, "pass"), (0.63, 1.2, "pass"))
 
 
-def swing_for_strength(strength_m: float | None) -> float:
-    """The swing time [s] whose roll-out is nearest `strength_m` [m] (None: the strongest kick).
-
-    Inside the ordered part of the table it interpolates; above it the nearer of its two ends serves, and a
-    strength outside the table gets the table's strongest or weakest kick."""
-    times, roll_outs = (np.array(v) for v in zip(*SWING_ROLL_OUT, strict=True))
-    if strength_m is None or strength_m >= roll_outs[0]:
-        return float(times[0])
-    if strength_m > roll_outs[1]:
-        return float(times[0] if roll_outs[0] - strength_m < strength_m - roll_outs[1] else times[1])
-    return float(np.interp(strength_m, roll_outs[:0:-1], times[:0:-1]))
+def kick_for_strength(strength_m: float | None) -> tuple[float, str]:
+    """(swing time [s], "long" or "pass") of the kick whose roll-out is nearest `strength_m` [m] (None: the
+    strongest). Between passes it interpolates; above them the nearest measured kick serves, and a strength
+    outside the table gets its strongest or weakest kick."""
+    if strength_m is None or strength_m >= KICK_ROLL_OUT[0][0]:
+        return KICK_ROLL_OUT[0][1], KICK_ROLL_OUT[0][2]
+    passes = [row for row in KICK_ROLL_OUT if row[2] == "pass"]
+    if strength_m <= passes[0][0]:
+        roll_outs, times = zip(*[(r, t) for r, t, _ in reversed(passes)], strict=True)
+        return float(np.interp(strength_m, roll_outs, times)), "pass"
+    _, swing_s, kind = min(KICK_ROLL_OUT, key=lambda row: abs(row[0] - strength_m))
+    return swing_s, kind
 
 
 def settings_for_strength(settings: KickSettings, strength_m: float | None) -> KickSettings:
-    """The kick, with the swing time that rolls the ball `strength_m` [m] (None: the settings as they are)."""
-    return settings if strength_m is None else replace(settings, swing_s=swing_for_strength(strength_m))
+    """The kick that rolls the ball `strength_m` [m] (None: the settings as they are)."""
+    if strength_m is None:
+        return settings
+    swing_s, kind = kick_for_strength(strength_m)
+    if kind == "pass":
+        return replace(settings, swing_s=swing_s, swing_x_m=PASS_SWING_M[0], swing_z_m=PASS_SWING_M[1])
+    return replace(settings, swing_s=swing_s)
 
 
 def aim_outward_m(settings: KickSettings, outward_m: float) -> float:

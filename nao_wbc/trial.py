@@ -27,6 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .controller import CONTROL_DT_S
+from .kick import KickSettings
 from .planar import in_frame, wrap_rad
 from .primitives import Command, Primitive
 from .squad import Squad
@@ -225,12 +226,14 @@ def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength
 
 def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
               spacing_m: float = 10.0, velocity: tuple[float, float, float] | None = None,
-              strength_m: float | None = None) -> dict:
-    """Run the trial and return the summary (see the module docstring for the keys)."""
+              strength_m: float | None = None, kick: KickSettings | None = None) -> dict:
+    """Run the trial and return the summary (see the module docstring for the keys). `kick` replaces the
+    default kick settings (bench/kick_strength.py measures the strength table with it)."""
     _check_trial(primitive, seconds, robots, velocity, strength_m)
     rng = np.random.default_rng(seed)
     kicking = primitive == "kick"
-    squad = Squad(robots, balls=robots if primitive in ("kick", "kick_at", "random") else 0, spacing_m=spacing_m)
+    squad = Squad(robots, balls=robots if primitive in ("kick", "kick_at", "random") else 0, spacing_m=spacing_m,
+                  kick=kick)
     for i in range(len(squad.ball_qpos)):  # balls start out of the way, behind their robot
         squad.place_ball(i, *(squad.robots[i].position_xy() + np.array([-3.0, 0.0])))
     at_tracks = [KickAtTrack() for _ in range(robots)]

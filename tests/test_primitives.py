@@ -13,7 +13,7 @@ import pytest
 
 from nao_wbc import controller as controller_module
 from nao_wbc.controller import WalkSettings, WholeBodyController
-from nao_wbc.kick import SWING_ROLL_OUT, swing_for_strength
+from nao_wbc.kick import KICK_ROLL_OUT, PASS_SWING_M, KickSettings, kick_for_strength, settings_for_strength
 from nao_wbc.nao_v5 import DescriptionError, nao_v5
 from nao_wbc.primitives import Command, Primitive
 
@@ -262,12 +262,20 @@ def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
     assert ctrl.mode == "stand"
 
 
-def test_a_stronger_kick_never_swings_slower():
-    asked = np.linspace(0.1, 8.0, 200)
-    swings = [swing_for_strength(m) for m in asked]
-    assert all(a >= b for a, b in zip(swings[:-1], swings[1:], strict=True))
-    fastest, slowest = SWING_ROLL_OUT[0][0], SWING_ROLL_OUT[-1][0]
-    assert swing_for_strength(None) == swing_for_strength(50.0) == fastest
-    assert swing_for_strength(0.01) == slowest
-    for swing_s, roll_out_m in SWING_ROLL_OUT:  # each measured point asks for its own swing
-        assert swing_for_strength(roll_out_m) == pytest.approx(swing_s)
+def test_a_stronger_pass_never_swings_slower_and_each_measured_kick_asks_for_itself():
+    weakest_pass, strongest_pass = KICK_ROLL_OUT[-1][0], max(r for r, _, kind in KICK_ROLL_OUT if kind == "pass")
+    asked = np.linspace(0.1, strongest_pass, 200)
+    swings = [kick_for_strength(m) for m in asked]
+    assert all(kind == "pass" for _, kind in swings)
+    assert all(a >= b for (a, _), (b, _) in zip(swings[:-1], swings[1:], strict=True))
+    assert kick_for_strength(None) == kick_for_strength(50.0) == KICK_ROLL_OUT[0][1:]
+    assert kick_for_strength(0.01) == (KICK_ROLL_OUT[-1][1], "pass") and weakest_pass < 1.0
+    for roll_out_m, swing_s, kind in KICK_ROLL_OUT:
+        assert kick_for_strength(roll_out_m) == (pytest.approx(swing_s), kind)
+
+
+def test_a_pass_swings_shorter_than_the_long_kick():
+    long_kick, pass_ = (settings_for_strength(KickSettings(), m) for m in (KICK_ROLL_OUT[0][0], 1.0))
+    assert (pass_.swing_x_m, pass_.swing_z_m) == PASS_SWING_M
+    assert pass_.swing_x_m < long_kick.swing_x_m and pass_.swing_s > long_kick.swing_s
+    assert settings_for_strength(KickSettings(), None) == KickSettings()
