@@ -28,6 +28,9 @@ class ApproachSettings:
     # Lined up, the toe is this far behind the ball: the last steps and the stop's closing step overshoot by a
     # few cm (at 0.02 m they pushed the ball away), and the swing reaches 0.12 m past the toe.
     toe_gap_m: float = 0.05
+    # ... and the ball this far outward of its centre: the stop leaves the kicking foot 1-2 cm out from where the
+    # approach steered it, and the kick aims out 4 cm but in only 6 mm (8 of 16 walk-up kicks stepped up again).
+    ball_outward_m: float = 0.015
     reach_m: float = 1.2  # a ball farther than this from the stance is out of reach: the KICK gives up
     # Lined up: the stance within these of the kick pose, along and across the line (the kick's aim takes up
     # what is left), and facing the line within this.
@@ -64,7 +67,8 @@ def kick_pose(ball_xy: np.ndarray, direction_rad: float, left_foot: bool, foot_i
     """
     fwd = np.array([math.cos(direction_rad), math.sin(direction_rad)])
     left = np.array([-fwd[1], fwd[0]])
-    foot = ball_xy - foot_to_ball_m(settings) * fwd
+    outward = left if left_foot else -left
+    foot = ball_xy - foot_to_ball_m(settings) * fwd - settings.ball_outward_m * outward
     side = foot_in_stance[1] if left_foot else -foot_in_stance[1]
     stance = foot - foot_in_stance[0] * fwd - side * left
     return np.array([stance[0], stance[1], direction_rad])

@@ -22,12 +22,13 @@ def approach_to(ball, direction_rad, stance=(0.0, 0.0, 0.0)) -> BallApproach:
 
 @pytest.mark.parametrize("left_foot", [True, False])
 @pytest.mark.parametrize("direction_rad", [0.0, 1.2, -2.5])
-def test_the_kick_pose_puts_the_kicking_sole_behind_the_ball_on_the_kick_line(left_foot, direction_rad):
+def test_the_kick_pose_puts_the_kicking_sole_behind_the_ball_just_inside_the_kick_line(left_foot, direction_rad):
     ball = np.array([1.0, -0.4])
     pose = kick_pose(ball, direction_rad, left_foot, FOOT_IN_STANCE, SETTINGS)
     sole = from_frame(pose, FOOT_IN_STANCE * (1.0 if left_foot else -1.0))
     ball_from_sole = in_frame(np.array([*sole, direction_rad]), ball)
-    assert ball_from_sole == pytest.approx([foot_to_ball_m(SETTINGS), 0.0], abs=1e-12)
+    outward = SETTINGS.ball_outward_m * (1.0 if left_foot else -1.0)  # toward the kicking foot's outer side
+    assert ball_from_sole == pytest.approx([foot_to_ball_m(SETTINGS), outward], abs=1e-12)
     assert pose[2] == pytest.approx(direction_rad)
 
 
