@@ -21,7 +21,7 @@ import numpy as np
 import placo
 
 from .approach import ApproachSettings, BallApproach
-from .kick import KickMotion, KickSettings, aim_outward_m, settings_for_strength
+from .kick import KickMotion, KickSettings, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
 from .planar import from_frame, in_frame, rot_z, wrap_rad, yaw_rad
@@ -453,7 +453,7 @@ class WholeBodyController:
         toe_gap, foot_to_ball_y = _ball_from_toe(a.ball_xy, T_kick, T_support)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
         outward_m = foot_to_ball_y if a.kick_left else -foot_to_ball_y
-        return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and aim_outward_m(k, outward_m) == outward_m
+        return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and -k.inward_aim_limit_m <= outward_m <= k.aim_limit_m
                 and facing_error <= self.approach_settings.kick_facing_tolerance_rad)
 
     def _wanted_step(self) -> tuple[float, float, float] | None:

@@ -90,11 +90,6 @@ def settings_for_strength(settings: KickSettings, strength_m: float | None) -> K
     return replace(settings, swing_s=swing_s)
 
 
-def aim_outward_m(settings: KickSettings, outward_m: float) -> float:
-    """A sideways aim [m] (+ away from the support foot) clipped to what the kick can reach without a collision."""
-    return float(np.clip(outward_m, -settings.inward_aim_limit_m, settings.aim_limit_m))
-
-
 def _min_jerk(u: float) -> float:
     u = min(max(u, 0.0), 1.0)
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
@@ -125,7 +120,7 @@ class KickMotion:
         outward = 1.0 if kick_left else -1.0  # the kicking foot's side, seen from the support foot
         over_support = T_support[:3, 3] + R @ np.array([0.0, outward * s.com_inset_m, 0.0])
         z = com0[2]
-        aim = outward * aim_outward_m(s, outward * aim_y_m)
+        aim = outward * float(np.clip(outward * aim_y_m, -s.inward_aim_limit_m, s.aim_limit_m))  # + is outward
         fwd = R[:, 0]
         side = R[:, 1]
         up = np.array([0.0, 0.0, 1.0])
