@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 
-from nao_wbc.kick import KICK_ROLL_OUT, PASS_SWING_M, KickSettings, kick_for_strength
+from nao_wbc.kick import KICK_ROLL_OUT, KickSettings, kick_for_strength, settings_for_kick
 from nao_wbc.trial import run_trial
 
 
@@ -51,10 +50,7 @@ def main(argv: list[str] | None = None) -> int:
 def measure_table(seconds: float, as_json: bool) -> int:
     rows = []
     for listed_m, swing_s, kind in KICK_ROLL_OUT:
-        kick = replace(KickSettings(), swing_s=swing_s)
-        if kind == "pass":
-            kick = replace(kick, swing_x_m=PASS_SWING_M[0], swing_z_m=PASS_SWING_M[1])
-        r = run_trial("kick", seconds, 1, 0, kick=kick)
+        r = run_trial("kick", seconds, 1, 0, kick=settings_for_kick(KickSettings(), swing_s, kind))
         rows.append((round(r["ball_travel_m"], 2), swing_s, kind))
         print(f"{kind} {swing_s:.2f} s: roll-out {r['ball_travel_m']:.2f} m (table {listed_m:.2f}), "
               f"{r['kicks']} kicks, {r['falls']} falls", flush=True)

@@ -443,8 +443,7 @@ class WholeBodyController:
             # Standing, only the feet count: the torso's tolerances would commit, find the foot off the
             # ball, step up again, and commit again in the same place. A ball at the foot is kicked at once.
             approach.committed = True
-            self._kick_request = Command(Primitive.KICK, ball_xy_m=tuple(in_frame(self.torso_pose(),
-                                                                                   approach.ball_xy)))
+            self._kick_request = Command(Primitive.KICK)  # the kick takes the ball from the approach
 
     def _ball_in_kick_window(self) -> bool:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""

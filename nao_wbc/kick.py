@@ -84,7 +84,11 @@ def settings_for_strength(settings: KickSettings, strength_m: float | None) -> K
     """The kick that rolls the ball `strength_m` [m] (None: the settings as they are)."""
     if strength_m is None:
         return settings
-    swing_s, kind = kick_for_strength(strength_m)
+    return settings_for_kick(settings, *kick_for_strength(strength_m))
+
+
+def settings_for_kick(settings: KickSettings, swing_s: float, kind: str) -> KickSettings:
+    """The settings with a swing time [s], and the pass's swing if `kind` is "pass"."""
     if kind == "pass":
         return replace(settings, swing_s=swing_s, swing_x_m=PASS_SWING_M[0], swing_z_m=PASS_SWING_M[1])
     return replace(settings, swing_s=swing_s)

@@ -46,12 +46,18 @@ CONTACT_MOVE_M = 0.005  # the ball has been touched once it moved this far
 
 
 @dataclass
-class KickTrack:
-    """The ball boy's state for one robot."""
+class BallBoy:
+    """Where the ball boy is with one robot's ball: what he is doing, for how long, where the ball started."""
 
     phase: str = "place"
     timer_s: float = 0.0
     start_xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+@dataclass
+class KickTrack(BallBoy):
+    """The ball boy's state for one robot in a kick trial, and what it measured."""
+
     facing_rad: float = 0.0
     left: bool = True
     travels_m: list[float] = field(default_factory=list)
@@ -82,12 +88,9 @@ def _kick_tick(squad: Squad, i: int, track: KickTrack, strength_m: float | None)
 
 
 @dataclass
-class KickAtTrack:
+class KickAtTrack(BallBoy):
     """The ball boy's state for one robot in a kick_at trial, and what it measured."""
 
-    phase: str = "place"
-    timer_s: float = 0.0
-    start_xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
     target_rad: float = 0.0
     ball_offset: tuple[float, float] = (0.0, 0.0)  # the ball in the robot's frame when commanded
     contact_s: float | None = None
