@@ -13,8 +13,9 @@ WORLDS = ("tactical", "physics")
 
 def make_match(world: str = "tactical", team_size: int = 4, num_matches: int = 1, seed: int | None = 0,
                reward: str = "shaped", match_length_s: float = MATCH_LENGTH_S,
-               calibration: Calibration | str | None = None) -> SoccerMatch:
-    """B matches in the named world, checked: unknown names and bad sizes raise ValueError saying what is allowed."""
+               calibration: Calibration | str | None = None, first_match: int = 0) -> SoccerMatch:
+    """B matches in the named world, checked: unknown names and bad sizes raise ValueError saying what is allowed.
+    Batch match b is match first_match + b of the seed, and plays as it would in any other batch (`envs.seeding`)."""
     if world not in WORLDS:
         raise ValueError(f"unknown world {world!r}; allowed: {list(WORLDS)}")
     team_size = check_team_size(team_size)
@@ -23,13 +24,14 @@ def make_match(world: str = "tactical", team_size: int = 4, num_matches: int = 1
         from .physics import PhysicsWorld  # MuJoCo and the controllers load only when asked for
 
         w = PhysicsWorld(num_matches, team_size, field_for_team_size(team_size), seed)
-        return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed)
+        return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed, first_match=first_match)
     if not isinstance(calibration, Calibration):
         calibration = load_calibration(calibration)
     from .tactical import TacticalWorld
 
-    w = TacticalWorld(num_matches, team_size, field_for_team_size(team_size), calibration, seed)
-    return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed)
+    w = TacticalWorld(num_matches, team_size, field_for_team_size(team_size), calibration, seed,
+                      first_match=first_match)
+    return SoccerMatch(w, reward=reward, match_length_s=match_length_s, seed=seed, first_match=first_match)
 
 
 def make(world: str = "tactical", team_size: int = 4, opponent=None, seed: int | None = 0, reward: str = "shaped",

@@ -33,14 +33,14 @@ class SoccerMatch:
     """B matches of team_size vs team_size played in any World (see `envs.world`)."""
 
     def __init__(self, world, reward: str = "shaped", match_length_s: float = MATCH_LENGTH_S,
-                 field: Field | None = None, seed: int | None = 0):
-        self.world = world
+                 field: Field | None = None, seed: int | None = 0, first_match: int = 0):
+        self.world, self.first_match = world, first_match
         self.team_size, self.num_matches = world.team_size, world.num_matches
         self.field = field or world.field
         self.reward_name = reward
         self._composite = reward_composite(reward)
         self.referee = Referee(self.num_matches, self.team_size, self.field, world.ball_radius_m, world.tick_s,
-                               match_length_s, seed)
+                               match_length_s, seed, first_match)
         self.stats = MatchStatistics(self.num_matches, self.team_size)
         self.observer = ObservationBuilder(self.team_size, self.num_matches)
         self.layout = self.observer.layout
@@ -50,10 +50,11 @@ class SoccerMatch:
         self._rows = np.arange(self.num_matches)
 
     def reset(self, mask: np.ndarray | None = None, seed: int | None = None) -> np.ndarray:
-        """Start the masked matches (all by default) from kick-off; seed reseeds the world and the referee first."""
+        """Start the masked matches (all by default) from kick-off; seed reseeds the world and the referee first
+        (the batch's matches keep their numbers, from first_match: `envs.seeding`)."""
         if seed is not None:
-            self.world.seed(seed)
-            self.referee.seed(seed)
+            self.world.seed(seed, self.first_match)
+            self.referee.seed(seed, self.first_match)
         mask = np.ones(self.num_matches, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self.referee.start_match(self.world, mask)
         self.stats.reset(mask)

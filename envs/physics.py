@@ -174,7 +174,7 @@ class PhysicsWorld:
     def time_s(self) -> float:
         return self.squad.time_s
 
-    def seed(self, seed: int | None) -> None:
+    def seed(self, seed: int | None, first_match: int = 0) -> None:
         """The physics is deterministic; the generator is kept for interface parity (nothing random yet)."""
         self.rng = np.random.default_rng(seed)
 

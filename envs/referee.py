@@ -23,11 +23,11 @@ import math
 import numpy as np
 
 from .field import Field, kickoff_positions
+from .seeding import REFEREE_STREAM, match_rngs
 
 MATCH_LENGTH_S = 600.0  # default match length: one 10-minute SPL half [s]
 INSET_M = 0.1  # a restart puts the ball this far inside the line [m]
 NO_TEAM = -1
-REFEREE_STREAM = 2  # which child of the match seed's SeedSequence the coin tosses draw from (0, 1: the teams')
 
 
 def mirror_xy(xy_m: np.ndarray) -> np.ndarray:
@@ -79,21 +79,20 @@ class Referee:
     """Keeps each match's clock, score, last touch and kick-off team, and restarts play through the world."""
 
     def __init__(self, num_matches: int, team_size: int, field: Field, ball_radius_m: float, tick_s: float,
-                 match_length_s: float = MATCH_LENGTH_S, seed: int | None = 0):
+                 match_length_s: float = MATCH_LENGTH_S, seed: int | None = 0, first_match: int = 0):
         if not (isinstance(match_length_s, (int, float)) and math.isfinite(match_length_s) and match_length_s > 0):
             raise ValueError(f"match_length_s must be a positive number of seconds, got {match_length_s!r}")
-        self.team_size, self.field, self.ball_radius_m = team_size, field, ball_radius_m
+        self.num_matches, self.team_size, self.field, self.ball_radius_m = num_matches, team_size, field, ball_radius_m
         self.match_ticks = max(1, round(match_length_s / tick_s))
         self._layouts = [kickoff_layout(team_size, field, t) for t in (0, 1)]
         self.ticks = np.zeros(num_matches, dtype=np.int64)
         self.score = np.zeros((num_matches, 2), dtype=np.int64)
         self.last_touch_team = np.full(num_matches, NO_TEAM)
-        self.seed(seed)
+        self.seed(seed, first_match)
 
-    def seed(self, seed: int | None) -> None:
-        """The coin tosses' stream: child REFEREE_STREAM of SeedSequence(seed), whose children 0 and 1 are the
-        tactical world's team streams, so one seed gives independent streams for both."""
-        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(REFEREE_STREAM,)))
+    def seed(self, seed: int | None, first_match: int = 0) -> None:
+        """The coin tosses' streams, one per match (`envs.seeding`), apart from the teams' streams."""
+        self.rngs = match_rngs(seed, self.num_matches, REFEREE_STREAM, first_match)
 
     def kick_off(self, world, mask: np.ndarray, kicking_team: np.ndarray) -> None:
         """Place robots and ball of the masked matches for a kick-off by kicking_team (B,)."""
@@ -108,7 +107,8 @@ class Referee:
     def start_match(self, world, mask: np.ndarray) -> None:
         self.ticks[mask] = 0
         self.score[mask] = 0
-        self.kick_off(world, mask, self.rng.integers(0, 2, mask.shape))  # a toss for every match keeps streams aligned
+        toss = np.array([rng.integers(0, 2) if started else 0 for rng, started in zip(self.rngs, mask, strict=True)])
+        self.kick_off(world, mask, toss)
 
     def officiate(self, world, prev_ball_xy_m: np.ndarray, toucher: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Judge one tick after the world moved: (scoring team (B,) or NO_TEAM, out of play (B,) bool).

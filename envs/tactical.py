@@ -12,6 +12,7 @@ from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .observation import viewing_order
 from .possession import NO_ROBOT, tied_for_least, uncontested_robot
+from .seeding import TEAM_STREAMS, match_rngs
 from .world import WorldEvents
 
 DECISION_TICK_S = 0.2  # one decision tick: each robot gets one primitive per tick [s]
@@ -42,7 +43,8 @@ class TacticalWorld:
     """
 
     def __init__(self, num_matches: int, team_size: int, field: Field | None = None,
-                 calibration: Calibration | None = None, seed: int | None = 0, tick_s: float = DECISION_TICK_S):
+                 calibration: Calibration | None = None, seed: int | None = 0, tick_s: float = DECISION_TICK_S,
+                 first_match: int = 0):
         if isinstance(num_matches, bool) or not isinstance(num_matches, (int, np.integer)) or num_matches < 1:
             raise ValueError(f"num_matches must be an integer >= 1, got {num_matches!r}")
         self.num_matches = int(num_matches)
@@ -61,7 +63,7 @@ class TacticalWorld:
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
         self._make_pairs(r)
-        self.seed(seed)
+        self.seed(seed, first_match)
 
     def _derive_constants(self) -> None:
         c, dt = self.calibration, self.tick_s
@@ -113,9 +115,11 @@ class TacticalWorld:
     def ball_velocity_mps(self) -> np.ndarray:
         return self._ball_v
 
-    def seed(self, seed: int | None) -> None:
-        """One random stream per team, both from seed: team t's falls and kicks draw from team_rng[t]."""
-        self.team_rng = tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    def seed(self, seed: int | None, first_match: int = 0) -> None:
+        """One random stream per team and match (`envs.seeding`): team t's falls and kicks in match b draw from
+        team_rng[b][t], and only in ticks where that match needs them, so a match plays alike in any batch."""
+        streams = [match_rngs(seed, self.num_matches, s, first_match) for s in TEAM_STREAMS]
+        self.team_rng = list(zip(*streams, strict=True))
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:
         """Stand the robots of the masked matches at xy_m (B or 1, R, 2), heading_rad; kicks and falls end."""
@@ -223,16 +227,16 @@ class TacticalWorld:
         score = np.where(reach, dist, np.inf)
         kicking = tied_for_least(score)
         kicked = kicking.any(axis=1)
-        launch = self._sum_over_robots(self._launch_velocities() * kicking[..., None])
+        launch = self._sum_over_robots(self._launch_velocities(kicked) * kicking[..., None])
         launch /= np.maximum(kicking.sum(axis=1), 1)[:, None]
         self._ball_v = np.where(kicked[:, None], launch, self._ball_v)
         return uncontested_robot(score, self.team_size), kicked
 
-    def _launch_velocities(self) -> np.ndarray:
-        """(B, R, 2) the ball's launch velocity if each robot kicked it now [m/s]; a team's spread draws from its
-        own stream (`seed`)."""
-        cal, n = self.calibration, self.team_size
-        noise = np.concatenate([rng.standard_normal((2, self.num_matches, n)) for rng in self.team_rng], axis=2)
+    def _launch_velocities(self, kicked: np.ndarray) -> np.ndarray:
+        """(B, R, 2) the ball's launch velocity if each robot kicked it now [m/s], drawn in the kicked (B,)
+        matches only; a team's spread draws from its own stream (`seed`)."""
+        cal = self.calibration
+        noise = self._team_draws(kicked, lambda rng, n: rng.standard_normal((2, n)), (2,))
         speed = np.maximum(0.0, cal.ball_launch_speed_mps + cal.ball_launch_speed_std_mps * noise[0])
         turn = cal.kick_direction_std_rad * noise[1]
         c, s = np.cos(turn), np.sin(turn)
@@ -288,6 +292,16 @@ class TacticalWorld:
         self._ball_xy += self._sum_over_robots(depth[..., None] * n)
         self._ball_v += self._sum_over_robots(impulse[..., None] * n)
 
+    def _team_draws(self, needed: np.ndarray, draw, lead: tuple[int, ...]) -> np.ndarray:
+        """(*lead, B, R) draws, in the needed (B,) matches from both teams' streams (draw(rng, N) -> (*lead, N)),
+        zero elsewhere: a match's streams move only on its own events."""
+        n = self.team_size
+        out = np.zeros((*lead, self.num_matches, 2 * n))
+        for b in np.flatnonzero(needed):
+            for t, rng in enumerate(self.team_rng[b]):
+                out[..., b, t * n:(t + 1) * n] = draw(rng, n)
+        return out
+
     def _sum_over_robots(self, per_robot: np.ndarray) -> np.ndarray:
         """(B, R, ...) -> (B, ...): each team's sum, then the two added (the same rounding in the mirror)."""
         n = self.team_size
@@ -297,7 +311,7 @@ class TacticalWorld:
         chance = self.calibration.fall_chance_per_contact_tick
         if chance <= 0.0 or not pushing.any():
             return np.zeros_like(pushing)
-        draws = np.concatenate([rng.random((self.num_matches, self.team_size)) for rng in self.team_rng], axis=1)
+        draws = self._team_draws(pushing.any(axis=1), lambda rng, n: rng.random(n), ())
         fell = pushing & (draws < chance)
         self._down_left[fell] = self._down_ticks
         self._kick_left[fell] = 0

@@ -48,7 +48,7 @@ class World(Protocol):
     @property
     def ball_velocity_mps(self) -> np.ndarray: ...  # (B, 2) [m/s]
 
-    def seed(self, seed: int | None) -> None: ...
+    def seed(self, seed: int | None, first_match: int = 0) -> None: ...  # `envs.seeding`
 
     def step(self, primitives: np.ndarray) -> WorldEvents: ...  # (B, R) int Primitive values
 

@@ -42,3 +42,27 @@ def test_reset_with_seed_replays_within_one_env():
             obs, *_ = env.step({a: 3 if i % 3 else 0 for i, a in enumerate(env.agents)})
         runs.append(np.stack(list(obs.values())))
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_match_plays_the_same_in_any_batch():
+    """Match k of a seed draws from its own streams (`envs.seeding`): matches 2-4 of seed 5 played in a batch
+    of 6 and as a batch of their own starting at match 2 are the same matches, tick by tick. This is what lets
+    a runner split an evaluation into batches (`tactics.runner`)."""
+    chaser = scripted_team("chaser")
+
+    def observations(num_matches: int, first_match: int, ticks: int = 400):
+        match = envs.make_match("tactical", num_matches=num_matches, seed=5, first_match=first_match)
+        obs, log = match.reset(), []
+        for _ in range(ticks):
+            flat = obs.reshape(num_matches * 8, -1)
+            primitives = chaser.act(flat).reshape(num_matches, 8)
+            obs = match.step(primitives).observation
+            log.append(obs.copy())
+        return np.stack(log, axis=1), [match.stats.summary(m) for m in range(num_matches)]
+
+    whole, whole_stats = observations(6, 0)
+    part, part_stats = observations(3, 2)
+    np.testing.assert_array_equal(part, whole[2:5])
+    assert part_stats == whole_stats[2:5]
+    assert sum(s["teams"][0]["shots"] + s["teams"][1]["shots"] for s in part_stats) > 0  # kicks drew noise
+    assert not np.array_equal(whole[0], whole[1])  # and the matches of a batch differ

@@ -66,7 +66,7 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
 def mirror_pair(state, seed: int, b: int):
     n = state[0].shape[1] // 2
     w, m = TacticalWorld(b, n, seed=seed), TacticalWorld(b, n, seed=seed)
-    m.team_rng = m.team_rng[::-1]  # each team keeps its own stream
+    m.team_rng = [streams[::-1] for streams in m.team_rng]  # each team keeps its own stream
     set_state(w, *state)
     set_state(m, *mirrored_state(*state))
     return w, m
@@ -180,7 +180,7 @@ def test_mirrored_matches_score_observe_and_reward_alike():
     match, mirror = make_match("tactical", N, b, seed=3), make_match("tactical", N, b, seed=3)
     match.reset()
     mirror.reset()
-    mirror.world.team_rng = mirror.world.team_rng[::-1]
+    mirror.world.team_rng = [streams[::-1] for streams in mirror.world.team_rng]
     state = random_midplay_state(match.world, rng)
     set_state(match.world, *state)
     set_state(mirror.world, *mirrored_state(*state))
