@@ -6,22 +6,28 @@ each robot's mean distance to the ball, every number a mean over matches with it
 played side-balanced: half with the evaluated team as blue, half as red (a seeded coin toss decides each
 match's opening kick-off, `envs.referee`). Each match lasts the env's default 600 s (3,000 decision ticks).
 --crossplay adds a matrix: every method and scripted team against every other, goal difference of the row team.
+--workers N plays N batches of matches at once on a local Ray, --ray-address on a cluster (`tactics.runner`);
+the tables are the same to the bit as one worker's, because each match draws only from its own seeded streams.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from scipy import stats as scipy_stats
 
 from envs import WORLDS, make_match
+from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE
 from envs.referee import MATCH_LENGTH_S
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, require
 from tactics.match_loop import play_out
+from tactics.runner import check_ray_address, run_jobs
 from tactics.scripted import SCRIPTED_TEAMS
 from tactics.transfer import play_physics_matches
 
@@ -32,14 +38,16 @@ PAPER_TABLE = {"dqn": (2.96, 74.3, 22.34, None), "ppo": (4.32, 82.9, 47.26, None
                "hrl": (5.26, 88.2, 52.18, 84.6), "mfac": (5.93, 89.1, 60.72, 92.3)}
 
 
-def play_matches(blue, red, num_matches: int, seed: int, team_size: int = 4,
-                 match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
-    """Play num_matches batched matches, blue vs red (policies with act/reset); each match's statistics.
-    world "physics" plays them one after another in MuJoCo (`tactics.transfer`)."""
+def play_batch(make_blue, make_red, seed: int, first_match: int, count: int, team_size: int = 4,
+               match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
+    """Matches first_match .. first_match + count - 1 of seed, blue vs red (makers of policies with act/reset);
+    each match's statistics. A tactical match plays as it would in any batch (`envs.seeding`); physics match k
+    is played alone, seeded seed + k (`tactics.transfer`). One job of the runner."""
+    blue, red = make_blue(), make_red()
     if world == "physics":
-        return play_physics_matches(blue, red, num_matches, seed, team_size, match_length_s)
-    match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
-                       match_length_s=match_length_s)
+        return play_physics_matches(blue, red, count, seed + first_match, team_size, match_length_s, progress=False)
+    match = make_match("tactical", team_size=team_size, num_matches=count, seed=seed, match_length_s=match_length_s,
+                       first_match=first_match)
     return play_out(match, match.reset(), blue, red, seed)
 
 
@@ -55,22 +63,63 @@ def match_row(summary: dict, side: int, team_size: int = 4) -> dict:
     return row
 
 
-def evaluate_against(make_team, make_opponent, matches: int, seed: int, team_size: int = 4,
-                     match_length_s: float = MATCH_LENGTH_S, world: str = "tactical") -> list[dict]:
-    """Rows of `match_row` for the team made by make_team(): ceil(matches / 2) as blue, the rest as red.
+@dataclass(frozen=True)
+class Evaluation:
+    """A side-balanced evaluation: the team made by make_team() against make_opponent()'s, ceil(matches / 2)
+    as blue, the rest as red. Both halves play the same match seeds, so each match's coin toss (and every other
+    draw of the world) falls alike on both sides: over an even number of matches the team takes exactly half
+    the opening kick-offs."""
 
-    Both halves play the same match seeds, so each match's coin toss (and every other draw of the world) falls
-    alike on both sides: over an even number of matches the team takes exactly half the opening kick-offs."""
-    as_blue = math.ceil(matches / 2)
-    rows = []
-    if as_blue:
-        summaries = play_matches(make_team(), make_opponent(), as_blue, seed, team_size, match_length_s, world)
-        rows += [match_row(s, 0, team_size) for s in summaries]
-    if matches - as_blue:
-        summaries = play_matches(make_opponent(), make_team(), matches - as_blue, seed, team_size, match_length_s,
-                                 world)
-        rows += [match_row(s, 1, team_size) for s in summaries]
+    make_team: Callable
+    make_opponent: Callable
+    matches: int
+    seed: int
+    team_size: int = 4
+    match_length_s: float = MATCH_LENGTH_S
+    world: str = "tactical"
+
+    def jobs(self, split: int) -> list[tuple[tuple, int]]:
+        """(`play_batch` arguments, the side the team plays) for each batch: each side's matches in `split`
+        batches of consecutive matches (physics: one match a batch)."""
+        as_blue = math.ceil(self.matches / 2)
+        jobs = []
+        for side, count in ((0, as_blue), (1, self.matches - as_blue)):
+            blue, red = (self.make_team, self.make_opponent) if side == 0 else (self.make_opponent, self.make_team)
+            for first, size in batches(count, count if self.world == "physics" else split):
+                jobs.append(((blue, red, self.seed, first, size, self.team_size, self.match_length_s, self.world),
+                             side))
+        return jobs
+
+
+def batches(count: int, split: int) -> list[tuple[int, int]]:
+    """(first match, matches) of count consecutive matches cut into at most split near-equal batches."""
+    pieces = max(1, min(split, count))
+    edges = [round(k * count / pieces) for k in range(pieces + 1)]
+    return [(a, b - a) for a, b in zip(edges, edges[1:], strict=False) if b > a]
+
+
+def evaluate_all(evaluations: dict, workers: int = 1, address: str | None = None,
+                 progress: bool = False) -> dict[str, list[dict]]:
+    """{key: rows of `match_row` from the team's side} for {key: Evaluation}, every batch one job of the runner
+    (`tactics.runner`): here with one worker, else on Ray, each side cut into enough batches to keep the workers
+    busy. The rows, and so every table, are the same to the bit however the matches are split or run."""
+    split = 1 if workers == 1 and address is None else math.ceil(workers / (2 * len(evaluations)))
+    jobs = [(key, job) for key, e in evaluations.items() for job in e.jobs(split)]
+    matches = sum(e.matches for e in evaluations.values())
+    summaries = run_jobs(play_batch, [args for _, (args, _) in jobs], workers, address,
+                         desc=f"{matches} matches", unit="batch", progress=progress)
+    rows: dict[str, list[dict]] = {key: [] for key in evaluations}
+    for (key, (_, side)), batch in zip(jobs, summaries, strict=True):
+        rows[key] += [match_row(s, side, evaluations[key].team_size) for s in batch]
     return rows
+
+
+def evaluate_against(make_team, make_opponent, matches: int, seed: int, team_size: int = 4,
+                     match_length_s: float = MATCH_LENGTH_S, world: str = "tactical", workers: int = 1,
+                     address: str | None = None) -> list[dict]:
+    """Rows of `match_row` for the team made by make_team(), side-balanced (`Evaluation`)."""
+    e = Evaluation(make_team, make_opponent, matches, seed, team_size, match_length_s, world)
+    return evaluate_all({"team": e}, workers, address)["team"]
 
 
 def mean_ci95(values) -> dict:
@@ -114,18 +163,20 @@ def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: in
     return "\n".join(lines)
 
 
-def crossplay_matrix(teams: dict, matches: int, seed: int,
-                     match_length_s: float = MATCH_LENGTH_S) -> tuple[str, dict]:
+def crossplay_matrix(teams: dict, matches: int, seed: int, match_length_s: float = MATCH_LENGTH_S,
+                     workers: int = 1, address: str | None = None, progress: bool = False,
+                     team_size: int = 4) -> tuple[str, dict]:
     """Every team against every other (side-balanced); markdown and {row: {column: goal difference stat}}."""
     names = list(teams)
+    pairs = {(a, b): Evaluation(teams[a], teams[b], matches, seed, team_size, match_length_s)
+             for i, a in enumerate(names) for b in names[i:]}
+    rows = evaluate_all(pairs, workers, address, progress)
     grid: dict[str, dict] = {a: {} for a in names}
-    for i, a in enumerate(names):
-        for b in names[i:]:
-            rows = evaluate_against(teams[a], teams[b], matches, seed, match_length_s=match_length_s)
-            stat = mean_ci95([r["goal_difference"] for r in rows])
-            grid[a][b] = stat
-            if b != a:
-                grid[b][a] = {**stat, "mean": -stat["mean"]}
+    for (a, b), pair_rows in rows.items():
+        stat = mean_ci95([r["goal_difference"] for r in pair_rows])
+        grid[a][b] = stat
+        if b != a:
+            grid[b][a] = {**stat, "mean": -stat["mean"]}
     lines = [f"Goal difference of the row team, {matches} side-balanced matches per pair, seed {seed}:", "",
              "| | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     for a in names:
@@ -158,11 +209,22 @@ class EvaluateArgs:
     world: str = "tactical"
     """tactical (batched, fast) or physics (MuJoCo, 8 NAOs: about 21 s per simulated minute; use fewer, shorter
     matches, e.g. --matches 4 --match-length-s 60)"""
+    team_size: int = 4
+    """robots a side, for both teams (the field scales with sqrt(N / 4)); every method plays any N zero-shot"""
+    workers: int = 1
+    """matches played at once: 1 plays them here; more start a local Ray with that many CPUs (tactics.runner);
+    the results are the same to the bit"""
+    ray_address: str = ""
+    """host:port of a Ray cluster's head (or auto) to play the matches on; --workers then says how many ways to
+    split them"""
 
     def __post_init__(self):
-        for name in ("matches", "crossplay_matches"):
+        for name in ("matches", "crossplay_matches", "workers"):
             require(getattr(self, name) > 0, name, "a positive integer", getattr(self, name))
         require(self.match_length_s > 0, "match_length_s", "a positive number of seconds", self.match_length_s)
+        require(MIN_TEAM_SIZE <= self.team_size <= MAX_TEAM_SIZE, "team_size",
+                f"a whole number from {MIN_TEAM_SIZE} to {MAX_TEAM_SIZE}", self.team_size)
+        check_ray_address(self.ray_address or None)
 
 
 def evaluate_main(args: EvaluateArgs) -> dict:
@@ -174,20 +236,22 @@ def evaluate_main(args: EvaluateArgs) -> dict:
         raise SystemExit(f"unknown world {args.world!r}; choose one of {list(WORLDS)}")
     algos = list(ALGOS) if args.algo == "all" else [args.algo]
     try:
-        makers = {a: (lambda a=a: load_policy(a, deterministic=not args.stochastic)) for a in algos}
+        makers = {a: partial(load_policy, a, deterministic=not args.stochastic) for a in algos}
         for make in makers.values():
             make()
     except (ValueError, OSError) as err:
         raise SystemExit(f"cannot load {args.algo!r}: {err}") from err
-    tables = {a: summarise(evaluate_against(make, lambda: load_policy(args.opponent), args.matches, args.seed,
-                                            match_length_s=args.match_length_s, world=args.world))
-              for a, make in makers.items()}
-    print(f"World: {args.world}.")
+    address = args.ray_address or None
+    evaluations = {a: Evaluation(make, partial(load_policy, args.opponent), args.matches, args.seed, args.team_size,
+                                 args.match_length_s, args.world) for a, make in makers.items()}
+    tables = {a: summarise(rows) for a, rows in evaluate_all(evaluations, args.workers, address, True).items()}
+    print(f"World: {args.world}, {args.team_size} v {args.team_size}.")
     print(results_table(tables, args.opponent, args.matches, args.seed, args.match_length_s))
     if args.crossplay:
-        teams = {**makers, **{name: (lambda name=name: load_policy(name)) for name in SCRIPTED_TEAMS}}
+        teams = {**makers, **{name: partial(load_policy, name) for name in SCRIPTED_TEAMS}}
         print()
-        print(crossplay_matrix(teams, args.crossplay_matches, args.seed, args.match_length_s)[0])
+        print(crossplay_matrix(teams, args.crossplay_matches, args.seed, args.match_length_s, args.workers, address,
+                               True, args.team_size)[0])
     result = {a: {k: {"mean": t[k]["mean"], "ci95": t[k]["ci95"]} for k in t} for a, t in tables.items()}
     if args.json:
         print(json.dumps(result))

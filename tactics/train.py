@@ -26,6 +26,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
 
+from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, require
 from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
@@ -54,6 +55,8 @@ class TrainArgs:
     """continue the run in --out from its checkpoint"""
     matches: int = 64
     """matches played in parallel"""
+    team_size: int = 4
+    """robots a side (the field scales with sqrt(N / 4)); the features are the same size at every N"""
     checkpoint_every: int = 1_000_000
     """agent-steps between checkpoints"""
     eval_every: int = 2_000_000
@@ -78,6 +81,8 @@ class TrainArgs:
     def __post_init__(self):
         for name in ("steps", "matches", "checkpoint_every", "eval_matches", "hidden", "log_every", "threads"):
             require(getattr(self, name) > 0, name, "a positive integer", getattr(self, name))
+        require(MIN_TEAM_SIZE <= self.team_size <= MAX_TEAM_SIZE, "team_size",
+                f"a whole number from {MIN_TEAM_SIZE} to {MAX_TEAM_SIZE}", self.team_size)
         require(self.eval_every >= 0, "eval_every", ">= 0 (0: no evaluations)", self.eval_every)
         require(0.0 <= self.warmup_fraction < 1.0, "warmup_fraction", "in [0, 1)", self.warmup_fraction)
 
@@ -172,10 +177,10 @@ class Evaluator(BaseCallback):
     """Every `every` agent-steps: side-balanced matches against the opponent; logs and appends to eval.jsonl."""
 
     def __init__(self, learner: Learner, opponent: str, every: int, matches: int, path: Path, seed: int,
-                 clock: dict):
+                 clock: dict, team_size: int = 4):
         super().__init__()
         self.learner, self.opponent, self.every, self.matches = learner, opponent, every, matches
-        self.path, self.seed, self.clock = path, seed, clock
+        self.path, self.seed, self.clock, self.team_size = path, seed, clock, team_size
         self._next = None
 
     def _on_step(self) -> bool:
@@ -194,7 +199,7 @@ class Evaluator(BaseCallback):
         started = time.perf_counter()
         policy = policy_from_checkpoint(learner_state(self.learner), self.learner.policy_metadata())
         foe = self.opponent if self.opponent in SCRIPTED_TEAMS else "formation"
-        rows = evaluate_against(lambda: policy, lambda: load_policy(foe), self.matches, self.seed)
+        rows = evaluate_against(lambda: policy, lambda: load_policy(foe), self.matches, self.seed, self.team_size)
         table = summarise(rows)
         spent = time.perf_counter() - started
         self.clock["eval_s"] += spent
@@ -228,7 +233,8 @@ def train(args: TrainArgs) -> Learner:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty)
-    learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden, reward=reward)
+    learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden,
+                            team_size=args.team_size, reward=reward)
     checkpoint = out / "checkpoint.pt"
     previous_wall_s = 0.0
     if args.resume:
@@ -245,7 +251,7 @@ def train(args: TrainArgs) -> Learner:
         callbacks.append(HighLevelTrainer(learner, int(args.warmup_fraction * args.steps), args.seed))
     if args.eval_every > 0:
         callbacks.append(Evaluator(learner, args.opponent, args.eval_every, args.eval_matches, out / "eval.jsonl",
-                                   args.seed + 1000, clock))
+                                   args.seed + 1000, clock, args.team_size))
     remaining = -(-max(0, args.steps - learner.steps) // learner.decision_ticks)  # in model steps, rounded up
     if remaining:
         learner.model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=not args.resume,
