@@ -581,8 +581,11 @@ class WholeBodyController:
         else:
             self.planner.configure(*step, self.settings.planned_steps)
         supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
-        trajectory = self.walk.replan(supports, self.trajectory, self.t)
-        if not trajectory.replan_success:  # PlaCo's CoM QP had no solution and returned the old plan, trimmed
+        try:
+            trajectory = self.walk.replan(supports, self.trajectory, self.t)
+        except RuntimeError:  # PlaCo rejects some plans by raising (a spline point before the one before it, seen
+            trajectory = None  # once in a 60 s match, turning in place as the turn grew); the next tick's works
+        if trajectory is None or not trajectory.replan_success:  # or its CoM QP had no solution (old plan, trimmed)
             self.stats.failed_replans += 1
             return False
         self.trajectory = trajectory

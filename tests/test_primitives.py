@@ -7,6 +7,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -260,6 +261,29 @@ def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
     _run(ctrl, Primitive.STAY, bound_ticks, sensors)
     assert ctrl.stats.failed_replans > 0, "the stop was planned at once: this test no longer provokes a failure"
     assert ctrl.mode == "stand"
+
+
+def test_a_replan_placo_raises_on_is_retried_on_the_next_tick():
+    """PlaCo's replan can raise instead of flagging replan_success (a spline point before the previous one: once
+    in a 60 s physics match, turning in place as the turn grew). The controller keeps its plan, counts a failed
+    replan and plans again on the next tick, as for an unsolvable plan; it never takes the match down."""
+    sensors = _upright_feet_loaded()
+    ctrl = WholeBodyController()
+    _run(ctrl, Primitive.TURN_LEFT, 150, sensors)
+    real_replan, raised = ctrl.walk.replan, []
+
+    def raise_once(*args):
+        if not raised:
+            raised.append(ctrl.t)
+            raise RuntimeError("Trying to add a point in a cublic spline before a previous one")
+        return real_replan(*args)
+
+    ctrl.walk = SimpleNamespace(replan=raise_once, **{name: getattr(ctrl.walk, name) for name in
+                                                      ("can_replan_supports", "replan_supports", "plan")})
+    before = (ctrl.stats.failed_replans, ctrl.stats.replans)
+    _run(ctrl, Primitive.TURN_RIGHT, 300, sensors)
+    assert raised and ctrl.stats.failed_replans == before[0] + 1 and ctrl.stats.replans > before[1]
+    assert ctrl.mode == "walk" and ctrl._walk_config[2] < 0  # it went on, and turned the new way
 
 
 def test_a_stronger_pass_never_swings_slower_and_each_measured_kick_asks_for_itself():

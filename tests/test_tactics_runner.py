@@ -12,7 +12,7 @@ from functools import partial
 import pytest
 import ray
 
-from tactics.evaluate import Evaluation, EvaluateArgs, batches, evaluate_all, main, play_batch
+from tactics.evaluate import EvaluateArgs, Evaluation, batches, evaluate_all, main, play_batch
 from tactics.policy import load_policy
 from tactics.runner import check_ray_address, check_workers, run_jobs
 
