@@ -1,25 +1,31 @@
 """Speed-up of the runner: the same evaluation on one worker and on W local Ray workers, in one run.
 
-    python bench/runner.py [--workers 2] [--algo mfac] [--tactical-matches 50] [--physics-matches 4]
+    python bench/runner.py [--workers 2] [--algo mfac] [--tactical-matches 100] [--physics-matches 4]
                            [--physics-length-s 60] [--json]
 
 Plays a tactical evaluation (the algo against `formation`, matches of 600 s) and a physics one (4v4, 8 NAOs),
 each serially in this process and then on the workers, checks that the rows are the same to the bit, and
 prints the speed-ups and the rates (matches per minute). Ray's start and the workers' first imports are timed
 apart (once per process, not per evaluation): they are done before the parallel runs, by a warm-up task per
-worker. Needs as many free cores as workers.
+worker. Needs as many free cores as workers. Both sides run with one BLAS/OpenMP thread a process (Ray sets
+OMP_NUM_THREADS=1 in its workers; this script sets it for the serial run, which is 10-17% faster so than with
+two threads fighting over two cores): the speed-up is the workers', not the threads'.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
-from functools import partial
+import os
 
-from tactics.evaluate import Evaluation, evaluate_all
-from tactics.policy import load_policy
-from tactics.runner import run_jobs
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # before numpy and torch load their thread pools
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from functools import partial  # noqa: E402
+
+from tactics.evaluate import Evaluation, evaluate_all  # noqa: E402
+from tactics.policy import load_policy  # noqa: E402
+from tactics.runner import run_jobs  # noqa: E402
 
 
 def warm_up() -> int:
@@ -52,7 +58,7 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--algo", default="mfac")
-    p.add_argument("--tactical-matches", type=int, default=50)
+    p.add_argument("--tactical-matches", type=int, default=100)
     p.add_argument("--physics-matches", type=int, default=4)
     p.add_argument("--physics-length-s", type=float, default=60.0)
     p.add_argument("--json", action="store_true")

@@ -10,6 +10,7 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import re
 import textwrap
 
 
@@ -72,3 +73,20 @@ def require(condition: bool, option: str, rule: str, value) -> None:
     """A ValueError "--option must be <rule>, got <value>" unless condition holds (for __post_init__ checks)."""
     if not condition:
         raise ValueError(f"--{option.replace('_', '-')} must be {rule}, got {value!r}")
+
+
+def parse_numbers(text: str, option: str) -> list[int]:
+    """"0-4" -> [0, 1, 2, 3, 4]; "1,3,7", "0-1,5" and "2" as written; anything else (a range that runs backwards,
+    a number named twice) a ValueError naming --option."""
+    numbers: list[int] = []
+    for part in text.split(","):
+        match = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
+        if not match:
+            raise ValueError(f"--{option} must be numbers like 0-4 or 1,3,7, got {text!r}")
+        first, last = int(match[1]), int(match[2] if match[2] is not None else match[1])
+        if last < first:
+            raise ValueError(f"--{option} range {part.strip()!r} runs backwards; write {last}-{first}")
+        numbers += range(first, last + 1)
+    if len(set(numbers)) != len(numbers):
+        raise ValueError(f"--{option} names a number twice: {text!r}")
+    return numbers

@@ -13,13 +13,12 @@ a finished run (model.pt at the asked steps) is kept, an unfinished one goes on 
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
 from tactics.checkpoint import check_algo, load_checkpoint
-from tactics.cli import parse_into, require
+from tactics.cli import parse_into, parse_numbers, require
 from tactics.evaluate import Evaluation, evaluate_all, mean_ci95, summarise
 from tactics.runner import check_ray_address, run_jobs
 from tactics.train import TrainArgs, train
@@ -29,19 +28,8 @@ SEED_EVALUATIONS = (("formation", 0), ("chaser", 1))
 
 
 def parse_seeds(text: str) -> list[int]:
-    """"0-4" -> [0, 1, 2, 3, 4]; "1,3,7" and "2" as written; anything else a ValueError naming --seeds."""
-    seeds: list[int] = []
-    for part in text.split(","):
-        match = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
-        if not match:
-            raise ValueError(f"--seeds must be seeds like 0-4 or 1,3,7, got {text!r}")
-        first, last = int(match[1]), int(match[2] if match[2] is not None else match[1])
-        if last < first:
-            raise ValueError(f"--seeds range {part.strip()!r} runs backwards; write {last}-{first}")
-        seeds += range(first, last + 1)
-    if len(set(seeds)) != len(seeds):
-        raise ValueError(f"--seeds names a seed twice: {text!r}")
-    return seeds
+    """"0-4" -> [0, 1, 2, 3, 4], "1,3,7" and "2" as written (`tactics.cli.parse_numbers`)."""
+    return parse_numbers(text, "seeds")
 
 
 def parse_algos(text: str) -> list[str]:

@@ -16,7 +16,7 @@ def test_seed_ranges_and_bad_ones():
     assert parse_seeds("1,3, 7") == [1, 3, 7] and parse_seeds("2") == [2] and parse_seeds("0-1,5") == [0, 1, 5]
     with pytest.raises(ValueError, match="runs backwards; write 2-5"):
         parse_seeds("5-2")
-    with pytest.raises(ValueError, match="--seeds must be seeds like 0-4"):
+    with pytest.raises(ValueError, match="--seeds must be numbers like 0-4"):
         parse_seeds("a-b")
     with pytest.raises(ValueError, match="twice"):
         parse_seeds("0-2,1")
