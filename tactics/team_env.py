@@ -2,9 +2,10 @@
 
 One slot per learning robot (`envs.vec_env.SoccerVecEnv`); the policy is shared by all slots. Opponents by
 name: the scripted teams (`tactics.scripted`), "mixed" (the B matches shared round-robin between static,
-chaser and formation: match b plays the (b mod 3)-th, so every rollout has easy and hard opponents), or
-"self" (both teams learn: every robot is a slot). The match is watched by `TickRecorder`, so callbacks can
-log every reward term of every tick.
+chaser and formation: match b plays the (b mod 3)-th, so every rollout has easy and hard opponents), "league"
+(`LeagueOpponents`: the scripted teams, the shipped models and the learner's own past checkpoints, one drawn
+per match), or "self" (both teams learn: every robot is a slot). The match is watched by `TickRecorder`, so
+callbacks can log every reward term of every tick.
 
 Training reward (`TrainingReward`, per slot and tick): the env's "shaped" composite (`envs.rewards`: r_goal
 +-1, r_close and r_control weighted 0.002 / N) plus two shaping terms computed here from the observations,
@@ -38,7 +39,8 @@ from envs.vec_env import SoccerVecEnv
 from tactics.features import FEATURE_SIZE, robot_features
 from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 
-OPPONENTS = (*SCRIPTED_TEAMS, "mixed", "self")
+OPPONENTS = (*SCRIPTED_TEAMS, "mixed", "league", "self")
+LEAGUE_STREAM = 7  # child of the run's seed the league's draws come from (the matches' are `envs.seeding`'s)
 
 
 def check_opponent_name(name: str) -> str:
@@ -201,6 +203,18 @@ class FeatureVecEnv(VecEnvWrapper):
         return self.soccer.num_envs // self.soccer.match.num_matches
 
 
+def act_by_match(members: list, member_of_match: np.ndarray, observations: np.ndarray) -> np.ndarray:
+    """Each member policy plays the matches given to it ((B,) member index per match) on (B*N, D) rows."""
+    n = team_size_of(observations)
+    rows = observations.reshape(-1, n, observations.shape[1])
+    out = np.empty((rows.shape[0], n), dtype=np.int64)
+    for k, member in enumerate(members):
+        mine = member_of_match == k
+        if mine.any():
+            out[mine] = member.act(rows[mine].reshape(-1, observations.shape[1])).reshape(-1, n)
+    return out.reshape(-1)
+
+
 class MixedOpponents:
     """Scripted teams taking turns over the matches: match b plays teams[b % len(teams)] (module docstring)."""
 
@@ -211,22 +225,57 @@ class MixedOpponents:
         pass
 
     def act(self, observations: np.ndarray) -> np.ndarray:
-        n = team_size_of(observations)
-        rows = observations.reshape(-1, n, observations.shape[1])
-        out = np.empty((rows.shape[0], n), dtype=np.int64)
-        turn = np.arange(rows.shape[0]) % len(self.teams)
-        for k, team in enumerate(self.teams):
-            mine = turn == k
-            if mine.any():
-                out[mine] = team.act(rows[mine].reshape(-1, observations.shape[1])).reshape(-1, n)
-        return out.reshape(-1)
+        matches = len(observations) // team_size_of(observations)
+        return act_by_match(self.teams, np.arange(matches) % len(self.teams), observations)
 
 
-def opponent_policy(name: str):
+LEAGUE_SNAPSHOTS = 4  # the learner's latest snapshots kept in the league
+
+
+class LeagueOpponents:
+    """The league as a training opponent: the scripted teams, the shipped models and the learner's own latest
+    snapshots (`add_snapshot`, at every checkpoint of the run; the LEAGUE_SNAPSHOTS latest are kept). Each
+    match plays one member, drawn uniformly from a stream of the run's seed at the start and again whenever
+    the league changes (the members' held options and choices start afresh then). Between draws a member
+    sees the same matches in the same order, so what it holds stays its own."""
+
+    def __init__(self, seed: int | None = 0):
+        from tactics.checkpoint import ALGOS  # tactics.policy imports this module
+        from tactics.policy import shipped_policy
+
+        self.fixed = [scripted_team(name) for name in SCRIPTED_TEAMS] + [shipped_policy(a) for a in ALGOS]
+        self.snapshots: list = []
+        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(LEAGUE_STREAM,)))
+        self.member_of_match: np.ndarray | None = None
+
+    @property
+    def members(self) -> list:
+        return self.fixed + self.snapshots
+
+    def add_snapshot(self, policy) -> None:
+        self.snapshots = [*self.snapshots, policy][-LEAGUE_SNAPSHOTS:]
+        self.member_of_match = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self.member_of_match = None
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        matches = len(observations) // team_size_of(observations)
+        if self.member_of_match is None or len(self.member_of_match) != matches:
+            self.member_of_match = self.rng.integers(0, len(self.members), matches)
+            for member in self.members:
+                if callable(getattr(member, "reset", None)):
+                    member.reset()
+        return act_by_match(self.members, self.member_of_match, observations)
+
+
+def opponent_policy(name: str, seed: int | None = 0):
     """The policy object for a training opponent name (None for self-play)."""
     name = check_opponent_name(name)
     if name == "self":
         return None
+    if name == "league":
+        return LeagueOpponents(seed)
     return MixedOpponents() if name == "mixed" else scripted_team(name)
 
 
@@ -235,7 +284,7 @@ def make_soccer_vec_env(num_matches: int, opponent: str, seed: int, team_size: i
     """envs' SoccerVecEnv over num_matches matches against the named opponent, its match tick-recorded."""
     match = TickRecorder(make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed,
                                     reward=reward))
-    return SoccerVecEnv(match, opponent_policy(opponent), seed)
+    return SoccerVecEnv(match, opponent_policy(opponent, seed), seed)
 
 
 def make_team_env(num_matches: int, opponent: str, seed: int, team_size: int = 4) -> FeatureVecEnv:

@@ -43,8 +43,9 @@ class TrainArgs:
     algo: str
     """method to train"""
     opponent: str = "formation"
-    """who the learning team (blue) plays; mixed: static, chaser and formation over the matches; self: both
-    teams are the learner (evaluation is then against formation)"""
+    """who the learning team (blue) plays; mixed: static, chaser and formation over the matches; league: the
+    scripted teams, the shipped models and this run's own checkpoints, one drawn per match; self: both teams
+    are the learner (evaluation is then against formation for these three)"""
     steps: int = 5_000_000
     """agent-steps to train for (total, counting any resumed part)"""
     seed: int = 0
@@ -173,6 +174,27 @@ class Checkpointer(BaseCallback):
         return True
 
 
+class LeagueSnapshots(BaseCallback):
+    """--opponent league: every `every` agent-steps the learner as it is now joins the league it trains against
+    (`tactics.team_env.LeagueOpponents`)."""
+
+    def __init__(self, learner: Learner, every: int):
+        super().__init__()
+        self.learner, self.every, self._next = learner, every, None
+
+    def _on_step(self) -> bool:
+        from tactics.methods import learner_state
+        from tactics.policy import policy_from_checkpoint
+
+        if self._next is None:
+            self._next = (self.learner.steps // self.every + 1) * self.every
+        if self.learner.steps >= self._next:
+            policy = policy_from_checkpoint(learner_state(self.learner), self.learner.policy_metadata())
+            self.learner.env.soccer.opponent.add_snapshot(policy)
+            self._next += self.every
+        return True
+
+
 class Evaluator(BaseCallback):
     """Every `every` agent-steps: side-balanced matches against the opponent; logs and appends to eval.jsonl."""
 
@@ -247,6 +269,8 @@ def train(args: TrainArgs) -> Learner:
     metadata = run_metadata(args, learner)
     callbacks = [RewardTermLogger(learner, args.log_every),
                  Checkpointer(learner, checkpoint, args.checkpoint_every, metadata)]
+    if args.opponent == "league":
+        callbacks.append(LeagueSnapshots(learner, args.checkpoint_every))
     if learner.high_level is not None:
         callbacks.append(HighLevelTrainer(learner, int(args.warmup_fraction * args.steps), args.seed))
     if args.eval_every > 0:

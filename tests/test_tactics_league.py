@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from tactics.league import LeagueArgs, fit_ratings, league_main, main
@@ -51,3 +52,32 @@ def test_leagues_that_cannot_back_every_rating_are_refused(capsys, tmp_path):
         with pytest.raises(SystemExit) as exit_info:
             main(["--out", str(tmp_path), *argv])
         assert exit_info.value.code == 2 and says in capsys.readouterr().err
+
+
+def test_the_league_opponent_draws_a_member_per_match_reproducibly_and_takes_in_snapshots():
+    from envs import make_match
+    from tactics.policy import shipped_policy
+    from tactics.team_env import LEAGUE_SNAPSHOTS, LeagueOpponents
+
+    obs = make_match("tactical", num_matches=12, seed=0).reset()[:, 4:].reshape(48, -1)
+    league, twin = LeagueOpponents(seed=5), LeagueOpponents(seed=5)
+    primitives = league.act(obs)
+    assert primitives.shape == (48,) and set(primitives) <= set(range(5))
+    np.testing.assert_array_equal(twin.act(obs), primitives)
+    np.testing.assert_array_equal(twin.member_of_match, league.member_of_match)
+    assert len(league.members) == 8 and len(set(league.member_of_match)) > 3  # scripted and shipped, mixed
+    for _ in range(LEAGUE_SNAPSHOTS + 2):
+        league.add_snapshot(shipped_policy("ppo"))
+    assert len(league.snapshots) == LEAGUE_SNAPSHOTS and league.member_of_match is None  # drawn afresh
+    league.act(obs)
+    assert league.member_of_match.max() < 8 + LEAGUE_SNAPSHOTS
+
+
+def test_training_against_the_league_adds_the_runs_checkpoints_to_it(tmp_path):
+    from tactics.train import TrainArgs, train
+
+    learner = train(TrainArgs(algo="ppo", opponent="league", steps=8_192, seed=0, out=str(tmp_path / "run"),
+                              matches=4, checkpoint_every=4_096, eval_every=0, progress=False))
+    league = learner.env.soccer.opponent
+    assert len(league.snapshots) == 2  # at 4096 and 8192 agent-steps, fewer than it keeps
+    assert (tmp_path / "run" / "model.pt").is_file()
