@@ -1,6 +1,7 @@
 """A 4v4 match in full physics between two named teams, through the policy server, recorded to HTML.
 
     python examples/match.py --home mfac --away formation --minutes 2 --html match.html [--live] [--seed 0]
+                             [--team-size 4]
 
 Teams: a method in models/ (dqn, ppo, hrl, ac, mfac), a scripted team (static, chaser, formation) or a checkpoint.
 While it plays, one line on stderr shows the simulated clock, the score and each team's falls.
@@ -38,10 +39,12 @@ def parse_args(argv: list[str] | None = None) -> MatchRequest:
     p.add_argument("--seed", type=int, default=d.seed, help="same seed, same match")
     p.add_argument("--mode", choices=MODES, default=d.mode, help="server mode: lock-step sync, or realtime deadlines")
     p.add_argument("--port", type=int, default=d.port, help="policy server port on loopback (0: any free one)")
+    p.add_argument("--team-size", type=int, default=d.team_size,
+                   help="robots a side, 1-11 (the field scales with sqrt(N / 4)); the policies play any N")
     a = p.parse_args(argv)
     # a str, not a Path: Path("") is "." and '' (no recording) would become the current folder
     req = MatchRequest(home=a.home, away=a.away, minutes=a.minutes, seed=a.seed, html=Path(a.html) if a.html else None,
-                       live=a.live, mode=a.mode, port=a.port)
+                       live=a.live, mode=a.mode, port=a.port, team_size=a.team_size)
     try:
         check_request(req)
     except (ValueError, OSError) as error:

@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 import envs
+from envs.field import check_team_size
 from envs.pettingzoo_env import TEAM_NAMES
 from envs.viewer import LiveViewer, MatchRecorder, check_writable, team_colour_map
 from nao_wbc.mujoco_model import robot_prefix
@@ -48,6 +49,7 @@ def check_request(req: MatchRequest) -> dict:
         raise ValueError(f"minutes must be in (0, {MAX_MINUTES:g}], got {req.minutes!r}")
     if req.mode not in MODES:
         raise ValueError(f"mode must be one of {list(MODES)}, got {req.mode!r}")
+    check_team_size(req.team_size)
     policies = {TEAM_NAMES[0]: resolve_policy(req.home), TEAM_NAMES[1]: resolve_policy(req.away)}
     if req.html is not None:
         check_writable(req.html)

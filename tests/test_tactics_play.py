@@ -139,6 +139,14 @@ def test_the_example_names_a_bad_team_and_lists_the_choices(capsys):
     assert "nobody" in err and "formation" in err
 
 
+def test_the_example_takes_a_team_size_and_refuses_one_the_field_cannot_hold(capsys):
+    assert _example().parse_args(["--team-size", "11", "--html", ""]).team_size == 11
+    for size in ("0", "40"):
+        with pytest.raises(SystemExit) as exit_info:
+            _example().parse_args(["--team-size", size, "--html", ""])
+        assert exit_info.value.code == 2 and f"team_size must be in 1..11, got {size}" in capsys.readouterr().err
+
+
 def test_the_example_takes_an_empty_html_as_no_recording():
     assert _example().parse_args(["--home", "chaser", "--away", "static", "--html", ""]).html is None
 
