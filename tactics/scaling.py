@@ -5,8 +5,9 @@ matches of 600 s in the tactical world (the field scales with sqrt(N / 4); the f
 N, so a method trained at 4 v 4 plays any N zero-shot). --extra adds checkpoints under a name of their own
 (a model trained at 8 v 8, say). Writes DIR/scaling.md (goal difference per robot, and per match, mean ± 95%
 CI, one row per method), DIR/scaling.json and DIR/scaling.png (goal difference per robot against N, one line
-per method, the intervals as bars). The matches run through the runner (`tactics.runner`: --workers,
---ray-address).
+per method, the intervals as bars); --results FILE also puts the tables into FILE between the markers
+`<!-- scaling:begin -->` and `<!-- scaling:end -->` (RESULTS.md). The matches run through the runner
+(`tactics.runner`: --workers, --ray-address).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from tactics.checkpoint import ALGOS  # noqa: E402
 from tactics.cli import parse_into, parse_numbers, require  # noqa: E402
 from tactics.evaluate import Evaluation, evaluate_all, mean_ci95  # noqa: E402
 from tactics.plots import LABELS  # noqa: E402
+from tactics.report import replace_section  # noqa: E402
 from tactics.runner import check_ray_address  # noqa: E402
 
 
@@ -64,8 +66,12 @@ class ScalingArgs:
     """matches played at once (tactics.runner)"""
     ray_address: str = ""
     """host:port of a Ray cluster's head (or auto)"""
+    results: str = ""
+    """a markdown file to put the tables into, between its scaling markers (e.g. RESULTS.md)"""
 
     def __post_init__(self):
+        if self.results:
+            require(Path(self.results).is_file(), "results", "an existing markdown file", self.results)
         self.sizes = parse_numbers(self.team_sizes, "team-sizes")
         for n in self.sizes:
             require(MIN_TEAM_SIZE <= n <= MAX_TEAM_SIZE, "team_sizes",
@@ -111,7 +117,7 @@ def scaling_plot(stats: dict[str, dict[int, dict]], sizes: list[int], path: Path
     ax.set_xlabel("robots a side (N)")
     ax.set_ylabel("goal difference per robot per match")
     ax.set_xticks(sizes)
-    ax.set_title("Trained at 4 v 4, against formation at N v N")
+    ax.set_title("Against formation at N v N (the shipped methods were trained at 4 v 4)")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -136,6 +142,8 @@ def scaling_main(a: ScalingArgs) -> dict:
     (out / "scaling.json").write_text(json.dumps({t: {str(n): s for n, s in by.items()} for t, by in stats.items()},
                                                  indent=2))
     scaling_plot(stats, a.sizes, out / "scaling.png")
+    if a.results:
+        replace_section(Path(a.results), "scaling", text)
     print(text)
     return stats
 
