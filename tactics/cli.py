@@ -12,6 +12,7 @@ import dataclasses
 import inspect
 import re
 import textwrap
+from pathlib import Path
 
 
 def field_docs(cls) -> dict[str, str]:
@@ -90,3 +91,17 @@ def parse_numbers(text: str, option: str) -> list[int]:
     if len(set(numbers)) != len(numbers):
         raise ValueError(f"--{option} names a number twice: {text!r}")
     return numbers
+
+
+def parse_named_paths(text: str, option: str) -> dict[str, str]:
+    """"a=runs/a/model.pt,b=runs/b/model.pt" -> {name: path}, each path an existing file; else a ValueError
+    naming --option."""
+    named: dict[str, str] = {}
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        name, sep, path = part.partition("=")
+        if not sep or not name or not path:
+            raise ValueError(f"--{option} must be NAME=PATH[,NAME=PATH...], got {part!r}")
+        if not Path(path).is_file():
+            raise ValueError(f"--{option} {name}: no checkpoint file at {path}")
+        named[name] = path
+    return named

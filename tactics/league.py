@@ -21,11 +21,10 @@ from pathlib import Path
 from openskill.models import PlackettLuce
 
 from tactics.checkpoint import ALGOS
-from tactics.cli import parse_into, require
+from tactics.cli import parse_into, parse_named_paths, require
 from tactics.evaluate import Evaluation, evaluate_all
 from tactics.report import replace_section
 from tactics.runner import check_ray_address
-from tactics.scaling import parse_extra
 from tactics.scripted import SCRIPTED_TEAMS
 
 MIN_MATCHES_PER_TEAM = 20  # every rating is backed by at least this many matches
@@ -58,7 +57,7 @@ class LeagueArgs:
         self.names = list(known) if self.teams == "all" else [t.strip() for t in self.teams.split(",")]
         for name in self.names:
             require(name in known, "teams", f"teams from {list(known)} or all", name)
-        self.extras = parse_extra(self.checkpoints)
+        self.extras = parse_named_paths(self.checkpoints, "checkpoints")
         clash = set(self.extras) & set(self.names)
         require(not clash, "checkpoints", "names no shipped or scripted team already has", sorted(clash))
         entrants = len(self.names) + len(self.extras)

@@ -24,24 +24,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE  # noqa: E402
 from tactics.checkpoint import ALGOS  # noqa: E402
-from tactics.cli import parse_into, parse_numbers, require  # noqa: E402
+from tactics.cli import parse_into, parse_named_paths, parse_numbers, require  # noqa: E402
 from tactics.evaluate import Evaluation, evaluate_all, mean_ci95  # noqa: E402
 from tactics.plots import LABELS  # noqa: E402
 from tactics.report import replace_section  # noqa: E402
 from tactics.runner import check_ray_address  # noqa: E402
-
-
-def parse_extra(text: str) -> dict[str, str]:
-    """"mfac8=runs/a/model.pt,ppo8=runs/b/model.pt" -> {name: path}; each path must exist."""
-    extra: dict[str, str] = {}
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        name, sep, path = part.partition("=")
-        if not sep or not name or not path:
-            raise ValueError(f"--extra must be NAME=PATH[,NAME=PATH...], got {part!r}")
-        if not Path(path).is_file():
-            raise ValueError(f"--extra {name}: no checkpoint file at {path}")
-        extra[name] = path
-    return extra
 
 
 @dataclass
@@ -79,7 +66,7 @@ class ScalingArgs:
         self.algos = list(ALGOS) if self.algo == "all" else [a.strip() for a in self.algo.split(",")]
         for a in self.algos:
             require(a in ALGOS, "algo", f"methods from {list(ALGOS)} or all", a)
-        self.extras = parse_extra(self.extra)
+        self.extras = parse_named_paths(self.extra, "extra")
         require(self.matches > 0, "matches", "a positive integer", self.matches)
         require(self.workers > 0, "workers", "a positive integer", self.workers)
         check_ray_address(self.ray_address or None)

@@ -48,7 +48,7 @@ def test_leagues_that_cannot_back_every_rating_are_refused(capsys, tmp_path):
     for argv, says in ((["--teams", "chaser,formation", "--matches", "10"], "at least 20 matches"),
                        (["--teams", "chaser,barcelona"], "teams from"),
                        (["--teams", "chaser"], "at least two teams"),
-                       (["--checkpoints", "x=missing.pt"], "no checkpoint file at missing.pt")):
+                       (["--checkpoints", "x=missing.pt"], "--checkpoints x: no checkpoint file at missing.pt")):
         with pytest.raises(SystemExit) as exit_info:
             main(["--out", str(tmp_path), *argv])
         assert exit_info.value.code == 2 and says in capsys.readouterr().err
