@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE  # noqa: E402
 from tactics.checkpoint import ALGOS  # noqa: E402
 from tactics.cli import parse_into, parse_named_paths, parse_numbers, require  # noqa: E402
-from tactics.evaluate import Evaluation, evaluate_all, mean_ci95  # noqa: E402
+from tactics.evaluate import Evaluation, evaluate_all, mean_ci95, signed_cell  # noqa: E402
 from tactics.plots import LABELS  # noqa: E402
 from tactics.report import replace_section  # noqa: E402
 from tactics.runner import check_ray_address  # noqa: E402
@@ -84,13 +84,9 @@ def scaling_table(stats: dict[str, dict[int, dict]], sizes: list[int], opponent:
         if key == "per_match":
             lines += ["", "Goal difference per match:", "", head, rule]
         for team, by_size in stats.items():
-            cells = [_signed(by_size[n][key]) for n in sizes]
+            cells = [signed_cell(by_size[n][key]) for n in sizes]
             lines.append(f"| {LABELS.get(team, team)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
-
-
-def _signed(stat: dict) -> str:
-    return f"{stat['mean']:+.2f}" + (f" ± {stat['ci95']:.2f}" if stat["ci95"] is not None else "")
 
 
 def scaling_plot(stats: dict[str, dict[int, dict]], sizes: list[int], path: Path) -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from tactics.checkpoint import check_algo, load_checkpoint
 from tactics.cli import parse_into, parse_numbers, require
-from tactics.evaluate import Evaluation, evaluate_all, mean_ci95, summarise
+from tactics.evaluate import Evaluation, evaluate_all, mean_ci95, signed_cell, summarise
 from tactics.runner import check_ray_address, run_jobs
 from tactics.train import TrainArgs, train
 
@@ -130,7 +130,7 @@ def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], s
                 t = summarise(rows[(algo, seed, opponent)])
                 runs[f"{algo}_s{seed}_{opponent}"] = {k: t[k] for k in ("goal_difference", "goals_for",
                                                                         "goals_against", "ball_control")}
-                lines.append(f"| {algo} | {seed} | {opponent} | {_stat(t['goal_difference'])} | "
+                lines.append(f"| {algo} | {seed} | {opponent} | {signed_cell(t['goal_difference'])} | "
                              f"{t['goals_for']['mean']:.2f} | {t['goals_against']['mean']:.2f} | "
                              f"{t['ball_control']['mean']:.1f}% |")
     lines += ["", f"Goal difference, mean over the {len(seeds)} training seeds (95% CI, t with {len(seeds) - 1} "
@@ -143,14 +143,9 @@ def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], s
         for opponent, _ in SEED_EVALUATIONS:
             stat = mean_ci95([runs[f"{algo}_s{s}_{opponent}"]["goal_difference"]["mean"] for s in seeds])
             over_seeds[f"{algo}_{opponent}"] = stat
-            cells.append(_stat(stat))
+            cells.append(signed_cell(stat))
         lines.append(f"| {algo} | " + " | ".join(cells) + " |")
     return "\n".join(lines), {"runs": runs, "over_seeds": over_seeds}
-
-
-def _stat(stat: dict) -> str:
-    ci = f" ± {stat['ci95']:.2f}" if stat["ci95"] is not None else ""
-    return f"{stat['mean']:+.2f}{ci}"
 
 
 def sweep_main(a: SweepArgs) -> dict:
