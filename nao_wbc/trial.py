@@ -333,9 +333,16 @@ def _print_summary(r: dict) -> None:
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """--help with each default, except an option's None: its help says what it stands for."""
+
+    def _get_help_string(self, action):
+        return action.help if action.default is None else super()._get_help_string(action)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m nao_wbc.trial", description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=_HelpFormatter)
     parser.add_argument("--primitive", required=True, choices=PRIMITIVES, default=argparse.SUPPRESS,
                         help="what every robot does")
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time [s]")
@@ -344,7 +351,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="distance between neighbours [m]; far enough that 10 min of random walk "
                              "does not bring two together (the summary reports the closest approach)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random schedule and ball placements")
-    parser.add_argument("--vx", type=float, default=None, help="WALK forward speed [m/s] (with --vy, --wz)")
+    parser.add_argument("--vx", type=float, default=None,
+                        help="WALK forward speed [m/s] (with --vy, --wz; none of the three: the straight walk)")
     parser.add_argument("--vy", type=float, default=None, help="WALK leftward speed [m/s]")
     parser.add_argument("--wz", type=float, default=None, help="WALK turn rate [rad/s], + = left")
     parser.add_argument("--strength-m", type=float, default=None,
