@@ -207,7 +207,7 @@ class PhysicsWorld:
             self.squad.tick()
             for listener in self.control_tick_listeners:
                 listener(self.data, self.squad.time_s)
-            depth = self._ball_contact_depths()
+            depth = self.ball_contact_depths()
             touching = np.isfinite(depth)
             if not touching.any():  # most control ticks: nobody at the ball
                 continue
@@ -239,7 +239,7 @@ class PhysicsWorld:
         c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
         return float(c * rel[0] + s * rel[1]), float(-s * rel[0] + c * rel[1])
 
-    def _ball_contact_depths(self) -> np.ndarray:
+    def ball_contact_depths(self) -> np.ndarray:
         """(R,) how deep each robot presses into the ball now [m] (inf: not touching it)."""
         c = self.data.contact  # arrays over this step's contacts
         return ball_contact_depths(c.geom1, c.geom2, c.dist, self._ball_geom, self._robot_of_geom, 2 * self.team_size)

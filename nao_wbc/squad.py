@@ -1,8 +1,9 @@
 """Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls, the referee, balls.
 
 A fallen robot (see `balance`) is counted, left lying for `REFEREE_PENALTY_S`, then stood up by the
-referee where it fell, facing the way it faced, and its controller restarts. This placement stands in
-for a get-up motion, which the body does not have yet; every fall is counted either way.
+referee facing the way it faced, its controller restarted: where it fell if that spot is clear of every other
+robot, else at the nearest clear spot (`clear_spot`). This placement stands in for a get-up motion, which the
+body does not have yet; every fall and every placement is counted.
 """
 
 from __future__ import annotations
@@ -22,12 +23,20 @@ from .nao_v5 import FOOT_LENGTH_M
 from .primitives import Command, Primitive
 
 REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
+# A robot is stood up where no part of another robot (standing or lying: each of its bodies' centres) is
+# nearer than this to its feet's centre: a NAO's shoulders reach 0.14 m out, a limb's half width adds ~0.05 m.
+PLACEMENT_CLEARANCE_M = 0.25
+PLACEMENT_RING_STEP_M = 0.05  # the spots tried lie on rings this far apart around the fall spot ...
+PLACEMENT_RING_SPOTS = 24  # ... this many to a ring
+PLACEMENT_MAX_SHIFT_M = 2.0  # and no farther out
 KICK_BALL_GAP_M = STRENGTH_TOE_GAP_M  # a ball set up for a kick lies this far ahead of the toe [m]
 
 
 @dataclass
 class RobotRecord:
     falls: int = 0
+    placements: int = 0  # times the referee stood the robot up
+    placement_shift_m: float = 0.0  # the farthest a placement moved it from where it lay to a clear spot
     penalty_left_s: float = 0.0
     max_tilt_rad: float = 0.0
 
@@ -85,8 +94,13 @@ class Squad:
         if rec.penalty_left_s > 0:
             return
         nao = self.robots[i]
-        x, y = nao.position_xy()
-        self.stand_robot(i, float(x), float(y), nao.yaw_rad())
+        lying_xy = nao.position_xy()
+        others = np.concatenate([r.body_points_xy() for j, r in enumerate(self.robots) if j != i] or
+                                [np.empty((0, 2))])
+        spot = clear_spot(lying_xy, others)
+        rec.placements += 1
+        rec.placement_shift_m = max(rec.placement_shift_m, float(np.linalg.norm(spot - lying_xy)))
+        self.stand_robot(i, float(spot[0]), float(spot[1]), nao.yaw_rad())
 
     def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (penalty over)."""
@@ -139,3 +153,26 @@ class Squad:
 def _heading_axes(yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors (x, y) forward along a heading [rad] and to its left."""
     return np.array([math.cos(yaw_rad), math.sin(yaw_rad)]), np.array([-math.sin(yaw_rad), math.cos(yaw_rad)])
+
+
+def clear_spot(xy: np.ndarray, others_xy: np.ndarray, clearance_m: float = PLACEMENT_CLEARANCE_M) -> np.ndarray:
+    """Where to stand a robot that lies at xy [m]: xy itself if every point of others_xy (M, 2) [m] is at least
+    clearance_m away, else the spot of the nearest ring around it (`PLACEMENT_RING_STEP_M` apart) that is; of a
+    ring's clear spots the one farthest from its nearest point; with none clear within PLACEMENT_MAX_SHIFT_M,
+    the clearest spot tried (a crowded pitch must not end the match). Only distances decide, so the rule treats
+    every robot and both teams alike, and a mirrored pitch gets the mirrored spot."""
+    xy = np.asarray(xy, dtype=float)
+    if len(others_xy) == 0:
+        return xy
+    angles = np.linspace(0.0, 2.0 * math.pi, PLACEMENT_RING_SPOTS, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    best, best_gap = xy, -1.0
+    for radius in np.arange(0.0, PLACEMENT_MAX_SHIFT_M + 1e-9, PLACEMENT_RING_STEP_M):
+        spots = xy + radius * ring if radius > 0 else xy[None]
+        gaps = np.linalg.norm(spots[:, None] - others_xy[None], axis=2).min(axis=1)
+        k = int(np.argmax(gaps))
+        if gaps[k] >= clearance_m:
+            return spots[k]
+        if gaps[k] > best_gap:
+            best, best_gap = spots[k], float(gaps[k])
+    return best

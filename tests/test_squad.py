@@ -1,0 +1,43 @@
+"""The squad's referee: a fallen robot is stood up clear of the others, and every placement is counted."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nao_wbc.controller import CONTROL_DT_S
+from nao_wbc.squad import PLACEMENT_CLEARANCE_M, PLACEMENT_RING_STEP_M, Squad, clear_spot
+
+
+def test_a_clear_fall_spot_is_kept():
+    spot = clear_spot(np.array([1.0, 2.0]), np.array([[1.5, 2.0], [1.0, 1.0]]))
+    assert spot == pytest.approx([1.0, 2.0])
+
+
+def test_a_crowded_fall_spot_moves_the_least_way_clear():
+    others = np.array([[0.1, 0.0]])  # another robot's body 10 cm ahead of where the robot lies
+    spot = clear_spot(np.zeros(2), others)
+    assert np.linalg.norm(spot - others[0]) >= PLACEMENT_CLEARANCE_M
+    assert np.linalg.norm(spot) <= PLACEMENT_CLEARANCE_M - 0.1 + PLACEMENT_RING_STEP_M  # the nearest ring that clears
+    assert spot[0] < 0 and spot[1] == pytest.approx(0.0, abs=1e-9)  # straight away from it
+
+
+def test_the_placement_rule_looks_only_at_distances():
+    rng = np.random.default_rng(3)
+    lying, others = rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.5, 0.5, (12, 2))
+    spot = clear_spot(lying, others)
+    for mirror in (np.array([-1.0, 1.0]), np.array([-1.0, -1.0])):  # a reflection and a half turn of the pitch
+        assert clear_spot(lying * mirror, others * mirror) == pytest.approx(spot * mirror)
+
+
+def test_a_robot_is_stood_up_clear_of_one_standing_on_its_spot():
+    squad = Squad(2, spacing_m=3.0)
+    lying_xy = squad.robots[0].position_xy()
+    squad.stand_robot(1, float(lying_xy[0]) + 0.12, float(lying_xy[1]), 0.0)  # robot 1 steps onto robot 0's spot
+    squad.records[0].penalty_left_s = CONTROL_DT_S  # robot 0 is down, its penalty ending this tick
+    squad.tick()
+    placed = squad.robots[0].position_xy()
+    gaps = np.linalg.norm(squad.robots[1].body_points_xy() - placed, axis=1)
+    assert gaps.min() >= PLACEMENT_CLEARANCE_M - 0.01  # the feet's centre, read back through the torso
+    assert squad.records[0].placements == 1 and squad.records[1].placements == 0
+    assert squad.records[0].placement_shift_m > 0.1
