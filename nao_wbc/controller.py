@@ -126,11 +126,13 @@ class WalkSettings:
 
     @property
     def slow_down_steps(self) -> int:
-        """Ramped steps a stop takes before its closing step, from the longest step or the turn."""
+        """Ramped steps a stop takes before its closing step, from the widest side step or the turn (a forward or
+        backward stride closes at once)."""
         def steps(top: float, ramp: float) -> int:
             return max(0, math.ceil((abs(top) - ramp) / ramp - 1e-9))
 
-        return max(steps(self.max_step_dx_m, self.ramp_dx_m), steps(self.turn_step_rad, self.ramp_dtheta_rad))
+        side_step_m = self.max_sideways_speed_mps * 2.0 * self.single_support_duration_s
+        return max(steps(side_step_m, self.ramp_dy_m), steps(self.turn_step_rad, self.ramp_dtheta_rad))
 
     @property
     def stop_bound_s(self) -> float:
@@ -563,10 +565,10 @@ class WholeBodyController:
         """The next step on the way from the current one to `wanted` (None: stop, once slowed down)."""
         s = self.settings
         dx, dy, dth = self._walk_config
-        if wanted is None:
-            if abs(dx) <= s.ramp_dx_m and abs(dy) <= s.ramp_dy_m and abs(dth) <= s.ramp_dtheta_rad:
-                return None
-            wanted = (0.0, 0.0, 0.0)
+        if wanted is None:  # a stride of any length closes at once (12 phases at full speed: 0 falls, 0.3 s
+            if abs(dy) <= s.ramp_dy_m and abs(dth) <= s.ramp_dtheta_rad:  # sooner than a slowed step first);
+                return None  # side steps and turns slow down first, as they always have
+            wanted = (dx, 0.0, 0.0)
         return (dx + float(np.clip(wanted[0] - dx, -s.ramp_dx_m, s.ramp_dx_m)),
                 dy + float(np.clip(wanted[1] - dy, -s.ramp_dy_m, s.ramp_dy_m)),
                 dth + float(np.clip(wanted[2] - dth, -s.ramp_dtheta_rad, s.ramp_dtheta_rad)))

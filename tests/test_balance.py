@@ -247,7 +247,8 @@ def test_switching_at_any_tick_never_falls():
 
 
 def _walk_then(primitive: Primitive, command_s: float):
-    """Walk at the body's WALK speed, give `primitive` at `command_s`; (seconds until it took effect, squad)."""
+    """Walk at the body's WALK speed, give `primitive` at `command_s`; (seconds until it took effect, the steps
+    begun after the command, squad)."""
     squad = Squad(1)
     ctrl = squad.controllers[0]
     ctrl.set_command(Command(Primitive.WALK))
@@ -255,9 +256,15 @@ def _walk_then(primitive: Primitive, command_s: float):
     ctrl.set_command(Command(primitive))
     took_effect = (lambda: ctrl.mode == "stand") if primitive is Primitive.STAY else (lambda: ctrl.mode == "kick")
     bound = ctrl.settings.stop_bound_s if primitive is Primitive.STAY else ctrl.settings.kick_start_bound_s
+    steps, support = 0, None
     while not took_effect() and squad.time_s < command_s + 2 * bound:
         squad.tick()
-    return squad.time_s - command_s, squad
+        traj = ctrl.trajectory
+        if traj is not None and not traj.support_is_both(ctrl.t):
+            side = str(traj.support_side(ctrl.t))
+            steps += support is not None and side != support
+            support = side
+    return squad.time_s - command_s, steps, squad
 
 
 @pytest.mark.parametrize("primitive", [Primitive.STAY, Primitive.KICK])
@@ -269,9 +276,12 @@ def test_stay_and_kick_end_a_walk_in_bounded_time_from_any_phase(primitive):
     bound = s.stop_bound_s if primitive is Primitive.STAY else s.kick_start_bound_s
     for k in range(STOP_PHASES):
         command_s = WALK_BEFORE_STOP_S + k * cycle_s / STOP_PHASES
-        delay_s, squad = _walk_then(primitive, command_s)
+        delay_s, steps, squad = _walk_then(primitive, command_s)
         assert delay_s <= bound, (f"{primitive.name} at t={command_s:.2f} s: not in effect {delay_s:.2f} s later "
                                   f"(bound {bound:.2f} s)")
+        # a straight stride closes at once: after the step in the air, at most the one begun before the stop
+        # could be planned (a replan waits a step after the last), then the closing step
+        assert steps <= 2, f"{primitive.name} at t={command_s:.2f} s: {steps} more steps before it took effect"
         assert squad.falls == 0
         assert squad.controllers[0].stats.failed_replans == 0  # a stop with a closing step can always be planned
         if primitive is Primitive.STAY:  # and it stays halted: no plan left to walk on

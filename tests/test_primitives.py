@@ -247,7 +247,7 @@ def test_the_stand_pose_does_not_depend_on_the_c_librarys_random_state():
 
 
 # ----------------------------------------------------------------- a stop PlaCo cannot plan
-STOP_LATE_IN_STEP_TICKS = 310  # WALK this long, then STAY: the stop replan falls late in a step
+STOP_LATE_IN_STEP_TICKS = 336  # WALK this long, then STAY: the stop replan falls late in a step
 
 
 def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
