@@ -16,10 +16,13 @@ field's half length, so the numbers stay near [-1, 1] on any scaled field.
 | busy | 1 | kicking or fallen |
 | control | 3 | this robot / a teammate / an opponent controls the ball |
 | ball rank | 1 | share of teammates nearer the ball than this robot (0: it is the nearest) |
-| teammates | 3K | the K nearest teammates: body-frame (x, y) and distance, nearest first; padded far away |
+| teammates | 3K | the K nearest teammates: body-frame (x, y) and distance, nearest first (see below) |
 | opponents | 3K | the K nearest opponents, likewise |
 
-K = NEIGHBOURS = 3, so the size (FEATURE_SIZE = 40) does not depend on the team size.
+K = NEIGHBOURS = 3, so the size (FEATURE_SIZE = 40) does not depend on the team size. A team of fewer than K + 1
+(2 v 2, 3 v 3) fills the missing neighbours with its farthest one, so a policy trained at 4 v 4 sees neighbours
+where neighbours can stand. A ghost straight behind, as before, put every method trained at 4 v 4 off its
+training distribution: MF-AC lost 2 v 2 by 2.64 goals a match that way, and wins it by 8.22 so (RESULTS.md, Team size).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from envs.field import field_for_team_size
 from envs.observation import ObservationLayout, team_size_of
 
 NEIGHBOURS = 3  # nearest teammates and nearest opponents a robot sees, each
-PAD_DISTANCE = 2.0  # a missing neighbour (a team smaller than K + 1) sits this far, in half lengths, straight behind
+PAD_DISTANCE = 2.0  # with no neighbour at all (a team of one), each sits this far, in half lengths, straight behind
 FEATURE_SIZE = 3 + 3 + 3 + 2 + 4 + 2 + 1 + 3 + 1 + 6 * NEIGHBOURS
 BUSY_FEATURE = 17  # index of the busy flag
 
@@ -48,15 +51,15 @@ def _with_distance(body_xy: np.ndarray) -> np.ndarray:
 
 
 def _nearest(body_xy: np.ndarray, k: int) -> np.ndarray:
-    """(M, J, 2) body-frame positions -> (M, 3k): the k nearest as (x, y, distance), nearest first, padded."""
+    """(M, J, 2) body-frame positions -> (M, 3k): the k nearest as (x, y, distance), nearest first; fewer than k
+    repeat the farthest (none: PAD_DISTANCE straight behind)."""
     m, j = body_xy.shape[:2]
-    out = np.empty((m, k, 3), dtype=np.float32)
-    out[..., 0], out[..., 1], out[..., 2] = -PAD_DISTANCE, 0.0, PAD_DISTANCE
-    if j:
-        full = _with_distance(body_xy)
-        order = np.argsort(full[..., 2], axis=1, kind="stable")[:, :k]
-        out[:, : order.shape[1]] = np.take_along_axis(full, order[..., None], axis=1)
-    return out.reshape(m, 3 * k)
+    if not j:
+        return np.tile(np.array([-PAD_DISTANCE, 0.0, PAD_DISTANCE], dtype=np.float32), (m, k))
+    full = _with_distance(body_xy)
+    order = np.argsort(full[..., 2], axis=1, kind="stable")[:, :k]
+    order = np.concatenate([order, np.repeat(order[:, -1:], k - order.shape[1], axis=1)], axis=1)
+    return np.take_along_axis(full, order[..., None], axis=1).astype(np.float32).reshape(m, 3 * k)
 
 
 def robot_features(observations: np.ndarray) -> np.ndarray:

@@ -47,6 +47,19 @@ def test_feature_size_does_not_depend_on_team_size(team_size):
     assert f.shape == (4 * team_size, FEATURE_SIZE) and np.isfinite(f).all()
 
 
+def test_a_small_team_repeats_its_farthest_neighbour():
+    # 2 v 2: one teammate 1 m ahead, opponents 1 m and 2 m to the left; the missing neighbours are the farthest
+    obs = _one_robot_obs([0.0, 0.0], 0.0, [3.0, 0.0], team_size=2)
+    lay = ObservationLayout(2)
+    obs[0, 2:4] = [1.0, 0.0]
+    obs[0, lay.opponents] = [0.0, 2.0, 0.0, 1.0]
+    f = robot_features(obs)
+    h = field_for_team_size(2).half_length_m
+    mates, foes = f[0, -18:-9].reshape(3, 3), f[0, -9:].reshape(3, 3)
+    assert mates == pytest.approx(np.tile([1.0 / h, 0.0, 1.0 / h], (3, 1)), abs=1e-6)
+    assert foes == pytest.approx(np.array([[0.0, 1.0, 1.0], [0.0, 2.0, 2.0], [0.0, 2.0, 2.0]]) / h, abs=1e-6)
+
+
 def test_option_encoding_and_following_by_hand():
     obs = _one_robot_obs([0.0, 0.0], math.pi / 2, [1.0, 0.0])
     enc = option_encoding(np.array([2]), obs)  # option 2 = +y, the way the robot faces
