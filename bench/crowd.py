@@ -1,10 +1,11 @@
 """The body in a crowd: 8 NAOs in the physics world, both teams `chaser` (all eight go for the ball).
 
-    python bench/crowd.py [--seconds 300] [--seed K] [--home chaser] [--away chaser] [--json]
+    python bench/crowd.py [--seconds 300] [--seed K] [--home chaser] [--away chaser] [--no-avoidance] [--json]
 
 Prints falls per robot-minute, the referee's placements (a fallen robot is stood up after a penalty, clear of
 the others: `nao_wbc.squad`), how far a placement had to move a robot, ball contacts per minute (a robot's
-contact with the ball that was not touching it the control tick before) and the real-time factor. The get-up
+contact with the ball that was not touching it the control tick before) and the real-time factor.
+--no-avoidance turns off walking round other robots (`nao_wbc.avoidance`), for the same match without it. The get-up
 figures (`getups`, `getup_success_rate`, `getup_time_front_s`, `getup_time_back_s`) are null until the body
 gets up by itself. The physics world's seed decides only the kick-off's coin toss so far, so seeds differ in
 which team kicks off, nothing else.
@@ -33,9 +34,11 @@ from tactics.scripted import SCRIPTED_TEAMS  # noqa: E402
 TEAM_SIZE = 4
 
 
-def crowd(seconds: float, seed: int, home: str = "chaser", away: str = "chaser", progress: bool = True) -> dict:
+def crowd(seconds: float, seed: int, home: str = "chaser", away: str = "chaser", avoidance: bool = True,
+          progress: bool = True) -> dict:
     match = envs.make_match("physics", team_size=TEAM_SIZE, seed=seed, match_length_s=seconds)
     world, n = match.world, TEAM_SIZE
+    world.squad.avoid_robots = avoidance
     touching = np.zeros(2 * n, dtype=bool)
     contacts = [0]
 
@@ -55,7 +58,7 @@ def crowd(seconds: float, seed: int, home: str = "chaser", away: str = "chaser",
     records = world.squad.records
     robot_minutes = 2 * n * seconds / 60.0
     falls = sum(r.falls for r in records)
-    return {"seconds": seconds, "seed": seed, "teams": [home, away], "robots": 2 * n,
+    return {"seconds": seconds, "seed": seed, "teams": [home, away], "robots": 2 * n, "avoidance": avoidance,
             "falls": falls, "falls_per_robot_minute": falls / robot_minutes,
             "getups": None, "getup_success_rate": None, "getup_time_front_s": None, "getup_time_back_s": None,
             "referee_placements": sum(r.placements for r in records),
@@ -71,11 +74,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="the match's seed")
     p.add_argument("--home", default="chaser", choices=list(SCRIPTED_TEAMS), help="blue team")
     p.add_argument("--away", default="chaser", choices=list(SCRIPTED_TEAMS), help="red team")
+    p.add_argument("--no-avoidance", action="store_true", help="robots do not walk round each other")
     p.add_argument("--json", action="store_true", help="print the figures as JSON on the last line")
     a = p.parse_args(argv)
     if not a.seconds > 0:
         p.error(f"--seconds must be positive, got {a.seconds}")
-    r = crowd(a.seconds, a.seed, a.home, a.away)
+    r = crowd(a.seconds, a.seed, a.home, a.away, not a.no_avoidance)
     print(f"{a.home} v {a.away}, {r['robots']} NAOs, {a.seconds:.0f} s, seed {a.seed}: "
           f"{r['falls']} falls ({r['falls_per_robot_minute']:.2f} per robot-minute), "
           f"{r['referee_placements']} referee placements (moved at most {r['placement_max_shift_m']:.2f} m to a "

@@ -48,8 +48,8 @@ class SimulatedNao:
         self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
         self.foot_geoms = {side: model.geom(f"{p}{side}AnkleRoll_geom0").id for side in "LR"}
         first, count = model.body_geomadr, model.body_geomnum
-        self._body_ids = np.array([b for b in range(model.nbody) if _under(model, b, self.torso_id)])
-        self.geom_ids = {g for b in self._body_ids for g in range(first[b], first[b] + count[b])}
+        self.body_ids = np.array([b for b in range(model.nbody) if _under(model, b, self.torso_id)])
+        self.geom_ids = {g for b in self.body_ids for g in range(first[b], first[b] + count[b])}
         self.subtree_mass_kg = float(model.body_subtreemass[self.torso_id])
 
     # --------------------------------------------------------------- sensors and servos
@@ -94,7 +94,7 @@ class SimulatedNao:
 
     def body_points_xy(self) -> np.ndarray:
         """(K, 2) [m] the centre of each of the robot's bodies (torso, head, every limb segment), from above."""
-        return self.data.xpos[self._body_ids, :2].copy()
+        return self.data.xpos[self.body_ids, :2].copy()
 
     def com(self) -> np.ndarray:
         return self.data.subtree_com[self.torso_id].copy()

@@ -21,6 +21,7 @@ import numpy as np
 import placo
 
 from .approach import ApproachSettings, BallApproach
+from .avoidance import avoiding_step
 from .kick import KickMotion, KickSettings, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
@@ -282,6 +283,8 @@ class WholeBodyController:
         self._approach: BallApproach | None = None
         self.kick_outcome: str | None = None  # what became of the last walk-up kick ("kicked", "gave up: ...")
         self._walk_config: tuple[float, float, float] | None = None
+        self._robots_near = np.empty((0, 2))  # other robots' body points in this robot's frame [m] (`see_robots`)
+        self._ball_seen: np.ndarray | None = None  # and the ball
         self._t_last_replan = 0.0
         self._touchdown_wait = 0.0
         self._stand_s = self.settings.stand_settle_s
@@ -457,15 +460,27 @@ class WholeBodyController:
         return (k.min_toe_gap_m <= toe_gap <= k.max_toe_gap_m and -k.inward_aim_limit_m <= outward_m <= k.aim_limit_m
                 and facing_error <= self.approach_settings.kick_facing_tolerance_rad)
 
+    def see_robots(self, points_xy: np.ndarray, ball_xy: np.ndarray | None = None) -> None:
+        """Where the other robots are, their body points (K, 2) [m], and the ball (x, y) [m] if seen, in this
+        robot's frame (x forward, y left), for walking round robots but not away from the ball (`avoidance`);
+        the world hands them over every tick."""
+        self._robots_near = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        self._ball_seen = None if ball_xy is None else np.asarray(ball_xy, dtype=float).reshape(2)
+
     def _wanted_step(self) -> tuple[float, float, float] | None:
-        """The step the walk should take now: toward the ball's kick pose, the command's, or None (stand)."""
+        """The step the walk should take now: toward the ball's kick pose, the command's, or None (stand); a
+        forward step slows and side-steps for a robot in the way (`avoidance`)."""
+        s = self.settings
         if self._approach is not None and not self._approach.committed:
-            s = self.settings
-            v = self._approach.velocity(self.stance_pose(), s.ramp_decel)
-            return step_for_velocity(s, *v)
-        if self._kick_request is not None:
+            step = step_for_velocity(s, *self._approach.velocity(self.stance_pose(), s.ramp_decel))
+        elif self._kick_request is not None:
             return None
-        return self._walk_step(self.command)
+        else:
+            step = self._walk_step(self.command)
+        if step is None or not len(self._robots_near):
+            return step
+        side_step_m = step_for_velocity(s, 0.0, s.max_sideways_speed_mps, 0.0)[1]
+        return avoiding_step(step, self._robots_near, side_step_m, self._ball_seen)
 
     def joint_positions(self) -> np.ndarray:
         """The QP's current joint angles [rad] in `motor_names` order (no feedback offsets)."""

@@ -20,6 +20,7 @@ from .controller import CONTROL_DT_S, WalkSettings, WholeBodyController
 from .kick import STRENGTH_TOE_GAP_M, KickSettings
 from .mujoco_model import BALL_RADIUS_M, floor_scene
 from .nao_v5 import FOOT_LENGTH_M
+from .planar import in_frame
 from .primitives import Command, Primitive
 
 REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
@@ -29,6 +30,7 @@ PLACEMENT_CLEARANCE_M = 0.25
 PLACEMENT_RING_STEP_M = 0.05  # the spots tried lie on rings this far apart around the fall spot ...
 PLACEMENT_RING_SPOTS = 24  # ... this many to a ring
 PLACEMENT_MAX_SHIFT_M = 2.0  # and no farther out
+PUSH_DURATION_S = 0.05  # a push (`Squad.push`) is a constant horizontal force on the torso this long [s]
 KICK_BALL_GAP_M = STRENGTH_TOE_GAP_M  # a ball set up for a kick lies this far ahead of the toe [m]
 
 
@@ -59,6 +61,12 @@ class Squad:
         self.robots = [SimulatedNao(self.model, self.data, i) for i in range(n_robots)]
         self.controllers = [WholeBodyController(settings, kick) for _ in range(n_robots)]
         self.records = [RobotRecord() for _ in range(n_robots)]
+        self.avoid_robots = True  # each controller sees the others and walks round them (`avoidance`)
+        self._push_left_s = np.zeros(n_robots)  # time left of each robot's push [s]
+        # every robot's bodies, and for each robot which of them are the others' (looked up once a tick)
+        self._body_ids = np.concatenate([nao.body_ids for nao in self.robots])
+        owner = np.repeat(np.arange(n_robots), [len(nao.body_ids) for nao in self.robots])
+        self._others_of = [np.flatnonzero(owner != i) for i in range(n_robots)]
         self.ball_qpos = [self.model.jnt_qposadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
         self.ball_dof = [self.model.jnt_dofadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
@@ -70,16 +78,23 @@ class Squad:
         self.controllers[i].set_command(command)
 
     def tick(self) -> None:
-        """One control period: every standing robot senses and acts, then physics runs 10 ms."""
+        """One control period: every standing robot senses (itself and where the others are) and acts, then
+        physics runs 10 ms."""
+        seeing = self.avoid_robots and len(self.robots) > 1
+        points = self.data.xpos[self._body_ids, :2] if seeing else None
         for i, (nao, ctrl, rec) in enumerate(zip(self.robots, self.controllers, self.records, strict=True)):
             if rec.penalty_left_s > 0:
                 self._serve_penalty(i, rec)
                 continue
+            if seeing:
+                pose = (*nao.position_xy(), nao.yaw_rad())
+                ctrl.see_robots(in_frame(pose, points[self._others_of[i]].T).T, self._nearest_ball_in(pose))
             nao.apply(ctrl.step(nao.read_sensors()))
         for nao in self.robots:
             nao.update_motors()
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.time_s += CONTROL_DT_S
+        self._end_pushes()
         for nao, rec in zip(self.robots, self.records, strict=True):
             if rec.penalty_left_s > 0:
                 continue
@@ -89,15 +104,31 @@ class Squad:
                 rec.falls += 1
                 rec.penalty_left_s = REFEREE_PENALTY_S
 
+    def push(self, i: int, impulse_xy_ns) -> None:
+        """Push robot i's torso with a horizontal impulse (x, y) [N s] in the world frame, as a constant force
+        over the next PUSH_DURATION_S."""
+        impulse = np.asarray(impulse_xy_ns, dtype=float).reshape(2)
+        if not np.isfinite(impulse).all():
+            raise ValueError(f"a push's impulse must be finite, got {impulse.tolist()} N s")
+        self.data.xfrc_applied[self.robots[i].torso_id, :2] = impulse / PUSH_DURATION_S
+        self._push_left_s[i] = PUSH_DURATION_S
+
+    def _end_pushes(self) -> None:
+        pushing = self._push_left_s > 0
+        if not pushing.any():
+            return
+        self._push_left_s[pushing] -= CONTROL_DT_S
+        for i in np.flatnonzero(pushing & (self._push_left_s <= 1e-9)):
+            self.data.xfrc_applied[self.robots[i].torso_id, :] = 0.0
+            self._push_left_s[i] = 0.0
+
     def _serve_penalty(self, i: int, rec: RobotRecord) -> None:
         rec.penalty_left_s -= CONTROL_DT_S
         if rec.penalty_left_s > 0:
             return
         nao = self.robots[i]
         lying_xy = nao.position_xy()
-        others = np.concatenate([r.body_points_xy() for j, r in enumerate(self.robots) if j != i] or
-                                [np.empty((0, 2))])
-        spot = clear_spot(lying_xy, others)
+        spot = clear_spot(lying_xy, self.data.xpos[self._body_ids[self._others_of[i]], :2])
         rec.placements += 1
         rec.placement_shift_m = max(rec.placement_shift_m, float(np.linalg.norm(spot - lying_xy)))
         self.stand_robot(i, float(spot[0]), float(spot[1]), nao.yaw_rad())
@@ -110,6 +141,13 @@ class Squad:
         mujoco.mj_forward(self.model, self.data)
 
     # ------------------------------------------------------------------ balls
+    def _nearest_ball_in(self, pose: tuple[float, float, float]) -> np.ndarray | None:
+        """The nearest ball in the frame of pose (x, y, yaw), or None without balls."""
+        if not self.ball_qpos:
+            return None
+        balls = in_frame(pose, self.data.qpos[np.add.outer(self.ball_qpos, [0, 1])].T).T
+        return balls[int(np.argmin(np.hypot(balls[:, 0], balls[:, 1])))]
+
     def place_ball(self, k: int, x_m: float, y_m: float) -> None:
         a, v = self.ball_qpos[k], self.ball_dof[k]
         self.data.qpos[a:a + 7] = [x_m, y_m, BALL_RADIUS_M, 1.0, 0.0, 0.0, 0.0]
