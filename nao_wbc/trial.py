@@ -10,8 +10,11 @@ roll out, measure, and put it back: a ball boy, so a 60 s trial is many kicks. `
 walk-up kick: the ball boy puts the ball at a random spot within KICK_AT_RANGE_M and +-60 degrees of the
 robot's facing, picks a target direction within +-90 degrees, and the robot walks up and kicks; it sees the
 ball again every SIGHTING_PERIOD_S while it walks, as it would with its camera. `random` switches primitive
-at random every 0.5-3 s (seeded), walk-up kicks at a ball placed before it included. With --json the summary
-is one JSON object on the last line.
+at random every 0.5-3 s (seeded), walk-up kicks at a ball placed before it included. --push-n N pushes every
+robot's torso with a horizontal impulse of N newton-seconds (over 50 ms, `Squad.push`) in a random direction
+every 2-4 s, during any primitive, and counts the pushes it survived: no fall within 2 s (a push trial:
+`python -m nao_wbc.trial --primitive walk --push-n 2 --robots 4 --seconds 120`; bench/push.py sweeps N).
+With --json the summary is one JSON object on the last line.
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ KICK_AT_GIVE_UP_S = 12.0  # no contact by then: the trial counts a failure and p
 SIGHTING_PERIOD_S = 0.1
 SUCCESS_ANGLE_RAD = math.radians(10.0)  # a kick succeeds if the ball goes within this of the target
 CONTACT_MOVE_M = 0.005  # the ball has been touched once it moved this far
+PUSH_PERIOD_S = (2.0, 4.0)  # --push-n: each robot is pushed at random intervals this long, in a random direction
+PUSH_WATCH_S = 2.0  # a fall within this of a push is the push's (a robot pushed over is down within ~1 s)
 
 
 @dataclass
@@ -214,7 +219,7 @@ def _random_command(squad: Squad, i: int, rng: np.random.Generator) -> Command:
     return Command(primitive)
 
 
-def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength_m) -> None:
+def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength_m, push_ns=None) -> None:
     if primitive not in PRIMITIVES:
         raise ValueError(f"unknown primitive {primitive!r}; choose one of {', '.join(PRIMITIVES)}")
     if not (seconds > 0 and math.isfinite(seconds)):
@@ -225,14 +230,17 @@ def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength
         raise ValueError(f"--vx/--vy/--wz are for --primitive walk, not {primitive}")
     if strength_m is not None and primitive not in ("kick", "kick_at"):
         raise ValueError(f"--strength-m is for --primitive kick or kick_at, not {primitive}")
+    if push_ns is not None and not (math.isfinite(push_ns) and push_ns > 0):
+        raise ValueError(f"--push-n must be a positive, finite impulse in newton-seconds, got {push_ns}")
 
 
 def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
               spacing_m: float = 10.0, velocity: tuple[float, float, float] | None = None,
-              strength_m: float | None = None, kick: KickSettings | None = None) -> dict:
+              strength_m: float | None = None, kick: KickSettings | None = None, push_ns: float | None = None) -> dict:
     """Run the trial and return the summary (see the module docstring for the keys). `kick` replaces the
-    default kick settings (bench/kick_strength.py measures the strength table with it)."""
-    _check_trial(primitive, seconds, robots, velocity, strength_m)
+    default kick settings (bench/kick_strength.py measures the strength table with it); push_ns [N s] pushes
+    every robot every 2-4 s."""
+    _check_trial(primitive, seconds, robots, velocity, strength_m, push_ns)
     rng = np.random.default_rng(seed)
     kicking = primitive == "kick"
     squad = Squad(robots, balls=robots if primitive in ("kick", "kick_at", "random") else 0, spacing_m=spacing_m,
@@ -249,6 +257,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
     if primitive not in ("random", "kick", "kick_at"):
         for i in range(robots):  # validated here: a bad velocity is a clear error before any simulation
             squad.set_command(i, Command(Primitive.parse(primitive), velocity=velocity))
+    pushes = Pushes(robots, push_ns, seed) if push_ns is not None else None
     n_ticks = round(seconds / CONTROL_DT_S)
     closest_m = math.inf
     t0 = time.perf_counter()
@@ -262,6 +271,8 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
             elif primitive == "random" and squad.time_s >= next_switch[i] and not squad.controllers[i].busy:
                 squad.set_command(i, _random_command(squad, i, rng))
                 next_switch[i] = squad.time_s + float(rng.uniform(0.5, 3.0))
+        if pushes is not None:
+            pushes.tick(squad)
         squad.tick()
         for i, nao in enumerate(squad.robots):
             y = nao.yaw_rad()
@@ -300,7 +311,42 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "ball_travel_error_rel": _roll_out_error(np.array(travels), strength_m) if kicking else None,
     }
     summary.update(kick_at)
+    summary.update(pushes.summary() if pushes is not None else {"push_impulse_ns": None, "pushes": 0,
+                                                                    "pushes_survived": 0, "push_survival_rate": None})
     return summary
+
+
+class Pushes:
+    """--push-n: who is pushed when and which way (a stream of the seed's own, so every primitive of a seed gets
+    the same schedule), and which pushes the robots survived."""
+
+    def __init__(self, robots: int, impulse_ns: float, seed: int) -> None:
+        self.impulse_ns = impulse_ns
+        self.rng = np.random.default_rng([seed, 1])
+        self.next_s = self.rng.uniform(*PUSH_PERIOD_S, size=robots)
+        self.last_s = np.full(robots, -np.inf)  # the last push, while it is being watched
+        self.falls_then = np.zeros(robots, dtype=int)
+        self.given = self.survived = 0
+
+    def tick(self, squad: Squad) -> None:
+        for i, rec in enumerate(squad.records):
+            if self.last_s[i] > -np.inf:
+                if rec.falls > self.falls_then[i]:  # down: the push it is watching failed
+                    self.last_s[i] = -np.inf
+                elif squad.time_s - self.last_s[i] >= PUSH_WATCH_S:
+                    self.survived += 1
+                    self.last_s[i] = -np.inf
+            if squad.time_s >= self.next_s[i] and rec.penalty_left_s <= 0 and self.last_s[i] == -np.inf:
+                angle = self.rng.uniform(0.0, 2.0 * math.pi)
+                squad.push(i, self.impulse_ns * np.array([math.cos(angle), math.sin(angle)]))
+                self.given += 1
+                self.last_s[i], self.falls_then[i] = squad.time_s, rec.falls
+                self.next_s[i] = squad.time_s + self.rng.uniform(*PUSH_PERIOD_S)
+
+    def summary(self) -> dict:
+        watched = self.given - int((self.last_s > -np.inf).sum())  # pushes still inside their watch are not counted
+        return {"push_impulse_ns": self.impulse_ns, "pushes": watched, "pushes_survived": self.survived,
+                "push_survival_rate": self.survived / watched if watched else None}
 
 
 def _print_summary(r: dict) -> None:
@@ -328,6 +374,9 @@ def _print_summary(r: dict) -> None:
         print(f"    ball within 0.2 m ahead  {spread(r['time_to_contact_near_s'])}")
         print(f"    ball 0.5 m or farther    {spread(r['time_to_contact_far_s'])}")
         print(f"  roll-out error (relative)  {fmt(r['ball_travel_error_rel'])}")
+    if r["pushes"]:
+        print(f"  pushes of {r['push_impulse_ns']:g} N s survived {r['pushes_survived']} of {r['pushes']} "
+              f"({r['push_survival_rate']:.1%})")
     print(f"  closest two robots came    {fmt(r['min_robot_distance_m'], ' m')}")
     print(f"  controller tick (QP)       {fmt(r['solve_ms'], ' ms')}")
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")
@@ -357,6 +406,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--wz", type=float, default=None, help="WALK turn rate [rad/s], + = left")
     parser.add_argument("--strength-m", type=float, default=None,
                         help="kick, kick_at: how far the ball should roll [m]; default the strongest kick")
+    parser.add_argument("--push-n", type=float, default=None,
+                        help="push every robot's torso every 2-4 s with this horizontal impulse [N s]")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)
     try:
@@ -365,7 +416,8 @@ def main(argv: list[str] | None = None) -> int:
         given = (args.vx, args.vy, args.wz)
         velocity = None if given == (None, None, None) else tuple(v or 0.0 for v in given)
         result = run_trial(args.primitive, args.seconds, args.robots, args.seed, progress=True,
-                           spacing_m=args.spacing, velocity=velocity, strength_m=args.strength_m)
+                           spacing_m=args.spacing, velocity=velocity, strength_m=args.strength_m,
+                           push_ns=args.push_n)
     except ValueError as e:
         parser.error(str(e))
     _print_summary(result)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nao_wbc.controller import CONTROL_DT_S
-from nao_wbc.squad import PLACEMENT_CLEARANCE_M, PLACEMENT_RING_STEP_M, Squad, clear_spot
+from nao_wbc.squad import PLACEMENT_CLEARANCE_M, PLACEMENT_RING_STEP_M, PUSH_DURATION_S, Squad, clear_spot
 
 
 def test_a_clear_fall_spot_is_kept():
@@ -41,3 +41,17 @@ def test_a_robot_is_stood_up_clear_of_one_standing_on_its_spot():
     assert gaps.min() >= PLACEMENT_CLEARANCE_M - 0.01  # the feet's centre, read back through the torso
     assert squad.records[0].placements == 1 and squad.records[1].placements == 0
     assert squad.records[0].placement_shift_m > 0.1
+
+
+def test_a_push_is_an_impulse_on_the_torso_for_its_duration():
+    squad = Squad(1)
+    nao = squad.robots[0]
+    com_before = nao.com()
+    squad.push(0, [1.0, 0.0])  # 1 N s forward
+    for _ in range(round(PUSH_DURATION_S / CONTROL_DT_S)):
+        squad.tick()
+    assert not squad.data.xfrc_applied.any()  # the force ends with the push
+    squad.tick()
+    assert (nao.com() - com_before)[0] > 0.0  # the CoM moved forward: the impulse reached the robot
+    with pytest.raises(ValueError, match="finite"):
+        squad.push(0, [np.nan, 0.0])

@@ -121,6 +121,8 @@ def test_random_different_seeds_differ():
     (["--primitive", "kick", "--wz", "1.0"], "--vx/--vy/--wz are for --primitive walk"),
     (["--primitive", "walk", "--strength-m", "2"], "--strength-m is for --primitive kick or kick_at"),
     (["--primitive", "kick_at", "--strength-m", "-1"], "strength_m must be a positive distance"),
+    (["--primitive", "walk", "--push-n", "-1"], "--push-n must be a positive, finite impulse"),
+    (["--primitive", "stay", "--push-n", "inf"], "--push-n must be a positive, finite impulse"),
 ])
 def test_bad_skill_input_names_the_field(capsys, args, named):
     with pytest.raises(SystemExit) as exit_info:
@@ -142,3 +144,10 @@ def test_kick_at_walks_up_and_kicks_toward_the_target():
     assert r["kicks"] >= 2
     assert r["kick_success_rate"] >= 0.5
     assert r["time_to_contact_s"]["median"] < 8.0
+
+
+def test_a_push_trial_counts_the_pushes_survived_and_a_hard_one_fells():
+    gentle = run_trial("stay", 12.0, 2, 0, push_ns=1.0)
+    assert gentle["pushes"] >= 4 and gentle["pushes_survived"] == gentle["pushes"] and gentle["falls"] == 0
+    hard = run_trial("stay", 12.0, 2, 0, push_ns=6.0)  # 1.15 m/s on the torso: no ankle holds that
+    assert hard["falls"] > 0 and hard["pushes_survived"] < hard["pushes"]
