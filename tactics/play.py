@@ -130,6 +130,8 @@ def _play(req: MatchRequest, server: PolicyServer) -> dict:
         if live is not None:
             live.close()
     summary = match.stats.summary(0)
+    for t, team in enumerate(summary["teams"]):  # the body's: times the referee stood a fallen robot up
+        team["referee_placements"] = sum(r.placements for r in world.squad.records[t * n:(t + 1) * n])
     summary["score"] = match.referee.score[0].tolist()
     summary["teams_named"] = [req.home, req.away]
     summary["default_commands"] = int(sum(c.defaults for c in clients))  # STAY for a late or missing command
@@ -143,7 +145,7 @@ def statistics_table(summary: dict) -> str:
     home, away = summary["teams_named"]
     rows = [("goals", "goals_for", "{}"), ("ball control %", "ball_control_pct", "{:.1f}"),
             ("passes (completed / attempted)", None, None), ("passing accuracy %", "passing_accuracy_pct", "{:.1f}"),
-            ("shots", "shots", "{}"), ("falls", "falls", "{}")]
+            ("shots", "shots", "{}"), ("falls", "falls", "{}"), ("referee placements", "referee_placements", "{}")]
     out = [f"| | {home} (blue) | {away} (red) |", "|---|---|---|"]
     for label, key, fmt in rows:
         cells = []
@@ -151,7 +153,7 @@ def statistics_table(summary: dict) -> str:
             if key is None:
                 cells.append(f"{team['passes_completed']} / {team['passes_attempted']}")
             else:
-                v = team[key]
+                v = team.get(key)
                 cells.append("-" if v is None else fmt.format(v))
         out.append(f"| {label} | {cells[0]} | {cells[1]} |")
     d = np.asarray(summary["mean_ball_distance_m"])

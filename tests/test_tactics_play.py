@@ -40,6 +40,8 @@ def test_a_short_physics_match_through_the_server_produces_statistics(tmp_path, 
     table = statistics_table(summary)
     assert "chaser (blue)" in table and "formation (red)" in table
     home, away = summary["teams"]
+    assert f"| referee placements | {home['referee_placements']} | {away['referee_placements']} |" in table
+    assert all(0 <= t["referee_placements"] <= t["falls"] for t in summary["teams"])
     last_line = re.split(r"[\r\n]", capsys.readouterr().err.strip())[-1]  # the progress line, as it ended
     assert (f"sim 00:20 / 00:20 | chaser {home['goals_for']}-{away['goals_for']} formation | "
             f"falls {home['falls']}-{away['falls']} |") in last_line
