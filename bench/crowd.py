@@ -51,8 +51,9 @@ def crowd(seconds: float, seed: int, home: str = "chaser", away: str = "chaser",
     bar = tqdm(total=round(seconds / CONTROL_DT_S), desc=f"crowd seed {seed}", unit="tick", disable=not progress,
                file=sys.stderr, mininterval=0.5)
     world.control_tick_listeners.append(lambda data, time_s: bar.update())
+    blue, red, obs = load_policy(home), load_policy(away), match.reset(seed=seed)
     start = time.perf_counter()
-    summary = play_out(match, match.reset(seed=seed), load_policy(home), load_policy(away), seed)[0]
+    summary = play_out(match, obs, blue, red, seed)[0]
     bar.close()
     wall_s = time.perf_counter() - start
     records = world.squad.records

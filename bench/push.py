@@ -7,7 +7,7 @@ For each primitive and impulse, a push trial (`python -m nao_wbc.trial --primiti
 pushed in the torso every 2-4 s, in a random direction, with a horizontal impulse of N newton-seconds over
 50 ms (1 N s changes a 5.2 kg NAO's velocity by 0.19 m/s). A push is survived if the robot does not fall within
 2 s. Prints the survival rate per impulse and, per primitive, the largest impulse survived at least 95% of
-the time (of the impulses tried, each at least as strong as the ones below it also survived).
+the time (and every weaker impulse tried was survived as often).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 
-from nao_wbc.trial import run_trial  # noqa: E402
+from nao_wbc.trial import PRIMITIVES, run_trial  # noqa: E402
 
-SURVIVED = 0.95
+SURVIVAL_TARGET = 0.95
 
 
 def sweep(primitive: str, impulses: list[float], seconds: float, robots: int, seed: int) -> dict:
@@ -32,7 +32,7 @@ def sweep(primitive: str, impulses: list[float], seconds: float, robots: int, se
                      "rate": r["push_survival_rate"], "falls": r["falls"]})
     survived = None
     for row in rows:
-        if row["rate"] is None or row["rate"] < SURVIVED:
+        if row["rate"] is None or row["rate"] < SURVIVAL_TARGET:
             break
         survived = row["impulse_ns"]
     return {"primitive": primitive, "rows": rows, "survived_95_ns": survived}
@@ -52,10 +52,14 @@ def main(argv: list[str] | None = None) -> int:
         impulses = [float(v) for v in a.impulses.split(",")]
     except ValueError:
         p.error(f"--impulses must be numbers separated by commas, got {a.impulses!r}")
-    if impulses != sorted(impulses):
-        p.error(f"--impulses must ascend, got {a.impulses}")
+    if impulses != sorted(impulses) or not all(n > 0 for n in impulses):
+        p.error(f"--impulses must be positive and ascend, got {a.impulses}")
+    primitives = [prim.strip() for prim in a.primitives.split(",")]
+    for prim in primitives:
+        if prim not in PRIMITIVES:
+            p.error(f"unknown primitive {prim!r} in --primitives; choose from {', '.join(PRIMITIVES)}")
     try:
-        results = [sweep(prim.strip(), impulses, a.seconds, a.robots, a.seed) for prim in a.primitives.split(",")]
+        results = [sweep(prim, impulses, a.seconds, a.robots, a.seed) for prim in primitives]
     except ValueError as err:
         p.error(str(err))
     for res in results:

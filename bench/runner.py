@@ -94,9 +94,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--physics-matches", type=int, default=4)
     p.add_argument("--physics-length-s", type=float, default=60.0)
     p.add_argument("--repeats", type=int, default=1, help="serial and parallel runs alternated, per world")
-    p.add_argument("--physics-repeats", type=int, default=1)
+    p.add_argument("--physics-repeats", type=int, default=1, help="the same for the physics evaluation")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
+    if a.repeats < 1 or a.physics_repeats < 1:
+        p.error("--repeats and --physics-repeats must be at least 1")
     team, foe = partial(load_policy, a.algo), partial(load_policy, "formation")
     start = time.perf_counter()
     run_jobs(started, [()] * a.workers, a.workers, progress=False)

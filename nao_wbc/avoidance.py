@@ -37,7 +37,8 @@ def avoiding_step(step: tuple[float, float, float], points_xy: np.ndarray, side_
     """The step (dx, dy [m], dtheta [rad]) to take instead of `step` with other robots' points (K, 2) [m] in
     the robot's frame: a forward step shrinks (in quarters) as the nearest point in the corridor comes within
     LOOK_AHEAD_M, to none at STOP_M, and a side step of up to side_step_m [m] (PlaCo's dy) takes the robot
-    away from that point's side while it is slowed (a point dead ahead: to the left). Backward steps, turns
+    away from that point's side while it is slowed, in place of the step's own (a point dead ahead: to the left;
+    exactly dead ahead is the one tie, and it is not mirrored). Backward steps, turns
     in place and a clear corridor are left alone. With the ball (x, y) [m] in the corridor, what lies beyond
     it does not count: an opponent on its far side is contested, not walked round."""
     dx, dy, dth = step

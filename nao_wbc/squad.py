@@ -63,6 +63,7 @@ class Squad:
         self.records = [RobotRecord() for _ in range(n_robots)]
         self.avoid_robots = True  # each controller sees the others and walks round them (`avoidance`)
         self._push_left_s = np.zeros(n_robots)  # time left of each robot's push [s]
+        self._seeing = False
         # every robot's bodies, and for each robot which of them are the others' (looked up once a tick)
         self._body_ids = np.concatenate([nao.body_ids for nao in self.robots])
         owner = np.repeat(np.arange(n_robots), [len(nao.body_ids) for nao in self.robots])
@@ -81,10 +82,14 @@ class Squad:
         """One control period: every standing robot senses (itself and where the others are) and acts, then
         physics runs 10 ms."""
         seeing = self.avoid_robots and len(self.robots) > 1
-        points = self.data.xpos[self._body_ids, :2] if seeing else None
-        for i, (nao, ctrl, rec) in enumerate(zip(self.robots, self.controllers, self.records, strict=True)):
-            if rec.penalty_left_s > 0:
-                self._serve_penalty(i, rec)
+        points = self.data.xpos[self._body_ids, :2].copy() if seeing else None
+        if not seeing and self._seeing:  # nothing left over from when they looked
+            for ctrl in self.controllers:
+                ctrl.see_robots(np.empty((0, 2)))
+        self._seeing = seeing
+        down = self._serve_penalties()
+        for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
+            if i in down:
                 continue
             if seeing:
                 pose = (*nao.position_xy(), nao.yaw_rad())
@@ -122,16 +127,24 @@ class Squad:
             self.data.xfrc_applied[self.robots[i].torso_id, :] = 0.0
             self._push_left_s[i] = 0.0
 
-    def _serve_penalty(self, i: int, rec: RobotRecord) -> None:
-        rec.penalty_left_s -= CONTROL_DT_S
-        if rec.penalty_left_s > 0:
-            return
-        nao = self.robots[i]
-        lying_xy = nao.position_xy()
-        spot = clear_spot(lying_xy, self.data.xpos[self._body_ids[self._others_of[i]], :2])
-        rec.placements += 1
-        rec.placement_shift_m = max(rec.placement_shift_m, float(np.linalg.norm(spot - lying_xy)))
-        self.stand_robot(i, float(spot[0]), float(spot[1]), nao.yaw_rad())
+    def _serve_penalties(self) -> set[int]:
+        """Count the fallen robots' penalties down and stand up those whose penalty ends, each at a spot clear of
+        the others as they lie or stand before any of them is moved (so who is placed first does not matter).
+        The robots that were down this tick (these included: they act from the next)."""
+        down = {i for i, rec in enumerate(self.records) if rec.penalty_left_s > 0}
+        due = []
+        for i in sorted(down):
+            self.records[i].penalty_left_s -= CONTROL_DT_S
+            if self.records[i].penalty_left_s <= 0:
+                due.append(i)
+        bodies = self.data.xpos[self._body_ids, :2].copy()
+        spots = {i: clear_spot(self.robots[i].position_xy(), bodies[self._others_of[i]]) for i in due}
+        for i, spot in spots.items():
+            rec, nao = self.records[i], self.robots[i]
+            rec.placements += 1
+            rec.placement_shift_m = max(rec.placement_shift_m, float(np.linalg.norm(spot - nao.position_xy())))
+            self.stand_robot(i, float(spot[0]), float(spot[1]), nao.yaw_rad())
+        return down
 
     def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (penalty over)."""
@@ -198,7 +211,9 @@ def clear_spot(xy: np.ndarray, others_xy: np.ndarray, clearance_m: float = PLACE
     clearance_m away, else the spot of the nearest ring around it (`PLACEMENT_RING_STEP_M` apart) that is; of a
     ring's clear spots the one farthest from its nearest point; with none clear within PLACEMENT_MAX_SHIFT_M,
     the clearest spot tried (a crowded pitch must not end the match). Only distances decide, so the rule treats
-    every robot and both teams alike, and a mirrored pitch gets the mirrored spot."""
+    every robot and both teams alike, and a mirrored pitch gets the mirrored spot (but for exact ties between a
+    ring's spots, which go to the first, world +x). It knows nothing of the pitch: the ball, the lines and the
+    goals do not count, so a robot that fell by a line can be stood up beyond it."""
     xy = np.asarray(xy, dtype=float)
     if len(others_xy) == 0:
         return xy

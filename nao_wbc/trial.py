@@ -318,7 +318,8 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
 
 class Pushes:
     """--push-n: who is pushed when and which way (a stream of the seed's own, so every primitive of a seed gets
-    the same schedule), and which pushes the robots survived."""
+    the same schedule until a robot falls), and which pushes the robots survived. A robot stood up after a fall
+    is first pushed PUSH_PERIOD_S[0] later."""
 
     def __init__(self, robots: int, impulse_ns: float, seed: int) -> None:
         self.impulse_ns = impulse_ns
@@ -336,7 +337,9 @@ class Pushes:
                 elif squad.time_s - self.last_s[i] >= PUSH_WATCH_S:
                     self.survived += 1
                     self.last_s[i] = -np.inf
-            if squad.time_s >= self.next_s[i] and rec.penalty_left_s <= 0 and self.last_s[i] == -np.inf:
+            if rec.penalty_left_s > 0:  # down: the next push comes a while after it stands again
+                self.next_s[i] = max(self.next_s[i], squad.time_s + rec.penalty_left_s + PUSH_PERIOD_S[0])
+            elif squad.time_s >= self.next_s[i] and self.last_s[i] == -np.inf:
                 angle = self.rng.uniform(0.0, 2.0 * math.pi)
                 squad.push(i, self.impulse_ns * np.array([math.cos(angle), math.sin(angle)]))
                 self.given += 1

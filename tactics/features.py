@@ -22,7 +22,7 @@ field's half length, so the numbers stay near [-1, 1] on any scaled field.
 K = NEIGHBOURS = 3, so the size (FEATURE_SIZE = 40) does not depend on the team size. A team of fewer than K + 1
 (2 v 2, 3 v 3) fills the missing neighbours with its farthest one, so a policy trained at 4 v 4 sees neighbours
 where neighbours can stand. A ghost straight behind, as before, put every method trained at 4 v 4 off its
-training distribution: MF-AC lost 2 v 2 by 2.64 goals a match that way, and wins it by 8.22 so (RESULTS.md, Team size).
+training distribution, and they lost small matches they now win (RESULTS.md, "Team size").
 """
 
 from __future__ import annotations

@@ -153,7 +153,7 @@ def statistics_table(summary: dict) -> str:
             if key is None:
                 cells.append(f"{team['passes_completed']} / {team['passes_attempted']}")
             else:
-                v = team.get(key)
+                v = team.get(key) if key == "referee_placements" else team[key]  # the physics world's only
                 cells.append("-" if v is None else fmt.format(v))
         out.append(f"| {label} | {cells[0]} | {cells[1]} |")
     d = np.asarray(summary["mean_ball_distance_m"])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -44,14 +46,27 @@ def test_a_robot_is_stood_up_clear_of_one_standing_on_its_spot():
 
 
 def test_a_push_is_an_impulse_on_the_torso_for_its_duration():
-    squad = Squad(1)
-    nao = squad.robots[0]
-    com_before = nao.com()
-    squad.push(0, [1.0, 0.0])  # 1 N s forward
+    pushed, twin = Squad(1), Squad(1)
+    pushed.push(0, [1.0, 0.0])  # 1 N s forward: 0.19 m/s on 5.2 kg
     for _ in range(round(PUSH_DURATION_S / CONTROL_DT_S)):
-        squad.tick()
-    assert not squad.data.xfrc_applied.any()  # the force ends with the push
-    squad.tick()
-    assert (nao.com() - com_before)[0] > 0.0  # the CoM moved forward: the impulse reached the robot
+        pushed.tick()
+        twin.tick()
+    assert not pushed.data.xfrc_applied.any()  # the force ends with the push
+    pushed.tick()
+    twin.tick()
+    ahead_m = (pushed.robots[0].com() - twin.robots[0].com())[0]
+    assert ahead_m > 0.003  # ~0.5 x 0.19 m/s x 50 ms + 10 ms at 0.19 m/s, less what the ankles hold back
     with pytest.raises(ValueError, match="finite"):
-        squad.push(0, [np.nan, 0.0])
+        pushed.push(0, [np.nan, 0.0])
+
+
+def test_robots_stood_up_on_one_tick_are_placed_alike_whatever_their_numbers():
+    squad = Squad(2, spacing_m=3.0)
+    squad.stand_robot(0, -0.13, 0.0, 0.0)  # face to face, closer than the clearance: both must move
+    squad.stand_robot(1, 0.13, 0.0, math.pi)
+    for rec in squad.records:
+        rec.penalty_left_s = CONTROL_DT_S  # both down, both penalties ending this tick
+    squad.tick()
+    a, b = squad.robots[0].position_xy(), squad.robots[1].position_xy()
+    assert a == pytest.approx(-b, abs=2e-3)  # mirror images: robot 0 did not choose first
+    assert np.linalg.norm(a - b) > 0.26 + 2 * 0.05
