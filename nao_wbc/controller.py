@@ -122,6 +122,11 @@ class WalkSettings:
         return self.max_step_dx_backward_m / self.single_support_duration_s
 
     @property
+    def max_side_step_m(self) -> float:
+        """PlaCo's dy of the widest side step (`step_for_velocity`: two steps cover it)."""
+        return 2.0 * self.max_sideways_speed_mps * self.single_support_duration_s
+
+    @property
     def max_turn_rate_radps(self) -> float:
         return self.max_step_dtheta_rad / self.single_support_duration_s
 
@@ -132,8 +137,7 @@ class WalkSettings:
         def steps(top: float, ramp: float) -> int:
             return max(0, math.ceil((abs(top) - ramp) / ramp - 1e-9))
 
-        side_step_m = self.max_sideways_speed_mps * 2.0 * self.single_support_duration_s
-        return max(steps(side_step_m, self.ramp_dy_m), steps(self.turn_step_rad, self.ramp_dtheta_rad))
+        return max(steps(self.max_side_step_m, self.ramp_dy_m), steps(self.turn_step_rad, self.ramp_dtheta_rad))
 
     @property
     def stop_bound_s(self) -> float:
@@ -479,8 +483,7 @@ class WholeBodyController:
             step = self._walk_step(self.command)
         if step is None or not len(self._robots_near):
             return step
-        side_step_m = step_for_velocity(s, 0.0, s.max_sideways_speed_mps, 0.0)[1]
-        return avoiding_step(step, self._robots_near, side_step_m, self._ball_seen)
+        return avoiding_step(step, self._robots_near, s.max_side_step_m, self._ball_seen)
 
     def joint_positions(self) -> np.ndarray:
         """The QP's current joint angles [rad] in `motor_names` order (no feedback offsets)."""
@@ -544,7 +547,10 @@ class WholeBodyController:
         s = self.settings
         since = self.t - self._t_last_replan
         if self._walk_config is not None:
-            if wanted != self._walk_config and since >= s.single_support_duration_s:
+            # a change of step waits a step after the last replan; a stop that can close at once is planned at
+            # once (STAY within a step), one that must slow a turn or a side step first waits its steps
+            closes_now = wanted is None and self._ramp_toward(None) is None
+            if wanted != self._walk_config and (since >= s.single_support_duration_s or closes_now):
                 self._replan_to(self._ramp_toward(wanted))
             elif since > s.replan_period_s:
                 self._replan_to(self._walk_config)

@@ -279,9 +279,8 @@ def test_stay_and_kick_end_a_walk_in_bounded_time_from_any_phase(primitive):
         delay_s, steps, squad = _walk_then(primitive, command_s)
         assert delay_s <= bound, (f"{primitive.name} at t={command_s:.2f} s: not in effect {delay_s:.2f} s later "
                                   f"(bound {bound:.2f} s)")
-        # a straight stride closes at once: after the step in the air, at most the one begun before the stop
-        # could be planned (a replan waits a step after the last), then the closing step
-        assert steps <= 2, f"{primitive.name} at t={command_s:.2f} s: {steps} more steps before it took effect"
+        # a straight stride stops within one step: after the step in the air only the closing step
+        assert steps <= 1, f"{primitive.name} at t={command_s:.2f} s: {steps} more steps before it took effect"
         assert squad.falls == 0
         assert squad.controllers[0].stats.failed_replans == 0  # a stop with a closing step can always be planned
         if primitive is Primitive.STAY:  # and it stays halted: no plan left to walk on
