@@ -70,6 +70,7 @@ class Squad:
         self._others_of = [np.flatnonzero(owner != i) for i in range(n_robots)]
         self.ball_qpos = [self.model.jnt_qposadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
         self.ball_dof = [self.model.jnt_dofadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
+        self._ball_xy_qpos = np.add.outer(np.array(self.ball_qpos, dtype=int), [0, 1])  # (balls, 2) x, y in qpos
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
             nao.place_standing(ctrl, 0.0, (i - (n_robots - 1) / 2) * spacing_m, 0.0)
         mujoco.mj_forward(self.model, self.data)
@@ -83,6 +84,7 @@ class Squad:
         physics runs 10 ms."""
         seeing = self.avoid_robots and len(self.robots) > 1
         points = self.data.xpos[self._body_ids, :2].copy() if seeing else None
+        balls = self.data.qpos[self._ball_xy_qpos] if seeing and self.ball_qpos else None
         if not seeing and self._seeing:  # nothing left over from when they looked
             for ctrl in self.controllers:
                 ctrl.see_robots(np.empty((0, 2)))
@@ -92,8 +94,10 @@ class Squad:
             if i in down:
                 continue
             if seeing:
-                pose = (*nao.position_xy(), nao.yaw_rad())
-                ctrl.see_robots(in_frame(pose, points[self._others_of[i]].T).T, self._nearest_ball_in(pose))
+                others = points[self._others_of[i]]  # the balls ride along in one transform
+                seen = in_frame((*nao.position_xy(), nao.yaw_rad()),
+                                (others if balls is None else np.concatenate([others, balls])).T).T
+                ctrl.see_robots(seen[:len(others)], None if balls is None else _nearest(seen[len(others):]))
             nao.apply(ctrl.step(nao.read_sensors()))
         for nao in self.robots:
             nao.update_motors()
@@ -154,13 +158,6 @@ class Squad:
         mujoco.mj_forward(self.model, self.data)
 
     # ------------------------------------------------------------------ balls
-    def _nearest_ball_in(self, pose: tuple[float, float, float]) -> np.ndarray | None:
-        """The nearest ball in the frame of pose (x, y, yaw), or None without balls."""
-        if not self.ball_qpos:
-            return None
-        balls = in_frame(pose, self.data.qpos[np.add.outer(self.ball_qpos, [0, 1])].T).T
-        return balls[int(np.argmin(np.hypot(balls[:, 0], balls[:, 1])))]
-
     def place_ball(self, k: int, x_m: float, y_m: float) -> None:
         a, v = self.ball_qpos[k], self.ball_dof[k]
         self.data.qpos[a:a + 7] = [x_m, y_m, BALL_RADIUS_M, 1.0, 0.0, 0.0, 0.0]
@@ -199,6 +196,11 @@ class Squad:
     @property
     def falls(self) -> int:
         return sum(r.falls for r in self.records)
+
+
+def _nearest(points_xy: np.ndarray) -> np.ndarray:
+    """The point (K, 2) nearest the origin."""
+    return points_xy[int(np.argmin(points_xy[:, 0] ** 2 + points_xy[:, 1] ** 2))]
 
 
 def _heading_axes(yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
