@@ -311,8 +311,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "ball_travel_error_rel": _roll_out_error(np.array(travels), strength_m) if kicking else None,
     }
     summary.update(kick_at)
-    summary.update(pushes.summary() if pushes is not None else {"push_impulse_ns": None, "pushes": 0,
-                                                                    "pushes_survived": 0, "push_survival_rate": None})
+    summary.update(pushes.summary() if pushes is not None else Pushes.summary_of())
     return summary
 
 
@@ -348,8 +347,13 @@ class Pushes:
 
     def summary(self) -> dict:
         watched = self.given - int((self.last_s > -np.inf).sum())  # pushes still inside their watch are not counted
-        return {"push_impulse_ns": self.impulse_ns, "pushes": watched, "pushes_survived": self.survived,
-                "push_survival_rate": self.survived / watched if watched else None}
+        return self.summary_of(self.impulse_ns, watched, self.survived)
+
+    @staticmethod
+    def summary_of(impulse_ns: float | None = None, pushes: int = 0, survived: int = 0) -> dict:
+        """The summary's push keys (by default: a trial without pushes)."""
+        return {"push_impulse_ns": impulse_ns, "pushes": pushes, "pushes_survived": survived,
+                "push_survival_rate": survived / pushes if pushes else None}
 
 
 def _print_summary(r: dict) -> None:
