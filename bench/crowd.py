@@ -2,13 +2,13 @@
 
     python bench/crowd.py [--seconds 300] [--seed K] [--home chaser] [--away chaser] [--no-avoidance] [--json]
 
-Prints falls per robot-minute, the referee's placements (a fallen robot is stood up after a penalty, clear of
-the others: `nao_wbc.squad`), how far a placement had to move a robot, ball contacts per minute (a robot's
-contact with the ball that was not touching it the control tick before) and the real-time factor.
---no-avoidance turns off walking round other robots (`nao_wbc.avoidance`), for the same match without it. The get-up
-figures (`getups`, `getup_success_rate`, `getup_time_front_s`, `getup_time_back_s`) are null until the body
-gets up by itself. The physics world's seed decides only the kick-off's coin toss so far, so seeds differ in
-which team kicks off, nothing else.
+Prints falls per robot-minute, the get-ups (a fallen robot gets up by itself: `nao_wbc.getup`): how many, the
+share of finished falls got up from at the first try, the median try time from the front and from the back; the
+referee's placements (after `nao_wbc.squad.GETUP_TRIES` failed tries, clear of the others) and how far one had to
+move a robot, ball contacts per minute (a robot's contact with the ball that was not touching it the control tick
+before) and the real-time factor. --no-avoidance turns off walking round other robots (`nao_wbc.avoidance`), for
+the same match without it. The physics world's seed decides only the kick-off's coin toss so far, so seeds differ
+in which team kicks off, nothing else.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from tqdm import tqdm  # noqa: E402
 
 import envs  # noqa: E402
 from nao_wbc.controller import CONTROL_DT_S  # noqa: E402
+from nao_wbc.squad import getup_figures  # noqa: E402
 from tactics.match_loop import play_out  # noqa: E402
 from tactics.policy import load_policy  # noqa: E402
 from tactics.scripted import SCRIPTED_TEAMS  # noqa: E402
@@ -58,14 +59,20 @@ def crowd(seconds: float, seed: int, home: str = "chaser", away: str = "chaser",
     wall_s = time.perf_counter() - start
     records = world.squad.records
     robot_minutes = 2 * n * seconds / 60.0
-    falls = sum(r.falls for r in records)
+    figures = getup_figures(records)
     return {"seconds": seconds, "seed": seed, "teams": [home, away], "robots": 2 * n, "avoidance": avoidance,
-            "falls": falls, "falls_per_robot_minute": falls / robot_minutes,
-            "getups": None, "getup_success_rate": None, "getup_time_front_s": None, "getup_time_back_s": None,
-            "referee_placements": sum(r.placements for r in records),
+            **figures, "falls_per_robot_minute": figures["falls"] / robot_minutes,
             "placement_max_shift_m": max(r.placement_shift_m for r in records),
             "ball_contacts": contacts[0], "ball_contacts_per_minute": contacts[0] / (seconds / 60.0),
             "score": [t["goals_for"] for t in summary["teams"]], "wall_s": wall_s, "rtf": seconds / wall_s}
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.0f}%"
+
+
+def _s(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f} s"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -82,9 +89,11 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--seconds must be positive, got {a.seconds}")
     r = crowd(a.seconds, a.seed, a.home, a.away, not a.no_avoidance)
     print(f"{a.home} v {a.away}, {r['robots']} NAOs, {a.seconds:.0f} s, seed {a.seed}: "
-          f"{r['falls']} falls ({r['falls_per_robot_minute']:.2f} per robot-minute), "
-          f"{r['referee_placements']} referee placements (moved at most {r['placement_max_shift_m']:.2f} m to a "
-          f"clear spot), {r['ball_contacts_per_minute']:.1f} ball contacts a minute, score {r['score'][0]}-"
+          f"{r['falls']} falls ({r['falls_per_robot_minute']:.2f} per robot-minute), {r['getups']} get-ups ("
+          f"{_pct(r['getup_success_rate'])} at the first try; median {_s(r['getup_time_front_s'])} from the front, "
+          f"{_s(r['getup_time_back_s'])} from the back), {r['referee_placements']} referee placements (moved at "
+          f"most {r['placement_max_shift_m']:.2f} m to a clear spot), {r['ball_contacts_per_minute']:.1f} ball "
+          f"contacts a minute, score {r['score'][0]}-"
           f"{r['score'][1]}, {r['rtf']:.2f}x real time")
     if a.json:
         print(json.dumps(r))

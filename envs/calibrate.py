@@ -35,10 +35,11 @@ from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.planar import wrap_rad
 from nao_wbc.primitives import Command, Primitive
-from nao_wbc.squad import KICK_BALL_GAP_M, REFEREE_PENALTY_S, Squad
+from nao_wbc.squad import KICK_BALL_GAP_M, Squad
 
 from .calibration import (
     DEFAULT_CALIBRATION_PATH,
+    FALL_RECOVERY_S,
     ROBOT_RADIUS_M,
     Calibration,
     validate_calibration,
@@ -203,7 +204,7 @@ def measure_collisions(bar: tqdm) -> tuple[int, int]:
             squad.tick()
             if tick % per_tick == 0:
                 gap = np.linalg.norm(squad.robots[0].position_xy() - squad.robots[1].position_xy())
-                standing = sum(r.penalty_left_s == 0 for r in squad.records)
+                standing = sum(not r.down for r in squad.records)
                 contact_ticks += standing if gap < 2 * ROBOT_RADIUS_M + 0.02 else 0
         falls += squad.falls
         bar.update()
@@ -256,7 +257,7 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         ball_restitution=min(max(restitution, 0.0), 1.0),
         robot_radius_m=ROBOT_RADIUS_M,
         fall_chance_per_contact_tick=fall_chance,
-        fall_recovery_s=REFEREE_PENALTY_S,
+        fall_recovery_s=FALL_RECOVERY_S,
     )
     notes = {
         "walk_speed_mps": "measured: WALK 14 s, speed along the heading from 4 s on",
@@ -278,7 +279,7 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
             f"measured: {m.collision_falls} falls in {m.contact_ticks} robot decision ticks in contact "
             f"(two robots walking head-on, 3 offsets)"
             + (f"; none seen, 95% upper bound {3.0 / n_contact:.3f}" if m.collision_falls == 0 else "")),
-        "fall_recovery_s": "nao_wbc.squad.REFEREE_PENALTY_S: the referee stands a fallen robot up after this",
+        "fall_recovery_s": "envs.calibration.FALL_RECOVERY_S: a fall takes a robot out of play this long",
         "ball_radius_m": "nao_wbc.mujoco_model.BALL_RADIUS_M",
     }
     return validate_calibration(cal), notes

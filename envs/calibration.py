@@ -9,13 +9,16 @@ from pathlib import Path
 
 from nao_wbc.kick import KickSettings
 from nao_wbc.mujoco_model import BALL_RADIUS_M
-from nao_wbc.squad import REFEREE_PENALTY_S
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
 CALIBRATION_SCHEMA_VERSION = 1
 
 _KICK = KickSettings()
 ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
+# How long a fall takes a robot out of play [s]. It was the referee's 5 s penalty; now the body gets up by itself
+# (nao_wbc.getup) and the time is the fall-to-standing of bench/crowd.py, rounded to the same 5 s until
+# `envs.calibrate` measures it with its spread (issue 14), so the tactical world and its models stay as trained.
+FALL_RECOVERY_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -35,7 +38,7 @@ class Calibration:
     ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
     robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
     fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
-    fall_recovery_s: float = REFEREE_PENALTY_S  # a fallen robot lies this long, then stands where it fell
+    fall_recovery_s: float = FALL_RECOVERY_S  # a fallen robot is out of play this long
     ball_radius_m: float = BALL_RADIUS_M
 
 

@@ -159,7 +159,7 @@ class PhysicsWorld:
 
     @property
     def robot_fallen(self) -> np.ndarray:
-        return np.array([[r.penalty_left_s > 0 for r in self.squad.records]])
+        return np.array([[r.down for r in self.squad.records]])
 
     @property
     def ball_xy_m(self) -> np.ndarray:
@@ -224,7 +224,7 @@ class PhysicsWorld:
 
     def _command(self, i: int, primitive: Primitive) -> None:
         ctrl = self.squad.controllers[i]
-        if self.squad.records[i].penalty_left_s > 0 or ctrl.busy:
+        if self.squad.records[i].down or ctrl.busy:
             self._commands[i] = None  # a fallen or kicking robot takes its next command afresh
             return
         if primitive is Primitive.KICK:

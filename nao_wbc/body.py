@@ -43,6 +43,7 @@ class SimulatedNao:
         motor_joints = [next(j for j in self.desc.joints if j.name == n) for n in self.desc.motor_names]
         self.motors = MotorLimits(motor_joints)
         self._motor_dof = np.array([model.jnt_dofadr[model.joint(p + n).id] for n in self.desc.motor_names])
+        self._motor_qpos = np.array([model.jnt_qposadr[model.joint(p + n).id] for n in self.desc.motor_names])
         self._quat = _sensor_slice(model, p + "imu_quat")
         self._gyro = _sensor_slice(model, p + "imu_gyro")
         self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
@@ -60,6 +61,10 @@ class SimulatedNao:
             left_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["L"])),
             right_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["R"])),
         )
+
+    def joint_positions(self) -> np.ndarray:
+        """The motors' joint angles [rad] in `motor_names` order, as the encoders read them."""
+        return self.data.qpos[self._motor_qpos].copy()
 
     def apply(self, targets: np.ndarray) -> None:
         """Joint position targets [rad] in motor order, clipped to the servos' ranges."""

@@ -1,15 +1,17 @@
-"""Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls, the referee, balls.
+"""Several NAOs on one floor, each under its own controller: the 100 Hz loop, falls, get-ups, the referee, balls.
 
-A fallen robot (see `balance`) is counted, left lying for `REFEREE_PENALTY_S`, then stood up by the
-referee facing the way it faced, its controller restarted: where it fell if that spot is clear of every other
-robot, else at the nearest clear spot (`clear_spot`). This placement stands in for a get-up motion, which the
-body does not have yet; every fall and every placement is counted.
+A fallen robot (see `balance`) is counted and gets up by itself (`getup`): it lies still, plays the motion for
+the way it lies, and checks it stands; a failed try is tried again. After `GETUP_TRIES` failed tries the
+referee stands it up facing the way it faced, its controller restarted: where it lay if that spot is clear of
+every other robot, else at the nearest clear spot (`clear_spot`). Falls, get-ups, their times, failed tries
+and placements are counted per robot.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -17,13 +19,14 @@ import numpy as np
 from .balance import FALL_TILT_RAD, FALL_TORSO_HEIGHT_M
 from .body import SimulatedNao
 from .controller import CONTROL_DT_S, WalkSettings, WholeBodyController
+from .getup import GetUp
 from .kick import STRENGTH_TOE_GAP_M, KickSettings
 from .mujoco_model import BALL_RADIUS_M, floor_scene
 from .nao_v5 import FOOT_LENGTH_M
 from .planar import in_frame
 from .primitives import Command, Primitive
 
-REFEREE_PENALTY_S = 5.0  # a fallen robot lies this long before the referee stands it up [s]
+GETUP_TRIES = 3  # failed get-up tries after which the referee stands a robot up
 # A robot is stood up where no part of another robot (standing or lying: each of its bodies' centres) is
 # nearer than this to its feet's centre: a NAO's shoulders reach 0.14 m out, a limb's half width adds ~0.05 m.
 PLACEMENT_CLEARANCE_M = 0.25
@@ -37,9 +40,14 @@ KICK_BALL_GAP_M = STRENGTH_TOE_GAP_M  # a ball set up for a kick lies this far a
 @dataclass
 class RobotRecord:
     falls: int = 0
+    getups: int = 0  # falls the robot got up from by itself
+    first_try_getups: int = 0  # ... of them at the first try
+    failed_getups: int = 0  # tries that did not end on its feet
+    # how long each successful try took, from the start of its motion to standing checked [s], by how it lay
+    getup_times_s: dict[str, list[float]] = field(default_factory=dict)
     placements: int = 0  # times the referee stood the robot up
     placement_shift_m: float = 0.0  # the farthest a placement moved it from where it lay to a clear spot
-    penalty_left_s: float = 0.0
+    down: bool = False  # fallen: lying, getting up, or waiting for the referee
     max_tilt_rad: float = 0.0
 
 
@@ -60,6 +68,7 @@ class Squad:
             raise ValueError("the control period must be a whole number of physics steps")
         self.robots = [SimulatedNao(self.model, self.data, i) for i in range(n_robots)]
         self.controllers = [WholeBodyController(settings, kick) for _ in range(n_robots)]
+        self.getups = [GetUp(ctrl.joint_positions(), ctrl.motor_names) for ctrl in self.controllers]
         self.records = [RobotRecord() for _ in range(n_robots)]
         self.avoid_robots = True  # each controller sees the others and walks round them (`avoidance`)
         self._push_left_s = np.zeros(n_robots)  # time left of each robot's push [s]
@@ -89,9 +98,9 @@ class Squad:
             for ctrl in self.controllers:
                 ctrl.see_robots(np.empty((0, 2)))
         self._seeing = seeing
-        down = self._serve_penalties()
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
-            if i in down:
+            if self.records[i].down:
+                nao.apply(self.getups[i].step(nao.read_sensors(), nao.joint_positions()))
                 continue
             if seeing:
                 others = points[self._others_of[i]]  # the balls ride along in one transform
@@ -104,14 +113,16 @@ class Squad:
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.time_s += CONTROL_DT_S
         self._end_pushes()
-        for nao, rec in zip(self.robots, self.records, strict=True):
-            if rec.penalty_left_s > 0:
+        for i, (nao, rec) in enumerate(zip(self.robots, self.records, strict=True)):
+            if rec.down:
                 continue
             tilt = nao.tilt_rad()
             rec.max_tilt_rad = max(rec.max_tilt_rad, tilt)
             if tilt > FALL_TILT_RAD or nao.torso_height_m() < FALL_TORSO_HEIGHT_M:
                 rec.falls += 1
-                rec.penalty_left_s = REFEREE_PENALTY_S
+                rec.down = True
+                self.getups[i].start(nao.joint_positions())
+        self._end_getups()
 
     def push(self, i: int, impulse_xy_ns) -> None:
         """Push robot i's torso with a horizontal impulse (x, y) [N s] in the world frame, as a constant force
@@ -131,30 +142,40 @@ class Squad:
             self.data.xfrc_applied[self.robots[i].torso_id, :] = 0.0
             self._push_left_s[i] = 0.0
 
-    def _serve_penalties(self) -> set[int]:
-        """Count the fallen robots' penalties down and stand up those whose penalty ends, each at a spot clear of
-        the others as they lie or stand before any of them is moved (so who is placed first does not matter).
-        The robots that were down this tick (these included: they act from the next)."""
-        down = {i for i, rec in enumerate(self.records) if rec.penalty_left_s > 0}
-        due = []
-        for i in sorted(down):
-            self.records[i].penalty_left_s -= CONTROL_DT_S
-            if self.records[i].penalty_left_s <= 0:
-                due.append(i)
+    def _end_getups(self) -> None:
+        """Hand the robots that got up back to their controllers, and have the referee stand up those that failed
+        GETUP_TRIES times, each at a spot clear of the others as they lie or stand before any of them is moved (so
+        who is placed first does not matter)."""
+        given_up = []
+        for i, (rec, getup) in enumerate(zip(self.records, self.getups, strict=True)):
+            if not rec.down:
+                continue
+            if getup.standing:
+                rec.down = False
+                rec.getups += 1
+                rec.first_try_getups += getup.failed_tries == 0
+                rec.failed_getups += getup.failed_tries
+                rec.getup_times_s.setdefault(getup.lying.value, []).append(round(getup.try_s, 2))
+                self.controllers[i].reset()  # it stands in the controller's stand pose: the walk starts from there
+            elif getup.failed_tries >= GETUP_TRIES:
+                given_up.append(i)
+        if not given_up:
+            return
         bodies = self.data.xpos[self._body_ids, :2].copy()
-        spots = {i: clear_spot(self.robots[i].position_xy(), bodies[self._others_of[i]]) for i in due}
+        spots = {i: clear_spot(self.robots[i].position_xy(), bodies[self._others_of[i]]) for i in given_up}
         for i, spot in spots.items():
             rec, nao = self.records[i], self.robots[i]
+            rec.failed_getups += self.getups[i].failed_tries
             rec.placements += 1
             rec.placement_shift_m = max(rec.placement_shift_m, float(np.linalg.norm(spot - nao.position_xy())))
             self.stand_robot(i, float(spot[0]), float(spot[1]), nao.yaw_rad())
-        return down
 
     def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
-        """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (penalty over)."""
+        """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (a get-up abandoned)."""
         self.controllers[i].reset()
         self.robots[i].place_standing(self.controllers[i], x_m, y_m, yaw_rad)
-        self.records[i].penalty_left_s = 0.0
+        self.records[i].down = False
+        self.getups[i].reset()
         mujoco.mj_forward(self.model, self.data)
 
     # ------------------------------------------------------------------ balls
@@ -196,6 +217,25 @@ class Squad:
     @property
     def falls(self) -> int:
         return sum(r.falls for r in self.records)
+
+
+def getup_figures(records: Sequence[RobotRecord]) -> dict:
+    """The body's falls and get-ups over these robots: how many get-ups it made by itself, the share of the
+    finished falls (got up from, or given up to the referee) got up from at the first try, failed tries, the
+    median try time by how the robot lay [s] (None without one), and the referee's placements."""
+    getups = sum(r.getups for r in records)
+    placements = sum(r.placements for r in records)
+    finished = getups + placements
+    times = {side: [t for r in records for t in r.getup_times_s.get(side, [])] for side in ("front", "back")}
+    return {
+        "falls": sum(r.falls for r in records),
+        "getups": getups,
+        "getup_success_rate": sum(r.first_try_getups for r in records) / finished if finished else None,
+        "failed_getups": sum(r.failed_getups for r in records),
+        "getup_time_front_s": float(np.median(times["front"])) if times["front"] else None,
+        "getup_time_back_s": float(np.median(times["back"])) if times["back"] else None,
+        "referee_placements": placements,
+    }
 
 
 def _nearest(points_xy: np.ndarray) -> np.ndarray:

@@ -33,7 +33,7 @@ from .controller import CONTROL_DT_S
 from .kick import KickSettings
 from .planar import in_frame, wrap_rad
 from .primitives import Command, Primitive
-from .squad import Squad
+from .squad import Squad, getup_figures
 
 PRIMITIVES = [*Primitive.choices(), "kick_at", "random"]
 BALL_SETTLE_S = 0.3  # before each kick, the ball lies still this long
@@ -312,6 +312,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
     }
     summary.update(kick_at)
     summary.update(pushes.summary() if pushes is not None else Pushes.summary_of())
+    summary.update(getup_figures(squad.records))
     return summary
 
 
@@ -336,8 +337,8 @@ class Pushes:
                 elif squad.time_s - self.last_s[i] >= PUSH_WATCH_S:
                     self.survived += 1
                     self.last_s[i] = -np.inf
-            if rec.penalty_left_s > 0:  # down: the next push comes a while after it stands again
-                self.next_s[i] = max(self.next_s[i], squad.time_s + rec.penalty_left_s + PUSH_PERIOD_S[0])
+            if rec.down:  # the next push comes a while after it stands again
+                self.next_s[i] = max(self.next_s[i], squad.time_s + PUSH_PERIOD_S[0])
             elif squad.time_s >= self.next_s[i] and self.last_s[i] == -np.inf:
                 angle = self.rng.uniform(0.0, 2.0 * math.pi)
                 squad.push(i, self.impulse_ns * np.array([math.cos(angle), math.sin(angle)]))
@@ -362,6 +363,12 @@ def _print_summary(r: dict) -> None:
 
     print(f"primitive {r['primitive']}, {r['robots']} robot(s), {r['seconds']:.1f} s simulated, seed {r['seed']}")
     print(f"  falls                      {r['falls']}")
+    if r["falls"]:
+        times = " / ".join(fmt(r[k], " s") for k in ("getup_time_front_s", "getup_time_back_s"))
+        first = "-" if r["getup_success_rate"] is None else f"{r['getup_success_rate']:.1%}"
+        print(f"  get-ups                    {r['getups']} ({first} of the finished at the first try, "
+              f"{r['failed_getups']} failed tries); median {times} from the front / back")
+        print(f"  referee placements         {r['referee_placements']}")
     print(f"  max torso tilt             {fmt(r['max_tilt_rad'], ' rad')}")
     print(f"  mean forward speed         {fmt(r['forward_speed_mps'], ' m/s')}")
     print(f"  mean sideways speed (left) {fmt(r['sideways_speed_mps'], ' m/s')}")

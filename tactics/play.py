@@ -21,12 +21,15 @@ from envs.field import check_team_size
 from envs.pettingzoo_env import TEAM_NAMES
 from envs.viewer import LiveViewer, MatchRecorder, check_writable, team_colour_map
 from nao_wbc.mujoco_model import robot_prefix
+from nao_wbc.squad import getup_figures
 
 from .client import PolicyClient, act_all
 from .serve import MODES, PolicyServer, resolve_policy
 
 MAX_MINUTES = 60.0  # a longer request is almost certainly a typo (an hour of physics is ~30 min here)
 RECORD_FPS = 25  # frames per simulated second in the HTML
+# The body's figures a physics match adds to each team's statistics (`nao_wbc.squad.getup_figures`)
+BODY_FIGURES = ("getups", "getup_success_rate", "getup_time_front_s", "getup_time_back_s", "referee_placements")
 
 
 @dataclass
@@ -130,8 +133,9 @@ def _play(req: MatchRequest, server: PolicyServer) -> dict:
         if live is not None:
             live.close()
     summary = match.stats.summary(0)
-    for t, team in enumerate(summary["teams"]):  # the body's: times the referee stood a fallen robot up
-        team["referee_placements"] = sum(r.placements for r in world.squad.records[t * n:(t + 1) * n])
+    for t, team in enumerate(summary["teams"]):  # the body's: get-ups, and times the referee stood a robot up
+        body = getup_figures(world.squad.records[t * n:(t + 1) * n])
+        team.update({k: body[k] for k in BODY_FIGURES})
     summary["score"] = match.referee.score[0].tolist()
     summary["teams_named"] = [req.home, req.away]
     summary["default_commands"] = int(sum(c.defaults for c in clients))  # STAY for a late or missing command
@@ -145,15 +149,20 @@ def statistics_table(summary: dict) -> str:
     home, away = summary["teams_named"]
     rows = [("goals", "goals_for", "{}"), ("ball control %", "ball_control_pct", "{:.1f}"),
             ("passes (completed / attempted)", None, None), ("passing accuracy %", "passing_accuracy_pct", "{:.1f}"),
-            ("shots", "shots", "{}"), ("falls", "falls", "{}"), ("referee placements", "referee_placements", "{}")]
+            ("shots", "shots", "{}"), ("falls", "falls", "{}"), ("get-ups", "getups", "{}"),
+            ("get-up time from the front / back (median) [s]", "getup_times", None),
+            ("referee placements", "referee_placements", "{}")]
     out = [f"| | {home} (blue) | {away} (red) |", "|---|---|---|"]
     for label, key, fmt in rows:
         cells = []
         for team in summary["teams"]:
             if key is None:
                 cells.append(f"{team['passes_completed']} / {team['passes_attempted']}")
+            elif key == "getup_times":
+                cells.append(" / ".join("-" if team.get(k) is None else f"{team[k]:.1f}"
+                                        for k in ("getup_time_front_s", "getup_time_back_s")))
             else:
-                v = team.get(key) if key == "referee_placements" else team[key]  # the physics world's only
+                v = team.get(key) if key in BODY_FIGURES else team[key]  # the physics world's only
                 cells.append("-" if v is None else fmt.format(v))
         out.append(f"| {label} | {cells[0]} | {cells[1]} |")
     d = np.asarray(summary["mean_ball_distance_m"])

@@ -1,4 +1,5 @@
-"""The squad's referee: a fallen robot is stood up clear of the others, and every placement is counted."""
+"""The squad's referee: a robot that failed to get up is stood up clear of the others, and every placement is
+counted."""
 
 from __future__ import annotations
 
@@ -8,7 +9,14 @@ import numpy as np
 import pytest
 
 from nao_wbc.controller import CONTROL_DT_S
-from nao_wbc.squad import PLACEMENT_CLEARANCE_M, PLACEMENT_RING_STEP_M, PUSH_DURATION_S, Squad, clear_spot
+from nao_wbc.squad import (
+    GETUP_TRIES,
+    PLACEMENT_CLEARANCE_M,
+    PLACEMENT_RING_STEP_M,
+    PUSH_DURATION_S,
+    Squad,
+    clear_spot,
+)
 
 
 def test_a_clear_fall_spot_is_kept():
@@ -36,13 +44,20 @@ def test_a_robot_is_stood_up_clear_of_one_standing_on_its_spot():
     squad = Squad(2, spacing_m=3.0)
     lying_xy = squad.robots[0].position_xy()
     squad.stand_robot(1, float(lying_xy[0]) + 0.12, float(lying_xy[1]), 0.0)  # robot 1 steps onto robot 0's spot
-    squad.records[0].penalty_left_s = CONTROL_DT_S  # robot 0 is down, its penalty ending this tick
+    _give_up(squad, 0)  # robot 0 lies there, out of get-up tries
     squad.tick()
     placed = squad.robots[0].position_xy()
     gaps = np.linalg.norm(squad.robots[1].body_points_xy() - placed, axis=1)
     assert gaps.min() >= PLACEMENT_CLEARANCE_M - 0.01  # the feet's centre, read back through the torso
     assert squad.records[0].placements == 1 and squad.records[1].placements == 0
     assert squad.records[0].placement_shift_m > 0.1
+
+
+def _give_up(squad: Squad, i: int) -> None:
+    """Robot i is down and has failed its last get-up try: the referee's turn."""
+    squad.records[i].down = True
+    squad.getups[i].start(squad.robots[i].joint_positions())
+    squad.getups[i].failed_tries = GETUP_TRIES
 
 
 def test_a_push_is_an_impulse_on_the_torso_for_its_duration():
@@ -64,8 +79,8 @@ def test_robots_stood_up_on_one_tick_are_placed_alike_whatever_their_numbers():
     squad = Squad(2, spacing_m=3.0)
     squad.stand_robot(0, -0.13, 0.0, 0.0)  # face to face, closer than the clearance: both must move
     squad.stand_robot(1, 0.13, 0.0, math.pi)
-    for rec in squad.records:
-        rec.penalty_left_s = CONTROL_DT_S  # both down, both penalties ending this tick
+    for i in range(2):
+        _give_up(squad, i)  # both down and out of tries on the same tick
     squad.tick()
     a, b = squad.robots[0].position_xy(), squad.robots[1].position_xy()
     assert a == pytest.approx(-b, abs=2e-3)  # mirror images: robot 0 did not choose first

@@ -1,0 +1,302 @@
+"""Getting up after a fall: keyframed motions on the robot's own joints and motors, from the front and the back.
+
+A fallen robot first lies still (its gyro quiet for `STILL_S`, or `STILL_MAX_S` at most: a motion started while
+it still rolls meets the floor somewhere else), reads from its IMU which way it lies, and plays that motion.
+Between keyframes each joint target follows a minimum-jerk curve from where the last keyframe left it; the
+first keyframe starts from the joints as the encoders read them. After the last keyframe (the walk's stand
+pose) it holds still for `CHECK_S` and checks: torso upright and both feet loaded is a get-up; anything else
+is a failed try, and it lies still and tries again. The body never gives up by itself: after how many failed
+tries the referee steps in is the match's rule (`squad.GETUP_TRIES`).
+
+The motions' structure follows the third probe in the WBC notes. From the front: lift the arms clear of the
+torso and put them overhead, push up onto hands and knees, then a wide frog squat (HipYawPitch near its limit,
+so the feet come down beside the torso) while the arms shove the body back over the feet, then rise with the
+centre of mass kept over the soles. From the back: sit up onto the pelvis with legs and arms raised (a V-sit),
+then rock forward into the same squat, and the same rise. In the squat and the rise the ankles were solved so
+the soles lie flat on the floor and the centre of mass stays over them (`tests/test_getup.py` checks both on
+the model); the joints between the keyframes are the servos' business.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from enum import Enum
+
+import numpy as np
+
+from .controller import CONTROL_DT_S, SensorReading
+from .nao_v5 import nao_v5
+
+STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still ...
+STILL_S = 0.2  # ... once it has for this long [s]
+STILL_MAX_S = 1.5  # a robot that never lies quite still (rocking on a limb) starts after this anyway [s]
+ROLL_SETTLE_S = 0.25  # after the roll onto the chest it lies this long, then goes on (0.2 s failed 6 of 32) [s]
+CHECK_S = 0.15  # after the motion, it stands still this long before the check [s]
+STAND_TILT_RAD = 0.25  # the check: torso within this of upright ...
+STAND_FOOT_FORCE_N = 5.0  # ... and both feet carrying at least this
+# Lying on the chest: the torso's forward (x) axis points down more steeply than this (sine of the angle under
+# the horizontal); on the back, up. Between the two the robot lies on its side, and rolls onto its chest first.
+LYING_FACE_SIN = 0.5
+
+# Joints a keyframe names by their left-side name (without the L); the right side is the mirror image: its roll
+# and yaw joints turn the other way. HipYawPitch is one motor for both legs; the head is not mirrored.
+_MIRRORED = {"HipRoll", "AnkleRoll", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw"}
+
+
+class Lying(Enum):
+    FRONT = "front"
+    BACK = "back"
+    SIDE = "side"
+
+
+@dataclass(frozen=True)
+class Keyframe:
+    """Joint targets [deg] reached `duration_s` after the keyframe before. A joint is named by its left-side name
+    without the L (both sides, the right mirrored) or by its motor's full name (that side alone, the motor's own
+    sign); joints not named keep the stand pose."""
+
+    duration_s: float
+    angles_deg: Mapping[str, float]
+
+
+def _frame(duration_s: float, **angles_deg: float) -> Keyframe:
+    return Keyframe(duration_s, angles_deg)
+
+
+_ARMS_STRAIGHT = dict(ElbowYaw=0.0, ElbowRoll=-2.0)
+_LEGS_STRAIGHT = dict(HipPitch=0.0, KneePitch=0.0, AnklePitch=0.0)
+_HANDS_AND_KNEES = dict(HipPitch=-88.0, KneePitch=121.0, AnklePitch=0.0)
+_FROG = dict(HipYawPitch=-65.0, HipPitch=-88.0, KneePitch=121.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT)
+
+# The squat both motions reach (torso pitched 30 deg forward, centre of mass over the soles), then the rise: the
+# joints go linearly from the squat to the stand pose, the torso's pitch chosen at each step so the centre of
+# mass stays over the soles' centre, the ankles solved for flat soles.
+SQUAT = _frame(0.29, **_FROG, ShoulderPitch=60.0, AnklePitch=-12.8, AnkleRoll=-4.0)
+RISE = (
+    _frame(0.14, HipYawPitch=-48.8, HipPitch=-73.7, KneePitch=107.7, ShoulderPitch=67.2, ShoulderRoll=5.5,
+           ElbowYaw=-17.2, ElbowRoll=-7.9, AnklePitch=-23.0, AnkleRoll=-4.5),
+    _frame(0.17, HipYawPitch=-32.5, HipPitch=-59.4, KneePitch=94.5, ShoulderPitch=74.4, ShoulderRoll=5.9,
+           ElbowYaw=-34.4, ElbowRoll=-13.9, AnklePitch=-30.9, AnkleRoll=-3.1),
+    _frame(0.17, HipYawPitch=-16.2, HipPitch=-45.1, KneePitch=81.2, ShoulderPitch=81.6, ShoulderRoll=6.4,
+           ElbowYaw=-51.6, ElbowRoll=-19.8, AnklePitch=-35.2, AnkleRoll=-1.0),
+)
+
+# Feet beside the torso, the hands pushing forward so the body goes back over them (hands pulled back here, on a
+# grippy floor, tipped it onto its head), then the arms let go.
+FROG_PUSH = _frame(0.29, **_FROG, ShoulderPitch=-30.0, AnklePitch=-35.9, AnkleRoll=-22.7)
+FROG_LET_GO = _frame(0.45, **_FROG, ShoulderPitch=40.0, AnklePitch=-23.8, AnkleRoll=-14.4)
+
+FRONT = (
+    _frame(0.19, ShoulderPitch=90.0, ShoulderRoll=76.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # arms out sideways
+    _frame(0.11, ShoulderPitch=-90.0, ShoulderRoll=76.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
+    _frame(0.14, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # arms overhead
+    _frame(0.18, ShoulderPitch=-30.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # push up
+    _frame(0.38, ShoulderPitch=-30.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_HANDS_AND_KNEES),
+    _frame(0.18, ShoulderPitch=0.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_HANDS_AND_KNEES),
+    FROG_PUSH,
+    FROG_LET_GO,
+    SQUAT,
+    *RISE,
+)
+
+# From the back: a roll onto the chest, ending with the arms overhead and the legs straight. The three keyframes
+# were found by a cross-entropy search (every joint free, 36 tries a round, scored on how far over the chest
+# ended, on six lying poses, yaws and floor frictions 0.5-1.0); they name every joint, the two sides differ. The
+# durations of both motions were then shortened in turn while every try of 32 (front: 16) still stood up.
+ROLL = (
+    _frame(0.28, LHipYawPitch=38.5, LHipRoll=5.9, LHipPitch=-48.0, LKneePitch=17.4, LAnklePitch=-33.7,
+           LAnkleRoll=-15.1, RHipRoll=3.9, RHipPitch=-44.0, RKneePitch=102.5, RAnklePitch=-20.6, RAnkleRoll=-39.2,
+           LShoulderPitch=79.7, LShoulderRoll=64.1, LElbowYaw=110.8, LElbowRoll=-9.1, RShoulderPitch=-35.9,
+           RShoulderRoll=7.9, RElbowYaw=-74.3, RElbowRoll=6.5),
+    _frame(0.44, LHipYawPitch=41.9, LHipRoll=-9.2, LHipPitch=-37.1, LKneePitch=63.8, LAnklePitch=-55.4,
+           LAnkleRoll=1.3, RHipRoll=-20.6, RHipPitch=6.5, RKneePitch=112.8, RAnklePitch=37.9, RAnkleRoll=-10.0,
+           LShoulderPitch=-79.4, LShoulderRoll=56.5, LElbowYaw=-115.7, LElbowRoll=-14.2, RShoulderPitch=-49.1,
+           RShoulderRoll=2.9, RElbowYaw=-108.0, RElbowRoll=36.0),
+    _frame(0.33, LHipYawPitch=36.9, LHipRoll=26.8, LHipPitch=8.1, LKneePitch=99.9, LAnklePitch=49.1,
+           LAnkleRoll=-20.0, RHipRoll=21.4, RHipPitch=-71.9, RKneePitch=31.1, RAnklePitch=-7.2, RAnkleRoll=-10.1,
+           LShoulderPitch=77.2, LShoulderRoll=42.0, LElbowYaw=33.3, LElbowRoll=-4.8, RShoulderPitch=-71.4,
+           RShoulderRoll=-0.4, RElbowYaw=-70.1, RElbowRoll=39.1),
+    _frame(0.4, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
+)
+# Rolled onto the chest with the arms overhead, the hands lie far ahead of the head, and the front motion's push-up
+# left the robot bridged between hands and feet on a grippy floor; these two keyframes (a second search, from the
+# rolled robot) bring the hands in and tuck the legs, then the front motion goes on from the frog.
+AFTER_ROLL = (
+    _frame(0.13, ShoulderPitch=10.4, ShoulderRoll=16.7, ElbowYaw=0.0, ElbowRoll=-2.0, HipPitch=-7.8,
+           KneePitch=43.7, AnklePitch=39.2),
+    _frame(0.46, ShoulderPitch=54.0, ShoulderRoll=24.7, ElbowYaw=0.0, ElbowRoll=-2.0, HipPitch=-88.0,
+           KneePitch=120.9, AnklePitch=13.1),
+    FROG_PUSH,
+    replace(FROG_LET_GO, duration_s=0.6),  # from here the front's faster let-go failed 15 of 48 tries
+    SQUAT,
+    *RISE,
+)
+
+MOTIONS: dict[Lying, tuple[Keyframe, ...]] = {Lying.FRONT: FRONT, Lying.BACK: ROLL, Lying.SIDE: FRONT}
+ROLLS = {Lying.BACK}  # motions that end lying (on the chest, if they worked), not standing
+FINAL_KEYFRAME_S = 0.17  # the last keyframe of a get-up, the stand pose itself, is reached over this [s]
+
+
+def motion_targets(frames: Sequence[Keyframe], stand_rad: np.ndarray, motor_names: Sequence[str],
+                   to_stand: bool = True) -> list[tuple[float, np.ndarray]]:
+    """(duration [s], targets [rad] in `motor_names` order) for each keyframe, then the stand pose (`to_stand`)."""
+    out = [(k.duration_s, _targets(k.angles_deg, stand_rad, motor_names)) for k in frames]
+    if to_stand:
+        out.append((FINAL_KEYFRAME_S, np.asarray(stand_rad, dtype=float).copy()))
+    return out
+
+
+def _targets(angles_deg: Mapping[str, float], stand_rad: np.ndarray, motor_names: Sequence[str]) -> np.ndarray:
+    q = np.asarray(stand_rad, dtype=float).copy()
+    for i, name in enumerate(motor_names):
+        side, short = (name[0], name[1:]) if name[0] in "LR" else ("", name)
+        if name in angles_deg:
+            q[i] = math.radians(angles_deg[name])
+        elif short in angles_deg:
+            sign = -1.0 if side == "R" and short in _MIRRORED else 1.0
+            q[i] = math.radians(sign * angles_deg[short])
+    return q
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk progress (0 to 1, zero speed and acceleration at both ends) at phase s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def lying_of(imu_quat: np.ndarray) -> Lying:
+    """How a robot lies, from its torso's attitude (w, x, y, z): on its chest, its back or its side."""
+    w, x, y, z = (float(v) for v in imu_quat)
+    forward_z = 2.0 * (x * z - w * y)  # world z of the torso's x axis (third row, first column of R)
+    if forward_z < -LYING_FACE_SIN:
+        return Lying.FRONT
+    if forward_z > LYING_FACE_SIN:
+        return Lying.BACK
+    return Lying.SIDE
+
+
+def upright_tilt_rad(imu_quat: np.ndarray) -> float:
+    """Angle between the torso's z axis and the vertical [rad]."""
+    w, x, y, z = (float(v) for v in imu_quat)
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
+
+class Phase(Enum):
+    LYING = "lying"  # waiting to lie still
+    MOVING = "moving"  # playing a motion
+    CHECKING = "checking"  # standing still after it, before the check
+    STANDING = "standing"  # got up: the walk takes over
+
+
+class GetUp:
+    """One robot's get-up, a tick at a time: `start` after a fall, then `step` every 10 ms until `standing`.
+
+    A try starts with the first motion after the robot lies still and ends standing checked, or failed. From the
+    back the try rolls the robot onto its chest first, waits for it to lie still again and goes on from the front;
+    a roll that leaves it on its back is a failed try."""
+
+    def __init__(self, stand_rad: np.ndarray, motor_names: Sequence[str] | None = None) -> None:
+        self.motor_names = tuple(motor_names or nao_v5().motor_names)
+        self.stand_rad = np.asarray(stand_rad, dtype=float).copy()
+        self._motions = {side: motion_targets(frames, self.stand_rad, self.motor_names, side not in ROLLS)
+                         for side, frames in MOTIONS.items()}
+        self._after_roll = motion_targets(AFTER_ROLL, self.stand_rad, self.motor_names)
+        self.phase = Phase.STANDING
+        self.failed_tries = 0
+        self.lying = Lying.FRONT  # how the robot lay when the try began
+        self.try_s = 0.0  # time since the try began; after a get-up, how long it took [s]
+        self._in_try = self._rolled = False
+        self._still_s = self._waited_s = 0.0
+        self._hold = self.stand_rad.copy()
+
+    @property
+    def standing(self) -> bool:
+        return self.phase is Phase.STANDING
+
+    @property
+    def rising(self) -> bool:
+        """In the squat on its feet, rising from it, or standing for the check."""
+        if self.phase is Phase.CHECKING:
+            return True
+        return self.phase is Phase.MOVING and not self._rolling and self._keyframe > FRONT.index(SQUAT)
+
+    def reset(self) -> None:
+        """Standing, nothing to get up from (the referee stood the robot up)."""
+        self.phase, self.failed_tries, self._in_try, self._rolled = Phase.STANDING, 0, False, False
+
+    def start(self, joints_rad: np.ndarray) -> None:
+        """A fall: lie still first, holding the joints where they are (the encoders' reading)."""
+        self.reset()
+        self._lie_down(joints_rad)
+
+    def step(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
+        """Joint targets [rad] for this tick, from the IMU, the feet and the encoders' joint angles."""
+        if self._in_try:
+            self.try_s += CONTROL_DT_S
+        if self.phase is Phase.LYING:
+            return self._wait_still(sensors, joints_rad)
+        if self.phase is Phase.MOVING:
+            return self._move(joints_rad)
+        if self.phase is Phase.CHECKING:
+            return self._check(sensors, joints_rad)
+        return self.stand_rad
+
+    def _lie_down(self, joints_rad: np.ndarray) -> None:
+        self.phase = Phase.LYING
+        self._still_s = self._waited_s = 0.0
+        self._hold = np.asarray(joints_rad, dtype=float).copy()
+
+    def _fail(self, joints_rad: np.ndarray) -> None:
+        self.failed_tries += 1
+        self._in_try = self._rolled = False
+        self._lie_down(joints_rad)
+
+    def _wait_still(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
+        self._waited_s += CONTROL_DT_S
+        quiet = float(np.linalg.norm(sensors.gyro_radps)) < STILL_GYRO_RADPS
+        self._still_s = self._still_s + CONTROL_DT_S if quiet else 0.0
+        if self._rolled:
+            if self._waited_s < ROLL_SETTLE_S - 1e-9:
+                return self._hold
+        elif self._still_s < STILL_S - 1e-9 and self._waited_s < STILL_MAX_S - 1e-9:
+            return self._hold
+        lying = lying_of(sensors.imu_quat)
+        rolled, self._rolled = self._rolled, False
+        if rolled and lying is Lying.BACK:  # the roll did not turn it over
+            self._fail(joints_rad)
+            return self._hold
+        if not rolled:
+            self.lying, self.try_s, self._in_try = lying, 0.0, True
+        self._motion = self._after_roll if rolled and lying is Lying.FRONT else self._motions[lying]
+        self._rolling = self._motion is not self._after_roll and lying in ROLLS
+        self.phase, self._keyframe, self._in_keyframe_s = Phase.MOVING, 0, 0.0
+        self._from = np.asarray(joints_rad, dtype=float).copy()
+        return self._move(joints_rad)
+
+    def _move(self, joints_rad: np.ndarray) -> np.ndarray:
+        self._in_keyframe_s += CONTROL_DT_S
+        duration, goal = self._motion[self._keyframe]
+        if self._in_keyframe_s < duration - 1e-9:
+            return self._from + (goal - self._from) * min_jerk(self._in_keyframe_s / duration)
+        self._from, self._keyframe, self._in_keyframe_s = goal, self._keyframe + 1, 0.0
+        if self._keyframe == len(self._motion):
+            if self._rolling:  # over onto the chest: lie still, then get up from the front
+                self._rolled = True
+                self._lie_down(goal)
+            else:
+                self.phase, self._check_s = Phase.CHECKING, 0.0
+        return goal
+
+    def _check(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
+        self._check_s += CONTROL_DT_S
+        if self._check_s < CHECK_S - 1e-9:
+            return self.stand_rad
+        upright = upright_tilt_rad(sensors.imu_quat) < STAND_TILT_RAD
+        on_feet = min(sensors.left_foot_force_n, sensors.right_foot_force_n) >= STAND_FOOT_FORCE_N
+        if upright and on_feet:
+            self.phase, self._in_try = Phase.STANDING, False
+        else:
+            self._fail(joints_rad)
+        return self.stand_rad

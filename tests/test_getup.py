@@ -1,0 +1,189 @@
+"""Getting up: a fallen robot gets up by itself, from the front, the back and the side, tried again after a
+failed try, and the referee stands in only after `GETUP_TRIES` failed tries.
+
+Stated bounds: a get-up ends standing (torso tilt under `STAND_TILT_RAD`, both feet loaded); from the squat on
+(`GetUp.rising`) the tilt stays under RISE_TILT_BOUND_RAD; SETTLE_S after the walk took over, the centre of
+pressure is inside the loaded soles' hull by at least COP_MARGIN_M (59 mm measured). The rise is dynamic: it
+comes into the squat with the torso pitched 52 deg, not the 30 deg it was designed for, and through the rise and
+the check the centre of pressure rides a sole's edge (margin under 2 mm).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from nao_wbc.balance import LOADED_FOOT_N, foot_contact_forces, measure_balance
+from nao_wbc.controller import CONTROL_DT_S, SensorReading
+from nao_wbc.getup import (
+    FRONT,
+    RISE,
+    SQUAT,
+    STAND_TILT_RAD,
+    GetUp,
+    Lying,
+    lying_of,
+    min_jerk,
+    motion_targets,
+)
+from nao_wbc.mujoco_model import floor_scene
+from nao_wbc.nao_v5 import nao_v5
+from nao_wbc.primitives import Command, Primitive
+from nao_wbc.squad import GETUP_TRIES, Squad
+
+RISE_TILT_BOUND_RAD = 1.0  # measured 0.91
+COP_MARGIN_M = 0.005
+SETTLE_S = 0.3
+SOLE_LEVEL_DEG = 2.0  # the designed squat and rise keep the soles flat within this
+GETUP_WITHIN_S = 16.0  # a fall, lying still, one try (front or back) and the check, with room for a second try
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, R.flatten())
+    return q
+
+
+def _ry(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def test_the_robot_knows_how_it_lies_from_its_imu():
+    assert lying_of(_quat(_ry(math.pi / 2))) is Lying.FRONT  # pitched forward onto its chest
+    assert lying_of(_quat(_ry(-math.pi / 2))) is Lying.BACK
+    assert lying_of(_quat(_rx(math.pi / 2) @ _ry(math.pi / 2))) is Lying.SIDE
+    assert lying_of(_quat(np.eye(3))) is Lying.SIDE  # upright is neither: nothing to choose by
+
+
+def test_keyframes_mirror_the_right_side_and_end_in_the_stand_pose():
+    desc = nao_v5()
+    stand = np.linspace(-0.5, 0.5, len(desc.motor_names))
+    frames = motion_targets(FRONT, stand, desc.motor_names)
+    assert len(frames) == len(FRONT) + 1
+    np.testing.assert_array_equal(frames[-1][1], stand)
+    first = dict(zip(desc.motor_names, frames[0][1], strict=True))
+    assert first["LShoulderRoll"] == pytest.approx(math.radians(76.0))
+    assert first["RShoulderRoll"] == pytest.approx(-first["LShoulderRoll"])  # rolls turn the other way
+    assert first["RShoulderPitch"] == pytest.approx(first["LShoulderPitch"])  # pitches do not
+    assert first["HeadYaw"] == stand[desc.motor_names.index("HeadYaw")]  # not named: the stand pose
+    assert min_jerk(0.0) == 0.0 and min_jerk(1.0) == 1.0 and min_jerk(0.5) == pytest.approx(0.5)
+
+
+def _soles_flat_com_over_them(targets: np.ndarray) -> tuple[float, float]:
+    """For a keyframe's joint targets: pitch the torso so the left sole lies flat, then return the worst sole's
+    tilt from flat [deg] and the CoM's distance from the soles' centre along the heading [m]."""
+    desc = nao_v5()
+    model = floor_scene(1).compile()
+    data = mujoco.MjData(model)
+    by_name = dict(zip(desc.motor_names, targets, strict=True))
+    by_name["RHipYawPitch"] = by_name["LHipYawPitch"]  # one motor drives both
+    for name, value in by_name.items():
+        data.qpos[model.jnt_qposadr[model.joint(f"r0/{name}").id]] = value
+    data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+    mujoco.mj_kinematics(model, data)
+    torso = model.body("r0/torso").id
+    feet = [model.geom(f"r0/{s}AnkleRoll_geom0").id for s in "LR"]
+    sole_z = data.xmat[torso].reshape(3, 3).T @ data.geom_xmat[feet[0]].reshape(3, 3)[:, 2]
+    pitch = math.atan2(-sole_z[0], sole_z[2])  # turns the left sole's normal upright in the sagittal plane
+    data.qpos[3:7] = _quat(_ry(pitch))
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    tilt = max(math.degrees(math.acos(min(1.0, data.geom_xmat[g].reshape(3, 3)[2, 2]))) for g in feet)
+    centre = np.mean([data.geom_xpos[g][:2] for g in feet], axis=0)
+    return tilt, float(data.subtree_com[torso][0] - centre[0])
+
+
+@pytest.mark.parametrize("index", range(len(RISE) + 1))
+def test_the_squat_and_the_rise_keep_the_soles_flat_and_the_com_over_them(index):
+    desc = nao_v5()
+    frames = (SQUAT, *RISE)
+    stand = np.zeros(len(desc.motor_names))
+    targets = motion_targets(frames, stand, desc.motor_names)[index][1]
+    tilt_deg, com_ahead_m = _soles_flat_com_over_them(targets)
+    assert tilt_deg < SOLE_LEVEL_DEG
+    assert abs(com_ahead_m) < 0.02  # the sole is 0.16 m long: well inside
+
+
+def _fall(push_ns: tuple[float, float]) -> Squad:
+    squad = Squad(1)
+    for _ in range(30):
+        squad.tick()
+    squad.push(0, push_ns)
+    return squad
+
+
+def _run_until_walking(squad: Squad, seconds: float, check=None) -> None:
+    rec = squad.records[0]
+    while squad.time_s < seconds and not (rec.falls and not rec.down):
+        squad.tick()
+        if check is not None:
+            check(squad)
+        assert np.isfinite(squad.data.qpos).all()
+
+
+@pytest.mark.parametrize("push_ns, lying", [((9.0, 0.0), "front"), ((-9.0, 0.0), "back"), ((0.0, 9.0), None)],
+                         ids=["forward", "backward", "sideways"])
+def test_a_fallen_robot_gets_up_by_itself_and_stands_within_bounds(push_ns, lying):
+    squad = _fall(push_ns)
+    worst_tilt = [0.0]
+
+    def check(sq: Squad) -> None:
+        if sq.records[0].down and sq.getups[0].rising and _soles_carry_all(sq):
+            worst_tilt[0] = max(worst_tilt[0], sq.robots[0].tilt_rad())
+
+    _run_until_walking(squad, GETUP_WITHIN_S, check)
+    rec = squad.records[0]
+    assert rec.falls == 1 and rec.getups == 1 and rec.placements == 0
+    if lying is not None:
+        assert list(rec.getup_times_s) == [lying]
+    assert squad.robots[0].tilt_rad() < STAND_TILT_RAD and worst_tilt[0] < RISE_TILT_BOUND_RAD
+    for _ in range(round(SETTLE_S / CONTROL_DT_S)):
+        squad.tick()
+    assert measure_balance(squad.robots[0]).cop_margin_m >= COP_MARGIN_M
+    squad.set_command(0, Command(Primitive.WALK))  # and the walk takes over
+    x0 = squad.robots[0].position_xy()
+    for _ in range(300):
+        squad.tick()
+    assert squad.records[0].falls == 1
+    heading = squad.robots[0].yaw_rad()
+    assert (squad.robots[0].position_xy() - x0) @ [math.cos(heading), math.sin(heading)] > 0.3
+
+
+def _soles_carry_all(squad: Squad) -> bool:
+    per_foot, _, total = foot_contact_forces(squad.robots[0])
+    return min(per_foot.values()) > LOADED_FOOT_N and sum(per_foot.values()) > total - 1e-6
+
+
+def test_a_robot_that_cannot_get_up_tries_again_then_the_referee_stands_it_up():
+    squad = _fall((9.0, 0.0))
+    while not squad.records[0].down:
+        squad.tick()
+    squad.model.actuator_forcerange[:] *= 0.1  # its motors give out: no try can succeed (on ice, one did)
+    _run_until_walking(squad, 60.0)
+    rec = squad.records[0]
+    assert rec.getups == 0 and rec.failed_getups == GETUP_TRIES and rec.placements == 1
+    assert not rec.down and squad.robots[0].tilt_rad() < 0.1
+
+
+def test_the_getup_holds_still_until_the_robot_lies_still():
+    desc = nao_v5()
+    getup = GetUp(np.zeros(len(desc.motor_names)), desc.motor_names)
+    lying = np.full(len(desc.motor_names), 0.1)
+    getup.start(lying)
+    rolling = SensorReading(_quat(_ry(math.pi / 2)), np.array([0.0, 2.0, 0.0]), 0.0, 0.0)
+    for _ in range(10):
+        np.testing.assert_array_equal(getup.step(rolling, lying), lying)  # still rolling: hold the joints
+    assert getup.phase.value == "lying"
+    still = SensorReading(_quat(_ry(math.pi / 2)), np.zeros(3), 0.0, 0.0)
+    for _ in range(25):
+        getup.step(still, lying)
+    assert getup.phase.value == "moving" and getup.lying is Lying.FRONT
