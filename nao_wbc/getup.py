@@ -67,7 +67,6 @@ def _frame(duration_s: float, **angles_deg: float) -> Keyframe:
 
 _ARMS_STRAIGHT = dict(ElbowYaw=0.0, ElbowRoll=-2.0)
 _LEGS_STRAIGHT = dict(HipPitch=0.0, KneePitch=0.0, AnklePitch=0.0)
-_HANDS_AND_KNEES = dict(HipPitch=-88.0, KneePitch=121.0, AnklePitch=0.0)
 _FROG = dict(HipYawPitch=-65.0, HipPitch=-88.0, KneePitch=121.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT)
 
 # The squat both motions reach (torso pitched 30 deg forward, centre of mass over the soles), then the rise: the
@@ -92,33 +91,38 @@ FRONT = (
     _frame(0.19, ShoulderPitch=90.0, ShoulderRoll=76.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # arms out sideways
     _frame(0.11, ShoulderPitch=-90.0, ShoulderRoll=76.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
     _frame(0.14, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # arms overhead
-    _frame(0.18, ShoulderPitch=-30.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # push up
-    _frame(0.38, ShoulderPitch=-30.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_HANDS_AND_KNEES),
-    _frame(0.18, ShoulderPitch=0.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_HANDS_AND_KNEES),
-    FROG_PUSH,
-    FROG_LET_GO,
-    SQUAT,
+    # push up, tuck the knees under the hips; from here on the arms' angles and the durations were refined by a
+    # cross-entropy search on 40 real falls (see ROLL), which took the first try from 68% to 86% of 292 falls
+    _frame(0.10, ShoulderPitch=12.4, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
+    _frame(0.36, ShoulderPitch=-68.2, ShoulderRoll=5.0, **_ARMS_STRAIGHT, HipPitch=-68.2, KneePitch=117.3,
+           AnklePitch=0.0),
+    _frame(0.11, ShoulderPitch=-30.1, ShoulderRoll=5.0, **_ARMS_STRAIGHT, HipPitch=-68.2, KneePitch=117.3,
+           AnklePitch=0.0),
+    replace(FROG_PUSH, duration_s=0.25, angles_deg={**FROG_PUSH.angles_deg, "ShoulderPitch": -18.8}),
+    replace(FROG_LET_GO, duration_s=0.51, angles_deg={**FROG_LET_GO.angles_deg, "ShoulderPitch": 55.0}),
+    replace(SQUAT, duration_s=0.10, angles_deg={**SQUAT.angles_deg, "ShoulderPitch": 56.7}),
     *RISE,
 )
 
 # From the back: a roll onto the chest, ending with the arms overhead and the legs straight. The three keyframes
-# were found by a cross-entropy search (every joint free, 36 tries a round, scored on how far over the chest
-# ended, on six lying poses, yaws and floor frictions 0.5-1.0); they name every joint, the two sides differ. The
-# durations of both motions were then shortened in turn while every try of 32 (front: 16) still stood up.
+# were found by a cross-entropy search (every joint free, scored on how far over the chest it ended, on six
+# lying poses, yaws and floor frictions 0.5-1.0), then refined by a second search on 40 real falls (robots
+# pushed over while walking, turning and standing: how they really lie, knees bent and arms anywhere); they
+# name every joint, the two sides differ.
 ROLL = (
-    _frame(0.28, LHipYawPitch=38.5, LHipRoll=5.9, LHipPitch=-48.0, LKneePitch=17.4, LAnklePitch=-33.7,
-           LAnkleRoll=-15.1, RHipRoll=3.9, RHipPitch=-44.0, RKneePitch=102.5, RAnklePitch=-20.6, RAnkleRoll=-39.2,
-           LShoulderPitch=79.7, LShoulderRoll=64.1, LElbowYaw=110.8, LElbowRoll=-9.1, RShoulderPitch=-35.9,
-           RShoulderRoll=7.9, RElbowYaw=-74.3, RElbowRoll=6.5),
-    _frame(0.44, LHipYawPitch=41.9, LHipRoll=-9.2, LHipPitch=-37.1, LKneePitch=63.8, LAnklePitch=-55.4,
-           LAnkleRoll=1.3, RHipRoll=-20.6, RHipPitch=6.5, RKneePitch=112.8, RAnklePitch=37.9, RAnkleRoll=-10.0,
-           LShoulderPitch=-79.4, LShoulderRoll=56.5, LElbowYaw=-115.7, LElbowRoll=-14.2, RShoulderPitch=-49.1,
-           RShoulderRoll=2.9, RElbowYaw=-108.0, RElbowRoll=36.0),
-    _frame(0.33, LHipYawPitch=36.9, LHipRoll=26.8, LHipPitch=8.1, LKneePitch=99.9, LAnklePitch=49.1,
-           LAnkleRoll=-20.0, RHipRoll=21.4, RHipPitch=-71.9, RKneePitch=31.1, RAnklePitch=-7.2, RAnkleRoll=-10.1,
-           LShoulderPitch=77.2, LShoulderRoll=42.0, LElbowYaw=33.3, LElbowRoll=-4.8, RShoulderPitch=-71.4,
-           RShoulderRoll=-0.4, RElbowYaw=-70.1, RElbowRoll=39.1),
-    _frame(0.4, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
+    _frame(0.22, LHipYawPitch=35.0, LHipRoll=7.0, LHipPitch=-38.5, LKneePitch=25.5, LAnklePitch=-27.5,
+           LAnkleRoll=-22.8, RHipRoll=1.8, RHipPitch=-49.8, RKneePitch=103.0, RAnklePitch=-6.0, RAnkleRoll=-40.3,
+           LShoulderPitch=69.2, LShoulderRoll=60.8, LElbowYaw=99.7, LElbowRoll=-9.2, RShoulderPitch=-39.3,
+           RShoulderRoll=1.1, RElbowYaw=-72.9, RElbowRoll=17.2),
+    _frame(0.40, LHipYawPitch=42.4, LHipRoll=-21.7, LHipPitch=-31.3, LKneePitch=63.5, LAnklePitch=-61.8,
+           LAnkleRoll=-10.7, RHipRoll=-21.1, RHipPitch=13.5, RKneePitch=96.0, RAnklePitch=44.2, RAnkleRoll=-6.0,
+           LShoulderPitch=-91.0, LShoulderRoll=57.1, LElbowYaw=-112.7, LElbowRoll=-13.5, RShoulderPitch=-55.3,
+           RShoulderRoll=5.6, RElbowYaw=-100.6, RElbowRoll=41.6),
+    _frame(0.38, LHipYawPitch=42.4, LHipRoll=18.8, LHipPitch=23.0, LKneePitch=96.0, LAnklePitch=45.2,
+           LAnkleRoll=-14.7, RHipRoll=19.4, RHipPitch=-78.8, RKneePitch=28.0, RAnklePitch=-12.3, RAnkleRoll=-3.4,
+           LShoulderPitch=70.8, LShoulderRoll=46.6, LElbowYaw=33.5, LElbowRoll=-2.0, RShoulderPitch=-80.6,
+           RShoulderRoll=4.7, RElbowYaw=-70.0, RElbowRoll=29.6),
+    _frame(0.45, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
 )
 # Rolled onto the chest with the arms overhead, the hands lie far ahead of the head, and the front motion's push-up
 # left the robot bridged between hands and feet on a grippy floor; these two keyframes (a second search, from the
@@ -220,7 +224,7 @@ class GetUp:
         """In the squat on its feet, rising from it, or standing for the check."""
         if self.phase is Phase.CHECKING:
             return True
-        return self.phase is Phase.MOVING and not self._rolling and self._keyframe > FRONT.index(SQUAT)
+        return self.phase is Phase.MOVING and not self._rolling and self._keyframe > len(self._motion) - len(RISE) - 2
 
     def reset(self) -> None:
         """Standing, nothing to get up from (the referee stood the robot up)."""

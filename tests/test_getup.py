@@ -3,9 +3,9 @@ failed try, and the referee stands in only after `GETUP_TRIES` failed tries.
 
 Stated bounds: a get-up ends standing (torso tilt under `STAND_TILT_RAD`, both feet loaded); from the squat on
 (`GetUp.rising`) the tilt stays under RISE_TILT_BOUND_RAD; SETTLE_S after the walk took over, the centre of
-pressure is inside the loaded soles' hull by at least COP_MARGIN_M (59 mm measured). The rise is dynamic: it
-comes into the squat with the torso pitched 52 deg, not the 30 deg it was designed for, and through the rise and
-the check the centre of pressure rides a sole's edge (margin under 2 mm).
+pressure is inside the loaded soles' hull by at least COP_MARGIN_M (79-80 mm measured). The rise is dynamic: it
+comes into the squat with the torso pitched up to 48 deg, not the 30 deg it was designed for, and through the
+rise and the check the centre of pressure rides a sole's edge (margin under 1 mm).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from nao_wbc.nao_v5 import nao_v5
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import GETUP_TRIES, Squad
 
-RISE_TILT_BOUND_RAD = 1.0  # measured 0.91
+RISE_TILT_BOUND_RAD = 1.0  # measured 0.49-0.83
 COP_MARGIN_M = 0.005
 SETTLE_S = 0.3
 SOLE_LEVEL_DEG = 2.0  # the designed squat and rise keep the soles flat within this
@@ -187,3 +187,48 @@ def test_the_getup_holds_still_until_the_robot_lies_still():
     for _ in range(25):
         getup.step(still, lying)
     assert getup.phase.value == "moving" and getup.lying is Lying.FRONT
+
+
+def _physics_squad(team_size: int = 1) -> tuple[Squad, object]:
+    from envs.physics import PhysicsWorld
+
+    world = PhysicsWorld(team_size=team_size)
+    return world.squad, world.field
+
+
+def _until_all_stand(squad: Squad, seconds: float) -> None:
+    end = squad.time_s + seconds
+    while squad.time_s < end and (not all(r.falls for r in squad.records) or any(r.down for r in squad.records)):
+        squad.tick()
+        assert np.isfinite(squad.data.qpos).all() and np.isfinite(squad.data.qvel).all()
+
+
+def test_a_robot_that_falls_into_the_goal_net_gets_up_or_is_placed_clear():
+    squad, field = _physics_squad()
+    net_x = field.half_length_m + field.goal_depth_m
+    squad.stand_robot(0, net_x - 0.4, 0.0, 0.0)  # falls forward with its head and arms against the net
+    squad.stand_robot(1, -2.0, 0.0, 0.0)
+    squad.records[1].falls = 1  # robot 1 only stands by
+    for _ in range(20):
+        squad.tick()
+    squad.push(0, (9.0, 0.0))
+    _until_all_stand(squad, 3 * GETUP_WITHIN_S)
+    rec = squad.records[0]
+    assert rec.falls >= 1 and not rec.down and rec.getups + rec.placements >= 1
+    assert squad.robots[0].position_xy()[0] < net_x  # in front of the net's back, not through it
+
+
+def test_a_robot_that_falls_onto_another_gets_up_or_is_placed_clear():
+    squad, _ = _physics_squad()
+    squad.stand_robot(0, 0.0, 0.0, 0.0)
+    squad.stand_robot(1, 0.3, 0.0, math.pi)  # face to face, a step apart
+    for _ in range(20):
+        squad.tick()
+    squad.push(0, (12.0, 0.0))  # robot 0 falls onto robot 1 (which may go down too)
+    for _ in range(100):
+        squad.tick()
+    assert squad.records[0].falls == 1
+    _until_all_stand(squad, 3 * GETUP_WITHIN_S)
+    assert not any(r.down for r in squad.records)
+    gaps = np.linalg.norm(squad.robots[0].body_points_xy()[:, None] - squad.robots[1].body_points_xy()[None], axis=2)
+    assert gaps.min() > 0.05  # standing apart, not inside each other
