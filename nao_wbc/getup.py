@@ -8,13 +8,14 @@ pose) it holds still for `CHECK_S` and checks: torso upright and both feet loade
 is a failed try, and it lies still and tries again. The body never gives up by itself: after how many failed
 tries the referee steps in is the match's rule (`squad.GETUP_TRIES`).
 
-The motions' structure follows the third probe in the WBC notes. From the front: lift the arms clear of the
-torso and put them overhead, push up onto hands and knees, then a wide frog squat (HipYawPitch near its limit,
-so the feet come down beside the torso) while the arms shove the body back over the feet, then rise with the
-centre of mass kept over the soles. From the back: sit up onto the pelvis with legs and arms raised (a V-sit),
-then rock forward into the same squat, and the same rise. In the squat and the rise the ankles were solved so
-the soles lie flat on the floor and the centre of mass stays over them (`tests/test_getup.py` checks both on
-the model); the joints between the keyframes are the servos' business.
+The front motion follows the third probe in the WBC notes: lift the arms clear of the torso, push up onto hands
+and knees, then a wide frog squat (HipYawPitch near its limit, so the feet come down beside the torso) while the
+hands push the body back over the feet, then rise with the centre of mass kept over the soles. In the squat and
+the rise the ankles were solved so the soles lie flat on the floor and the centre of mass stays over them
+(`tests/test_getup.py` checks both on the model). From the back the robot does not sit up (on this model the
+torso never got past a V-sit on the pelvis): it rolls onto its chest, settles, and goes on from the frog. On
+its side it tucks its legs, which tips it over, and goes on by how it then lies. The joints between the
+keyframes are the servos' business.
 """
 
 from __future__ import annotations
@@ -138,8 +139,16 @@ AFTER_ROLL = (
     *RISE,
 )
 
-MOTIONS: dict[Lying, tuple[Keyframe, ...]] = {Lying.FRONT: FRONT, Lying.BACK: ROLL, Lying.SIDE: FRONT}
-ROLLS = {Lying.BACK}  # motions that end lying (on the chest, if they worked), not standing
+# On its side the robot tucks its legs as after the roll, which tips it onto its back (10 of 11 real side falls),
+# and goes on from there.
+TIP = (AFTER_ROLL[1],)
+
+MOTIONS: dict[str, tuple[Keyframe, ...]] = {"front": FRONT, "roll": ROLL, "after roll": AFTER_ROLL, "tip": TIP}
+FIRST_MOTION = {Lying.FRONT: "front", Lying.BACK: "roll", Lying.SIDE: "tip"}  # a try's first, by how it lies
+# The motions that end lying, not standing, and what follows each, by how the robot then lies; a way of lying
+# not named there (the roll leaving it on its back) fails the try.
+THEN: dict[str, dict[Lying, str]] = {"roll": {Lying.FRONT: "after roll", Lying.SIDE: "front"},
+                                     "tip": {Lying.BACK: "roll", Lying.FRONT: "front"}}
 FINAL_KEYFRAME_S = 0.17  # the last keyframe of a get-up, the stand pose itself, is reached over this [s]
 
 
@@ -204,9 +213,9 @@ class GetUp:
     def __init__(self, stand_rad: np.ndarray, motor_names: Sequence[str] | None = None) -> None:
         self.motor_names = tuple(motor_names or nao_v5().motor_names)
         self.stand_rad = np.asarray(stand_rad, dtype=float).copy()
-        self._motions = {side: motion_targets(frames, self.stand_rad, self.motor_names, side not in ROLLS)
-                         for side, frames in MOTIONS.items()}
-        self._after_roll = motion_targets(AFTER_ROLL, self.stand_rad, self.motor_names)
+        self._motions = {name: motion_targets(frames, self.stand_rad, self.motor_names, name not in THEN)
+                         for name, frames in MOTIONS.items()}
+        self._motion_name = "front"
         self.phase = Phase.STANDING
         self.failed_tries = 0
         self.lying = Lying.FRONT  # how the robot lay when the try began
@@ -224,7 +233,8 @@ class GetUp:
         """In the squat on its feet, rising from it, or standing for the check."""
         if self.phase is Phase.CHECKING:
             return True
-        return self.phase is Phase.MOVING and not self._rolling and self._keyframe > len(self._motion) - len(RISE) - 2
+        return (self.phase is Phase.MOVING and self._motion_name not in THEN
+                and self._keyframe > len(self._motion) - len(RISE) - 2)
 
     def reset(self) -> None:
         """Standing, nothing to get up from (the referee stood the robot up)."""
@@ -267,14 +277,16 @@ class GetUp:
         elif self._still_s < STILL_S - 1e-9 and self._waited_s < STILL_MAX_S - 1e-9:
             return self._hold
         lying = lying_of(sensors.imu_quat)
-        rolled, self._rolled = self._rolled, False
-        if rolled and lying is Lying.BACK:  # the roll did not turn it over
-            self._fail(joints_rad)
-            return self._hold
-        if not rolled:
+        if self._rolled:  # a motion that ends lying is over: what follows depends on how the robot now lies
+            self._rolled = False
+            name = THEN[self._motion_name].get(lying)
+            if name is None:
+                self._fail(joints_rad)
+                return self._hold
+        else:
             self.lying, self.try_s, self._in_try = lying, 0.0, True
-        self._motion = self._after_roll if rolled and lying is Lying.FRONT else self._motions[lying]
-        self._rolling = self._motion is not self._after_roll and lying in ROLLS
+            name = FIRST_MOTION[lying]
+        self._motion_name, self._motion = name, self._motions[name]
         self.phase, self._keyframe, self._in_keyframe_s = Phase.MOVING, 0, 0.0
         self._from = np.asarray(joints_rad, dtype=float).copy()
         return self._move(joints_rad)
@@ -286,7 +298,7 @@ class GetUp:
             return self._from + (goal - self._from) * min_jerk(self._in_keyframe_s / duration)
         self._from, self._keyframe, self._in_keyframe_s = goal, self._keyframe + 1, 0.0
         if self._keyframe == len(self._motion):
-            if self._rolling:  # over onto the chest: lie still, then get up from the front
+            if self._motion_name in THEN:  # it ends lying: settle, then go on by how it lies
                 self._rolled = True
                 self._lie_down(goal)
             else:
