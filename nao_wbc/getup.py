@@ -206,9 +206,9 @@ class Phase(Enum):
 class GetUp:
     """One robot's get-up, a tick at a time: `start` after a fall, then `step` every 10 ms until `standing`.
 
-    A try starts with the first motion after the robot lies still and ends standing checked, or failed. From the
-    back the try rolls the robot onto its chest first, waits for it to lie still again and goes on from the front;
-    a roll that leaves it on its back is a failed try."""
+    A try starts with the first motion after the robot lies still and ends standing checked, or failed. A motion
+    that ends lying (the roll from the back, the tip from the side) is followed, after `ROLL_SETTLE_S`, by the one
+    `THEN` names for how the robot then lies; a way of lying it does not name fails the try."""
 
     def __init__(self, stand_rad: np.ndarray, motor_names: Sequence[str] | None = None) -> None:
         self.motor_names = tuple(motor_names or nao_v5().motor_names)
@@ -220,7 +220,7 @@ class GetUp:
         self.failed_tries = 0
         self.lying = Lying.FRONT  # how the robot lay when the try began
         self.try_s = 0.0  # time since the try began; after a get-up, how long it took [s]
-        self._in_try = self._rolled = False
+        self._in_try = self._settling = False
         self._still_s = self._waited_s = 0.0
         self._hold = self.stand_rad.copy()
 
@@ -238,7 +238,7 @@ class GetUp:
 
     def reset(self) -> None:
         """Standing, nothing to get up from (the referee stood the robot up)."""
-        self.phase, self.failed_tries, self._in_try, self._rolled = Phase.STANDING, 0, False, False
+        self.phase, self.failed_tries, self._in_try, self._settling = Phase.STANDING, 0, False, False
 
     def start(self, joints_rad: np.ndarray) -> None:
         """A fall: lie still first, holding the joints where they are (the encoders' reading)."""
@@ -252,7 +252,7 @@ class GetUp:
         if self.phase is Phase.LYING:
             return self._wait_still(sensors, joints_rad)
         if self.phase is Phase.MOVING:
-            return self._move(joints_rad)
+            return self._move()
         if self.phase is Phase.CHECKING:
             return self._check(sensors, joints_rad)
         return self.stand_rad
@@ -264,34 +264,32 @@ class GetUp:
 
     def _fail(self, joints_rad: np.ndarray) -> None:
         self.failed_tries += 1
-        self._in_try = self._rolled = False
+        self._in_try = self._settling = False
         self._lie_down(joints_rad)
 
     def _wait_still(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
         self._waited_s += CONTROL_DT_S
         quiet = float(np.linalg.norm(sensors.gyro_radps)) < STILL_GYRO_RADPS
         self._still_s = self._still_s + CONTROL_DT_S if quiet else 0.0
-        if self._rolled:
+        if self._settling:  # a motion that ends lying is over: what follows depends on how the robot now lies
             if self._waited_s < ROLL_SETTLE_S - 1e-9:
                 return self._hold
-        elif self._still_s < STILL_S - 1e-9 and self._waited_s < STILL_MAX_S - 1e-9:
-            return self._hold
-        lying = lying_of(sensors.imu_quat)
-        if self._rolled:  # a motion that ends lying is over: what follows depends on how the robot now lies
-            self._rolled = False
-            name = THEN[self._motion_name].get(lying)
+            self._settling = False
+            name = THEN[self._motion_name].get(lying_of(sensors.imu_quat))
             if name is None:
                 self._fail(joints_rad)
                 return self._hold
         else:
-            self.lying, self.try_s, self._in_try = lying, 0.0, True
-            name = FIRST_MOTION[lying]
+            if self._still_s < STILL_S - 1e-9 and self._waited_s < STILL_MAX_S - 1e-9:
+                return self._hold
+            self.lying, self.try_s, self._in_try = lying_of(sensors.imu_quat), 0.0, True
+            name = FIRST_MOTION[self.lying]
         self._motion_name, self._motion = name, self._motions[name]
         self.phase, self._keyframe, self._in_keyframe_s = Phase.MOVING, 0, 0.0
         self._from = np.asarray(joints_rad, dtype=float).copy()
-        return self._move(joints_rad)
+        return self._move()
 
-    def _move(self, joints_rad: np.ndarray) -> np.ndarray:
+    def _move(self) -> np.ndarray:
         self._in_keyframe_s += CONTROL_DT_S
         duration, goal = self._motion[self._keyframe]
         if self._in_keyframe_s < duration - 1e-9:
@@ -299,7 +297,7 @@ class GetUp:
         self._from, self._keyframe, self._in_keyframe_s = goal, self._keyframe + 1, 0.0
         if self._keyframe == len(self._motion):
             if self._motion_name in THEN:  # it ends lying: settle, then go on by how it lies
-                self._rolled = True
+                self._settling = True
                 self._lie_down(goal)
             else:
                 self.phase, self._check_s = Phase.CHECKING, 0.0
