@@ -27,13 +27,14 @@ from enum import Enum
 
 import numpy as np
 
-from .controller import CONTROL_DT_S, SensorReading
+from .controller import CONTROL_DT_S, SensorReading, quat_to_matrix
 from .nao_v5 import nao_v5
 
 STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still ...
 STILL_S = 0.2  # ... once it has for this long [s]
 STILL_MAX_S = 1.5  # a robot that never lies quite still (rocking on a limb) starts after this anyway [s]
-ROLL_SETTLE_S = 0.25  # after the roll onto the chest it lies this long, then goes on (0.2 s failed 6 of 32) [s]
+# after a motion that ends lying (roll, tip) the robot lies this long, then goes on (0.2 s failed 6 of 32) [s]
+LIE_SETTLE_S = 0.25
 CHECK_S = 0.15  # after the motion, it stands still this long before the check [s]
 STAND_TILT_RAD = 0.25  # the check: torso within this of upright ...
 STAND_FOOT_FORCE_N = 5.0  # ... and both feet carrying at least this
@@ -181,8 +182,7 @@ def min_jerk(s: float) -> float:
 
 def lying_of(imu_quat: np.ndarray) -> Lying:
     """How a robot lies, from its torso's attitude (w, x, y, z): on its chest, its back or its side."""
-    w, x, y, z = (float(v) for v in imu_quat)
-    forward_z = 2.0 * (x * z - w * y)  # world z of the torso's x axis (third row, first column of R)
+    forward_z = quat_to_matrix(imu_quat)[2, 0]  # world z of the torso's x axis
     if forward_z < -LYING_FACE_SIN:
         return Lying.FRONT
     if forward_z > LYING_FACE_SIN:
@@ -192,8 +192,7 @@ def lying_of(imu_quat: np.ndarray) -> Lying:
 
 def upright_tilt_rad(imu_quat: np.ndarray) -> float:
     """Angle between the torso's z axis and the vertical [rad]."""
-    w, x, y, z = (float(v) for v in imu_quat)
-    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+    return math.acos(max(-1.0, min(1.0, float(quat_to_matrix(imu_quat)[2, 2]))))
 
 
 class Phase(Enum):
@@ -207,7 +206,7 @@ class GetUp:
     """One robot's get-up, a tick at a time: `start` after a fall, then `step` every 10 ms until `standing`.
 
     A try starts with the first motion after the robot lies still and ends standing checked, or failed. A motion
-    that ends lying (the roll from the back, the tip from the side) is followed, after `ROLL_SETTLE_S`, by the one
+    that ends lying (the roll from the back, the tip from the side) is followed, after `LIE_SETTLE_S`, by the one
     `THEN` names for how the robot then lies; a way of lying it does not name fails the try."""
 
     def __init__(self, stand_rad: np.ndarray, motor_names: Sequence[str] | None = None) -> None:
@@ -272,7 +271,7 @@ class GetUp:
         quiet = float(np.linalg.norm(sensors.gyro_radps)) < STILL_GYRO_RADPS
         self._still_s = self._still_s + CONTROL_DT_S if quiet else 0.0
         if self._settling:  # a motion that ends lying is over: what follows depends on how the robot now lies
-            if self._waited_s < ROLL_SETTLE_S - 1e-9:
+            if self._waited_s < LIE_SETTLE_S - 1e-9:
                 return self._hold
             self._settling = False
             name = THEN[self._motion_name].get(lying_of(sensors.imu_quat))
