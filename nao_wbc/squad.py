@@ -70,6 +70,7 @@ class Squad:
         self.controllers = [WholeBodyController(settings, kick) for _ in range(n_robots)]
         self.getups = [GetUp(ctrl.joint_positions(), ctrl.motor_names) for ctrl in self.controllers]
         self.records = [RobotRecord() for _ in range(n_robots)]
+        self.commands = [Command(Primitive.STAY)] * n_robots  # each robot's standing order (`set_command`)
         self.avoid_robots = True  # each controller sees the others and walks round them (`avoidance`)
         self._push_left_s = np.zeros(n_robots)  # time left of each robot's push [s]
         self._seeing = False
@@ -86,7 +87,17 @@ class Squad:
         self.time_s = 0.0
 
     def set_command(self, i: int, command: Command) -> None:
+        """Robot i's order; it holds through a fall: a robot back on its feet walks (or turns) on as told."""
         self.controllers[i].set_command(command)
+        self.commands[i] = command
+
+    def _restart_controller(self, i: int) -> None:
+        """A robot stood up again: its controller starts from the stand pose and takes up its order again, but
+        not a kick (the ball has moved on while it lay)."""
+        ctrl = self.controllers[i]
+        ctrl.reset()
+        if self.commands[i].primitive is not Primitive.KICK:
+            ctrl.set_command(self.commands[i])
 
     def tick(self) -> None:
         """One control period: every standing robot senses (itself and where the others are) and acts, then
@@ -156,7 +167,7 @@ class Squad:
                 rec.first_try_getups += getup.failed_tries == 0
                 rec.failed_getups += getup.failed_tries
                 rec.getup_times_s.setdefault(getup.lying.value, []).append(round(getup.try_s, 2))
-                self.controllers[i].reset()  # it stands in the controller's stand pose: the walk starts from there
+                self._restart_controller(i)  # it stands in the controller's stand pose: the walk starts from there
             elif getup.failed_tries >= GETUP_TRIES:
                 given_up.append(i)
         if not given_up:
@@ -172,7 +183,7 @@ class Squad:
 
     def stand_robot(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Stand robot i at (x, y) [m] facing yaw [rad], at rest, its controller restarted (a get-up abandoned)."""
-        self.controllers[i].reset()
+        self._restart_controller(i)
         self.robots[i].place_standing(self.controllers[i], x_m, y_m, yaw_rad)
         self.records[i].down = False
         self.getups[i].reset()

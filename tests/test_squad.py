@@ -1,5 +1,5 @@
 """The squad's referee: a robot that failed to get up is stood up clear of the others, and every placement is
-counted."""
+counted; a robot back on its feet takes up its order again."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from nao_wbc.controller import CONTROL_DT_S
+from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import (
     GETUP_TRIES,
     PLACEMENT_CLEARANCE_M,
@@ -58,6 +59,26 @@ def _give_up(squad: Squad, i: int) -> None:
     squad.records[i].down = True
     squad.getups[i].start(squad.robots[i].joint_positions())
     squad.getups[i].failed_tries = GETUP_TRIES
+
+
+@pytest.mark.parametrize("order, walks_on", [(Command(Primitive.WALK), True),
+                                               (Command(Primitive.KICK, ball_xy_m=(0.2, 0.05)), False)],
+                         ids=["walk", "kick"])
+def test_a_robot_back_on_its_feet_takes_up_its_order_again_but_not_a_kick(order, walks_on):
+    squad = Squad(1)
+    squad.set_command(0, order)
+    for _ in range(50):
+        squad.tick()
+    _give_up(squad, 0)  # it fell and the referee stands it up: its controller starts again
+    squad.tick()
+    assert squad.records[0].placements == 1
+    ctrl = squad.controllers[0]
+    assert ctrl.command.primitive is (order.primitive if walks_on else Primitive.STAY)
+    x0 = squad.robots[0].position_xy()
+    for _ in range(150):
+        squad.tick()
+    moved_m = float(np.linalg.norm(squad.robots[0].position_xy() - x0))
+    assert (moved_m > 0.2) if walks_on else (moved_m < 0.05 and ctrl.mode == "stand")
 
 
 def test_a_push_is_an_impulse_on_the_torso_for_its_duration():
