@@ -6,6 +6,8 @@ on the robot's own sensors:
   - IMU: the torso's measured roll/pitch against the plan's, and the gyro rates, feed ankle and hip
     offsets of the supporting leg(s) (a PD "ankle and hip strategy"), so a lean is pushed back
     before it grows;
+  - IMU again, for pushes: the capture point the tilt and gyro imply, against the plan's; a walk pushed
+    beyond its own sway moves its next footsteps toward it and stops (`_react_to_push`);
   - foot pressure (FSR): the plan's clock waits, up to a bound, while the foot the plan is about to
     stand on has not landed, so a late touchdown does not start a single support on a foot in the air.
 The controller never sees the simulator: it gets a `SensorReading`, as it would on a robot.
@@ -41,6 +43,7 @@ STAND_POSE_ITERATIONS = 100
 # closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
 # last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
 CLOSING_STEPS = 1
+GRAVITY_MPS2 = 9.81
 CURVE_TURN_RATE_RADPS = 0.05  # a WALK turning faster than this walks a curve, at most max_curve_speed_mps
 
 
@@ -104,6 +107,18 @@ class WalkSettings:
     hip_roll_kp: float = 0.2
     hip_roll_kd: float = 0.0
     feedback_limit_rad: float = 0.12
+    # Push recovery while walking: when the measured capture point (divergent component of motion) runs ahead
+    # of the plan's by capture_error_m (a walk's own sway reached 2.7 cm, turning, side-stepping and backward
+    # included), the next footsteps move by capture_step_gain x that error (at most max_capture_offset_m each
+    # way) and the walk stops for push_stop_s, then stands and settles before it walks on. Walking on after a
+    # push rocked the robot over sideways within a second: 16 of 40 pushes of 2.5 N s survived, 32 with the
+    # stop, 35 with the stop and the step (gains of 1 and 2 without the stop: 16 and 12).
+    capture_error_m: float = 0.04
+    capture_step_gain: float = 0.5
+    max_capture_offset_m: tuple[float, float] = (0.06, 0.05)
+    push_stop_s: float = 0.5
+    push_stop_error_m: float = 0.04
+    capture_clearance_m: float = 0.4
     touchdown_force_n: float = 5.0  # a foot carrying less than this has not landed
     touchdown_wait_s: float = 0.06  # the plan's clock waits at most this long per step
 
@@ -174,6 +189,8 @@ class ControllerStats:
     kicks: int = 0
     touchdown_waits: int = 0
     failed_replans: int = 0  # PlaCo found no CoM plan; the old plan went on and the replan was retried
+    pushes_felt: int = 0  # walks stopped by a push (the capture point ran capture_error_m ahead of the plan's)
+    capture_steps: int = 0  # ... and the replans that moved their footsteps toward it
     kick_realignments: int = 0  # walk-up kicks that stopped off the line and stepped up again
     kicks_given_up: int = 0  # walk-up kicks abandoned (ball out of reach, moved away, not lined up in time)
     last_tick_s: float = field(default=0.0)
@@ -291,6 +308,8 @@ class WholeBodyController:
         self._ball_seen: np.ndarray | None = None  # and the ball
         self._t_last_replan = 0.0
         self._touchdown_wait = 0.0
+        self._captured_support_t = -1.0  # the support whose next footstep was last moved toward the capture point
+        self._push_stop_s = 0.0  # a pushed walk stops for this long yet [s]
         self._stand_s = self.settings.stand_settle_s
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
@@ -545,6 +564,10 @@ class WholeBodyController:
 
     def _walk_tick(self, wanted, sensors: SensorReading) -> None:
         s = self.settings
+        self._react_to_push(sensors)
+        if self._push_stop_s > 0.0:
+            self._push_stop_s -= CONTROL_DT_S
+            wanted = None
         since = self.t - self._t_last_replan
         if self._walk_config is not None:
             # a change of step waits a step after the last replan; a stop that can close at once is planned at
@@ -594,20 +617,24 @@ class WholeBodyController:
                 dy + float(np.clip(wanted[1] - dy, -s.ramp_dy_m, s.ramp_dy_m)),
                 dth + float(np.clip(wanted[2] - dth, -s.ramp_dtheta_rad, s.ramp_dtheta_rad)))
 
-    def _replan_to(self, step: tuple[float, float, float] | None) -> bool:
-        """Replan the remaining footsteps for a new step (None: stop). False if not possible this tick:
-        the caller keeps the old plan and tries again on the next tick."""
-        if not self.walk.can_replan_supports(self.trajectory, self.t):
+    def _replan_to(self, step: tuple[float, float, float] | None, offset_m: np.ndarray | None = None) -> bool:
+        """Replan the remaining footsteps for a new step (None: stop), every footstep after the one standing
+        moved by `offset_m` (x, y) [m]. False if not possible this tick: the caller keeps the old plan and tries
+        again on the next tick."""
+        if not self._can_replan():
             return False
         if step is None:
             self.planner.configure(0.0, 0.0, 0.0, CLOSING_STEPS)
         else:
             self.planner.configure(*step, self.settings.planned_steps)
         supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
+        if offset_m is not None:
+            for later in list(supports)[1:]:
+                later.apply_offset(offset_m)
         try:
             trajectory = self.walk.replan(supports, self.trajectory, self.t)
-        except RuntimeError:  # PlaCo rejects some plans by raising (a spline point before the one before it, seen
-            trajectory = None  # once in a 60 s match, turning in place as the turn grew); the next tick's works
+        except RuntimeError:  # no cause left that we know of (see _can_replan); kept so that a body error never
+            trajectory = None  # ends a match: the old plan goes on and the next tick tries again
         if trajectory is None or not trajectory.replan_success:  # or its CoM QP had no solution (old plan, trimmed)
             self.stats.failed_replans += 1
             return False
@@ -616,6 +643,57 @@ class WholeBodyController:
         self._t_last_replan = self.t
         self.stats.replans += 1
         return True
+
+    def _react_to_push(self, sensors: SensorReading) -> None:
+        """Pushed while walking (the measured capture point runs capture_error_m ahead of the plan's): the next
+        footstep and those after it move toward it (once a step, and not toward another robot), and a push of
+        push_stop_error_m stops the walk for push_stop_s."""
+        s, traj = self.settings, self.trajectory
+        error = self.capture_point_error(sensors)
+        size = float(np.hypot(*error))
+        if size < s.capture_error_m:
+            return
+        if size >= s.push_stop_error_m:
+            if self._push_stop_s <= 0.0:
+                self.stats.pushes_felt += 1
+            self._push_stop_s = s.push_stop_s
+        if self._walk_config is None or not self._can_replan() or self._robot_toward(error):
+            return
+        support = traj.get_support(self.t)
+        if support.t_start == self._captured_support_t:
+            return
+        self._captured_support_t = support.t_start
+        limit = np.array(s.max_capture_offset_m)
+        offset = rot_z(yaw_rad(support.frame()))[:2, :2] @ np.clip(s.capture_step_gain * error, -limit, limit)
+        if self._replan_to(self._walk_config, offset):
+            self.stats.capture_steps += 1
+
+    def _robot_toward(self, direction: np.ndarray) -> bool:
+        """Another robot's body within capture_clearance_m, on the side `direction` (robot frame) points to: a
+        step that way would land on its feet."""
+        near = self._robots_near
+        if not len(near):
+            return False
+        return bool(np.any((np.hypot(near[:, 0], near[:, 1]) < self.settings.capture_clearance_m)
+                           & (near @ direction > 0.0)))
+
+    def capture_point_error(self, sensors: SensorReading) -> np.ndarray:
+        """How far (forward, left) [m] the measured capture point runs ahead of the plan's, in the robot's frame:
+        the body as a rigid inverted pendulum on its soles, tilted by the measured minus the planned torso
+        attitude and turning at the gyro's rate (the plan's own tilt rates are near zero)."""
+        h = self.settings.com_height_m
+        omega = math.sqrt(GRAVITY_MPS2 / h)
+        e_roll, e_pitch = self._tilt_error(sensors)
+        wx, wy = float(sensors.gyro_radps[0]), float(sensors.gyro_radps[1])
+        return h * np.array([e_pitch + wy / omega, -(e_roll + wx / omega)])
+
+    def _can_replan(self) -> bool:
+        """PlaCo allows a replan now, and the standing foot's support does not end on this very tick. At its end
+        PlaCo's replan gives the support a part of zero length, whose end is its start: the foot-yaw spline then
+        raises "Trying to add a point in a cublic spline before a previous one" (it did once in a 60 s match,
+        turning in place, when the tick's time fell exactly on the end). The next tick's support replans."""
+        return (self.walk.can_replan_supports(self.trajectory, self.t)
+                and self.trajectory.get_part_t_end(self.t) - self.t > 0.5 * CONTROL_DT_S)
 
     def _waiting_for_touchdown(self, traj, sensors: SensorReading) -> bool:
         """Hold the plan's clock while the next support foot is still in the air (bounded wait)."""
@@ -684,9 +762,7 @@ class WholeBodyController:
     def _balance_offsets(self, sensors: SensorReading) -> np.ndarray:
         """Ankle and hip offsets [rad] from the IMU: measured minus planned torso roll/pitch, and gyro."""
         s = self.settings
-        roll_m, pitch_m = _roll_pitch(quat_to_matrix(sensors.imu_quat))
-        roll_p, pitch_p = _roll_pitch(self.robot.get_T_world_frame("trunk")[:3, :3])
-        e_roll, e_pitch = roll_m - roll_p, pitch_m - pitch_p
+        e_roll, e_pitch = self._tilt_error(sensors)
         wx, wy = float(sensors.gyro_radps[0]), float(sensors.gyro_radps[1])
         lim = s.feedback_limit_rad
         d_ankle_pitch = float(np.clip(s.ankle_pitch_kp * e_pitch + s.ankle_pitch_kd * wy, -lim, lim))
@@ -701,6 +777,12 @@ class WholeBodyController:
             out[idx[f"{side}AnkleRoll"]] += d_ankle_roll
             out[idx[f"{side}HipRoll"]] += d_hip_roll
         return out
+
+    def _tilt_error(self, sensors: SensorReading) -> tuple[float, float]:
+        """Measured minus planned torso (roll, pitch) [rad]."""
+        roll_m, pitch_m = _roll_pitch(quat_to_matrix(sensors.imu_quat))
+        roll_p, pitch_p = _roll_pitch(self.robot.get_T_world_frame("trunk")[:3, :3])
+        return roll_m - roll_p, pitch_m - pitch_p
 
     # ----------------------------------------------------------------- geometry
     def base_pose_in_feet_frame(self) -> np.ndarray:

@@ -306,6 +306,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "kick_duration_s": float(np.mean(durations)) if durations else None,
         "min_robot_distance_m": closest_m if robots > 1 else None,
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
+        "pushes_felt": sum(s.pushes_felt for s in stats), "capture_steps": sum(s.capture_steps for s in stats),
         "rtf": sim_s / wall,
         "kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
         "ball_travel_error_rel": _roll_out_error(np.array(travels), strength_m) if kicking else None,
@@ -391,6 +392,9 @@ def _print_summary(r: dict) -> None:
     if r["pushes"]:
         print(f"  pushes of {r['push_impulse_ns']:g} N s survived {r['pushes_survived']} of {r['pushes']} "
               f"({r['push_survival_rate']:.1%})")
+    if r["pushes_felt"]:
+        print(f"  walks stopped by a push    {r['pushes_felt']} ({r['capture_steps']} replans toward the capture "
+              "point)")
     print(f"  closest two robots came    {fmt(r['min_robot_distance_m'], ' m')}")
     print(f"  controller tick (QP)       {fmt(r['solve_ms'], ' ms')}")
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from nao_wbc import controller as controller_module
-from nao_wbc.controller import WalkSettings, WholeBodyController
+from nao_wbc.controller import CONTROL_DT_S, WalkSettings, WholeBodyController
 from nao_wbc.kick import KICK_ROLL_OUT, PASS_SWING_M, KickSettings, kick_for_strength, settings_for_strength
 from nao_wbc.nao_v5 import DescriptionError, nao_v5
 from nao_wbc.primitives import Command, Primitive
@@ -263,10 +263,30 @@ def test_a_stop_placo_cannot_plan_is_retried_not_ignored(monkeypatch):
     assert ctrl.mode == "stand"
 
 
+def test_no_replan_is_tried_on_the_tick_a_support_ends():
+    """PlaCo's replan raised "a point in a cublic spline before a previous one" once in a 60 s match: the tick's
+    time fell exactly on the end of the standing foot's support, which PlaCo then plans as a part of zero
+    length. The controller waits for the next tick there, and replans from it."""
+    sensors = _upright_feet_loaded()
+    for primitive, new_step in ((Primitive.TURN_LEFT, (0.0, 0.0, 0.3)), (Primitive.WALK, (0.05, 0.0, 0.0))):
+        ctrl = WholeBodyController()
+        _run(ctrl, primitive, 150, sensors)
+        while not ctrl.walk.can_replan_supports(ctrl.trajectory, ctrl.t):
+            ctrl.t += CONTROL_DT_S
+        ctrl.t = ctrl.trajectory.get_part_t_end(ctrl.t)  # exactly the support's end
+        ctrl.planner.configure(*new_step, ctrl.settings.planned_steps)
+        supports = ctrl.walk.replan_supports(ctrl.planner, ctrl.trajectory, ctrl.t, ctrl._t_last_replan)
+        with pytest.raises(RuntimeError, match="cublic spline"):  # what PlaCo does there
+            ctrl.walk.replan(supports, ctrl.trajectory, ctrl.t)
+        assert not ctrl._replan_to(new_step) and ctrl.stats.failed_replans == 0
+        ctrl.t += CONTROL_DT_S
+        assert ctrl._replan_to(new_step) and ctrl._walk_config == new_step
+
+
 def test_a_replan_placo_raises_on_is_retried_on_the_next_tick():
-    """PlaCo's replan can raise instead of flagging replan_success (a spline point before the previous one: once
-    in a 60 s physics match, turning in place as the turn grew). The controller keeps its plan, counts a failed
-    replan and plans again on the next tick, as for an unsolvable plan; it never takes the match down."""
+    """Should PlaCo's replan raise for a cause not yet known, instead of flagging replan_success, the controller
+    keeps its plan, counts a failed replan and plans again on the next tick, as for an unsolvable plan; it never
+    takes the match down."""
     sensors = _upright_feet_loaded()
     ctrl = WholeBodyController()
     _run(ctrl, Primitive.TURN_LEFT, 150, sensors)
