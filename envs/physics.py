@@ -5,6 +5,8 @@ rewards and statistics do not know which world they drive. A decision tick (0.2 
 the body (10 ms each). Each robot's primitive becomes a `nao_wbc` command; a KICK carries the ball's
 position in the robot's frame, so the body picks the foot. Falls happen in contact and are the body's:
 detected, counted, and served by the body's referee placement (`nao_wbc.squad`), while the match goes on.
+The world draws from its seed where real matches vary: each robot stands at a kick-off within a few cm and
+degrees of its spot (`kick_off_spots`), so two seeds play two matches.
 """
 
 from __future__ import annotations
@@ -21,9 +23,14 @@ from nao_wbc.squad import Squad
 
 from .field import Field, check_team_size, field_for_team_size
 from .possession import NO_ROBOT, uncontested_robot
+from .seeding import PHYSICS_STREAM, match_rngs
 from .tactical import DECISION_TICK_S
 from .world import WorldEvents
 
+# A robot set down for a kick-off stands within this of its spot, and of its heading (uniform, per robot): a
+# referee's placement by hand, or a robot walking to its spot, is not exact.
+KICK_OFF_JITTER_M = 0.03
+KICK_OFF_JITTER_RAD = math.radians(3.0)
 TEAM_RGBA = ((0.15, 0.35, 0.9, 1.0), (0.9, 0.2, 0.15, 1.0))  # team 0 blue, team 1 red (the paper's snapshots)
 GRASS_RGBA = (0.2, 0.55, 0.25, 1.0)
 LINE_RGBA = (1.0, 1.0, 1.0, 1.0)
@@ -175,8 +182,17 @@ class PhysicsWorld:
         return self.squad.time_s
 
     def seed(self, seed: int | None, first_match: int = 0) -> None:
-        """The physics is deterministic; the generator is kept for interface parity (nothing random yet)."""
-        self.rng = np.random.default_rng(seed)
+        """The match's own stream (`envs.seeding`, PHYSICS_STREAM): the physics itself is deterministic."""
+        self.rng = match_rngs(seed, 1, PHYSICS_STREAM, first_match)[0]
+
+    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Where robots sent to (B, R, 2) [m] facing (B, R) [rad] stand for a kick-off: each within
+        KICK_OFF_JITTER_M and KICK_OFF_JITTER_RAD of its spot, drawn from the seed."""
+        xy = np.array(xy_m, dtype=float)
+        heading = np.array(heading_rad, dtype=float)
+        xy += self.rng.uniform(-KICK_OFF_JITTER_M, KICK_OFF_JITTER_M, xy.shape)
+        heading += self.rng.uniform(-KICK_OFF_JITTER_RAD, KICK_OFF_JITTER_RAD, heading.shape)
+        return xy, heading
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:
         if not np.asarray(mask, dtype=bool).reshape(-1)[0]:

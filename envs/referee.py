@@ -99,8 +99,8 @@ class Referee:
         for team in (0, 1):
             m = mask & (kicking_team == team)
             if m.any():
-                xy, heading = self._layouts[team]
-                world.place_robots(m, xy[None], heading[None])
+                xy, heading = world.kick_off_spots(*(spots[None] for spots in self._layouts[team]))
+                world.place_robots(m, xy, heading)
                 world.place_ball(m, np.zeros((1, 2)))
         self.last_touch_team[mask] = NO_TEAM
 

@@ -129,6 +129,11 @@ class TacticalWorld:
         self._kick_left[m] = 0
         self._down_left[m] = 0
 
+    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Robots stand for a kick-off exactly where they are sent (the tactical world's fall and kick spreads are
+        its variation)."""
+        return xy_m, heading_rad
+
     def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None:
         """Put the ball of the masked matches at xy_m (B or 1, 2), at rest."""
         m = np.asarray(mask, dtype=bool)

@@ -1,5 +1,5 @@
 """PhysicsWorld: the same interface and spaces as the tactical world, goals that stop the ball, kicks and
-determinism in full physics (small teams so each test takes seconds)."""
+determinism and seeded kick-offs in full physics (small teams so each test takes seconds)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import envs
-from envs.physics import POST_RADIUS_M, PhysicsWorld, ball_contact_depths
+from envs.physics import KICK_OFF_JITTER_M, KICK_OFF_JITTER_RAD, POST_RADIUS_M, PhysicsWorld, ball_contact_depths
 from envs.possession import NO_ROBOT, uncontested_robot
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.primitives import Primitive
@@ -115,3 +115,24 @@ def test_the_ball_toucher_is_the_deepest_contact_not_the_first_listed():
     assert uncontested_robot(depth[None], 4)[0] == 6
     level = ball_contact_depths(geom1, geom2, np.array([0.0, -2e-3, -2e-3, 0.0]), ball, robot_of_geom, 8)
     assert uncontested_robot(level[None], 4)[0] == NO_ROBOT  # blue 1 and red 2 equally deep: nobody's touch
+
+
+def _kick_off_and_play(seed: int, seconds: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
+    match = envs.make_match("physics", team_size=2, seed=seed, match_length_s=60.0)
+    match.reset(seed=seed)
+    start = match.world.robot_xy_m.copy()
+    for _ in range(round(seconds / match.world.tick_s)):
+        match.world.step(np.full((1, 4), int(Primitive.WALK)))
+    return start, np.concatenate([match.world.robot_xy_m.ravel(), match.world.robot_heading_rad.ravel()])
+
+
+def test_a_seed_places_the_kick_off_within_its_jitter_and_two_seeds_play_two_matches():
+    start, played = _kick_off_and_play(0)
+    again_start, again_played = _kick_off_and_play(0)
+    np.testing.assert_array_equal(played, again_played)  # same seed, same match, to the bit
+    np.testing.assert_array_equal(start, again_start)
+    other_start, other_played = _kick_off_and_play(1)
+    assert not np.array_equal(start, other_start) and not np.array_equal(played, other_played)
+    world = envs.make_match("physics", team_size=2, seed=0).world
+    spots = world.kick_off_spots(np.zeros((1, 4, 2)), np.zeros((1, 4)))
+    assert 0.0 < np.abs(spots[0]).max() <= KICK_OFF_JITTER_M and 0.0 < np.abs(spots[1]).max() <= KICK_OFF_JITTER_RAD
