@@ -5,8 +5,8 @@ rewards and statistics do not know which world they drive. A decision tick (0.2 
 the body (10 ms each). Each robot's primitive becomes a `nao_wbc` command; a KICK carries the ball's
 position in the robot's frame, so the body picks the foot. Falls happen in contact and are the body's:
 detected, counted, and served by the body's referee placement (`nao_wbc.squad`), while the match goes on.
-The world draws from its seed where real matches vary: each robot stands at a kick-off within a few cm and
-degrees of its spot (`kick_off_spots`), so two seeds play two matches.
+The world draws from its seed where real matches vary (`envs.variation`): kick-off placement, sensor noise,
+servo gains, the ball; so two seeds play two matches.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import math
 import mujoco
 import numpy as np
 
+from nao_wbc.body import NoisySensors
 from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
 from nao_wbc.primitives import Command, Primitive
@@ -25,12 +26,11 @@ from .field import Field, check_team_size, field_for_team_size
 from .possession import NO_ROBOT, uncontested_robot
 from .seeding import PHYSICS_STREAM, match_rngs
 from .tactical import DECISION_TICK_S
+from .variation import PhysicsVariation
 from .world import WorldEvents
 
-# A robot set down for a kick-off stands within this of its spot, and of its heading (uniform, per robot): a
-# referee's placement by hand, or a robot walking to its spot, is not exact.
-KICK_OFF_JITTER_M = 0.03
-KICK_OFF_JITTER_RAD = math.radians(3.0)
+SEEDED = PhysicsVariation()  # the variation a physics match draws from its seed unless told otherwise
+
 TEAM_RGBA = ((0.15, 0.35, 0.9, 1.0), (0.9, 0.2, 0.15, 1.0))  # team 0 blue, team 1 red (the paper's snapshots)
 GRASS_RGBA = (0.2, 0.55, 0.25, 1.0)
 LINE_RGBA = (1.0, 1.0, 1.0, 1.0)
@@ -129,7 +129,7 @@ class PhysicsWorld:
     """One match (B = 1) of 2N whole-body-controlled NAOs in MuJoCo; see the module docstring."""
 
     def __init__(self, num_matches: int = 1, team_size: int = 4, field: Field | None = None, seed: int | None = 0,
-                 tick_s: float = DECISION_TICK_S):
+                 tick_s: float = DECISION_TICK_S, variation: PhysicsVariation | None = SEEDED):
         if num_matches != 1:
             raise ValueError(f"the physics world runs one match at a time (num_matches must be 1, got {num_matches})")
         self.num_matches = 1
@@ -149,6 +149,13 @@ class PhysicsWorld:
             self._robot_of_geom[list(nao.geom_ids)] = i
         self._commands: list[Primitive | None] = [None] * r
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
+        self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
+        ball = self.model.body("ball0").id
+        self._as_built = {"servo_gain": self.model.actuator_gainprm[:, 0].copy(),
+                          "servo_bias": self.model.actuator_biasprm[:, 1:3].copy(),
+                          "ball_mass": float(self.model.body_mass[ball]),
+                          "ball_inertia": self.model.body_inertia[ball].copy(),
+                          "ball_friction": self.model.geom_friction[self._ball_geom].copy()}
         self.seed(seed)
 
     # --- the World interface ---
@@ -182,16 +189,44 @@ class PhysicsWorld:
         return self.squad.time_s
 
     def seed(self, seed: int | None, first_match: int = 0) -> None:
-        """The match's own stream (`envs.seeding`, PHYSICS_STREAM): the physics itself is deterministic."""
-        self.rng = match_rngs(seed, 1, PHYSICS_STREAM, first_match)[0]
+        """The match's own stream (`envs.seeding`, PHYSICS_STREAM), split into one for the kick-offs, one for the
+        ball and one per robot, so that what one draws does not shift another's draws; the variation is drawn
+        here, for the whole match (`envs.variation`)."""
+        root = match_rngs(seed, 1, PHYSICS_STREAM, first_match)[0]
+        self.rng, ball_rng, *robot_rngs = root.spawn(2 + len(self.squad.robots))
+        self._vary_servos(robot_rngs)
+        self._vary_ball(ball_rng)
+
+    def _vary_servos(self, robot_rngs: list[np.random.Generator]) -> None:
+        v, m, built = self.variation, self.model, self._as_built
+        m.actuator_gainprm[:, 0] = built["servo_gain"]
+        m.actuator_biasprm[:, 1:3] = built["servo_bias"]
+        for nao, rng in zip(self.squad.robots, robot_rngs, strict=True):
+            nao.sensors = None if v is None else NoisySensors(v.sensors, rng)
+            if v is None:
+                continue
+            scale = rng.uniform(1.0 - v.servo_gain_spread, 1.0 + v.servo_gain_spread, len(nao.actuators))
+            m.actuator_gainprm[nao.actuators, 0] *= scale
+            m.actuator_biasprm[nao.actuators, 1:3] *= scale[:, None]
+
+    def _vary_ball(self, rng: np.random.Generator) -> None:
+        v, m, built, ball = self.variation, self.model, self._as_built, self.model.body("ball0").id
+        mass, rolling = (1.0, 1.0) if v is None else (
+            rng.uniform(1.0 - v.ball_mass_spread, 1.0 + v.ball_mass_spread),
+            rng.uniform(1.0 - v.ball_rolling_friction_spread, 1.0 + v.ball_rolling_friction_spread))
+        m.body_mass[ball] = built["ball_mass"] * mass
+        m.body_inertia[ball] = built["ball_inertia"] * mass
+        m.geom_friction[self._ball_geom] = built["ball_friction"] * np.array([1.0, 1.0, rolling])
 
     def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Where robots sent to (B, R, 2) [m] facing (B, R) [rad] stand for a kick-off: each within
-        KICK_OFF_JITTER_M and KICK_OFF_JITTER_RAD of its spot, drawn from the seed."""
+        """Where robots sent to (B, R, 2) [m] facing (B, R) [rad] stand for a kick-off: each within the
+        variation's jitter of its spot and heading, drawn from the seed (exactly there without variation)."""
         xy = np.array(xy_m, dtype=float)
         heading = np.array(heading_rad, dtype=float)
-        xy += self.rng.uniform(-KICK_OFF_JITTER_M, KICK_OFF_JITTER_M, xy.shape)
-        heading += self.rng.uniform(-KICK_OFF_JITTER_RAD, KICK_OFF_JITTER_RAD, heading.shape)
+        v = self.variation
+        if v is not None:
+            xy += self.rng.uniform(-v.kick_off_jitter_m, v.kick_off_jitter_m, xy.shape)
+            heading += self.rng.uniform(-v.kick_off_jitter_rad, v.kick_off_jitter_rad, heading.shape)
         return xy, heading
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:

@@ -7,6 +7,7 @@ looked up once by the robot's name prefix, so a scene holds any number of robots
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -22,6 +23,56 @@ def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
     sid = model.sensor(name).id
     adr, dim = model.sensor_adr[sid], model.sensor_dim[sid]
     return slice(adr, adr + dim)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """How far a NAO V5's sensors read from the truth (Aldebaran's H25 V5 pages where they give a figure):
+    the IMU's fused attitude is off by a fixed tilt per robot (its accelerometer, the absolute reference, is
+    good to 1% of g: about 0.01 rad) plus white noise; each gyro axis reads its rate within 5% (its stated
+    precision) plus white noise; the joint encoders are 12-bit magnetic rotary encoders (4096 steps a turn);
+    each foot's four FSRs sum to its load plus white noise. The white-noise levels are our choice, as the
+    datasheet gives none: small against what the controller reacts to (a walk's own sway moves the capture
+    point estimate by 2.7 cm; these by under 1 mm)."""
+
+    attitude_bias_sd_rad: float = 0.01
+    attitude_sd_rad: float = 0.002
+    gyro_scale_spread: float = 0.05  # each axis reads rate x U(1 - spread, 1 + spread), fixed per robot
+    gyro_sd_radps: float = 0.01
+    encoder_step_rad: float = 2.0 * math.pi / 4096
+    foot_force_sd_n: float = 0.25
+
+
+class NoisySensors:
+    """One robot's draws of `SensorNoise`: its fixed errors, then fresh white noise every reading."""
+
+    def __init__(self, noise: SensorNoise, rng: np.random.Generator) -> None:
+        self.noise, self.rng = noise, rng
+        self.attitude_bias_rad = rng.normal(0.0, noise.attitude_bias_sd_rad, 2)  # about the torso's x and y
+        self.gyro_scale = rng.uniform(1.0 - noise.gyro_scale_spread, 1.0 + noise.gyro_scale_spread, 3)
+
+    def read(self, truth: SensorReading) -> SensorReading:
+        n, rng = self.noise, self.rng
+        tilt = np.zeros(3)
+        tilt[:2] = self.attitude_bias_rad + rng.normal(0.0, n.attitude_sd_rad, 2)
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, truth.imu_quat, _quat_of_rotation_vector(tilt))
+        forces = np.maximum(0.0, np.array([truth.left_foot_force_n, truth.right_foot_force_n])
+                            + rng.normal(0.0, n.foot_force_sd_n, 2))
+        return SensorReading(imu_quat=quat, gyro_radps=truth.gyro_radps * self.gyro_scale
+                             + rng.normal(0.0, n.gyro_sd_radps, 3),
+                             left_foot_force_n=float(forces[0]), right_foot_force_n=float(forces[1]))
+
+    def encoders(self, angles_rad: np.ndarray) -> np.ndarray:
+        step = self.noise.encoder_step_rad
+        return np.round(angles_rad / step) * step
+
+
+def _quat_of_rotation_vector(v: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(v))
+    if angle == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * v / angle])
 
 
 class SimulatedNao:
@@ -52,19 +103,22 @@ class SimulatedNao:
         self.body_ids = np.array([b for b in range(model.nbody) if _under(model, b, self.torso_id)])
         self.geom_ids = {g for b in self.body_ids for g in range(first[b], first[b] + count[b])}
         self.subtree_mass_kg = float(model.body_subtreemass[self.torso_id])
+        self.sensors: NoisySensors | None = None  # None: the sensors read the simulator's truth
 
     # --------------------------------------------------------------- sensors and servos
     def read_sensors(self) -> SensorReading:
         s = self.data.sensordata
-        return SensorReading(
+        truth = SensorReading(
             imu_quat=s[self._quat].copy(), gyro_radps=s[self._gyro].copy(),
             left_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["L"])),
             right_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["R"])),
         )
+        return truth if self.sensors is None else self.sensors.read(truth)
 
     def joint_positions(self) -> np.ndarray:
         """The motors' joint angles [rad] in `motor_names` order, as the encoders read them."""
-        return self.data.qpos[self._motor_qpos].copy()
+        angles = self.data.qpos[self._motor_qpos].copy()
+        return angles if self.sensors is None else self.sensors.encoders(angles)
 
     def apply(self, targets: np.ndarray) -> None:
         """Joint position targets [rad] in motor order, clipped to the servos' ranges."""

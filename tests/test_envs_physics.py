@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import envs
-from envs.physics import KICK_OFF_JITTER_M, KICK_OFF_JITTER_RAD, POST_RADIUS_M, PhysicsWorld, ball_contact_depths
+from envs.physics import POST_RADIUS_M, SEEDED, PhysicsWorld, ball_contact_depths
 from envs.possession import NO_ROBOT, uncontested_robot
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.primitives import Primitive
@@ -134,5 +134,43 @@ def test_a_seed_places_the_kick_off_within_its_jitter_and_two_seeds_play_two_mat
     other_start, other_played = _kick_off_and_play(1)
     assert not np.array_equal(start, other_start) and not np.array_equal(played, other_played)
     world = envs.make_match("physics", team_size=2, seed=0).world
-    spots = world.kick_off_spots(np.zeros((1, 4, 2)), np.zeros((1, 4)))
-    assert 0.0 < np.abs(spots[0]).max() <= KICK_OFF_JITTER_M and 0.0 < np.abs(spots[1]).max() <= KICK_OFF_JITTER_RAD
+    xy, heading = world.kick_off_spots(np.zeros((1, 4, 2)), np.zeros((1, 4)))
+    assert 0.0 < np.abs(xy).max() <= SEEDED.kick_off_jitter_m
+    assert 0.0 < np.abs(heading).max() <= SEEDED.kick_off_jitter_rad
+
+
+def _drawn(world: PhysicsWorld) -> tuple[np.ndarray, float, float]:
+    ball = world.model.body("ball0").id
+    return (world.model.actuator_gainprm[:, 0].copy(), float(world.model.body_mass[ball]),
+            float(world.model.geom_friction[world.model.geom("ball0").id, 2]))
+
+
+def test_each_seed_draws_servos_and_ball_within_their_spread_and_reseeding_does_not_compound():
+    exact = PhysicsWorld(team_size=1, variation=None)
+    gain0, mass0, rolling0 = _drawn(exact)
+    assert exact.squad.robots[0].sensors is None
+    world = PhysicsWorld(team_size=1, seed=0)
+    gain, mass, rolling = _drawn(world)
+    assert 0.0 < np.abs(gain / gain0 - 1.0).max() <= SEEDED.servo_gain_spread
+    assert 0.0 < abs(mass / mass0 - 1.0) <= SEEDED.ball_mass_spread
+    assert 0.0 < abs(rolling / rolling0 - 1.0) <= SEEDED.ball_rolling_friction_spread
+    world.seed(1)
+    assert not np.array_equal(_drawn(world)[0], gain)
+    world.seed(0)  # drawn from the values as built, not from the last draw
+    np.testing.assert_array_equal(_drawn(world)[0], gain)
+    assert _drawn(world)[1:] == (mass, rolling)
+
+
+def test_the_sensors_read_within_their_noise():
+    world = PhysicsWorld(team_size=1, seed=0)
+    nao = world.squad.robots[0]
+    reads = [nao.read_sensors() for _ in range(400)]
+    nao.sensors, truth = None, nao.read_sensors()
+    gyro = np.array([r.gyro_radps for r in reads])
+    noise = SEEDED.sensors
+    assert np.allclose(gyro.std(axis=0), noise.gyro_sd_radps, rtol=0.2)  # the robot stands still
+    tilt = [math.acos(min(1.0, abs(float(np.dot(r.imu_quat, truth.imu_quat))))) * 2 for r in reads]
+    assert 0.0 < np.mean(tilt) < 4 * noise.attitude_bias_sd_rad  # a fixed tilt per robot, and white noise
+    encoders = PhysicsWorld(team_size=1, seed=0).squad.robots[0].joint_positions()
+    np.testing.assert_allclose(encoders / noise.encoder_step_rad, np.round(encoders / noise.encoder_step_rad),
+                               atol=1e-9)
