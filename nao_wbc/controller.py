@@ -112,12 +112,12 @@ class WalkSettings:
     # included), the next footsteps move by capture_step_gain x that error (at most max_capture_offset_m each
     # way) and the walk stops for push_stop_s, then stands and settles before it walks on. Walking on after a
     # push rocked the robot over sideways within a second: 16 of 40 pushes of 2.5 N s survived, 32 with the
-    # stop, 35 with the stop and the step (gains of 1 and 2 without the stop: 16 and 12).
+    # stop, 34 with the stop and the step (gains of 1 and 2 without the stop: 16 and 12). No step is moved
+    # toward another robot's body within capture_clearance_m (most crowd falls start with a foot on a foot).
     capture_error_m: float = 0.04
     capture_step_gain: float = 0.5
     max_capture_offset_m: tuple[float, float] = (0.06, 0.05)
     push_stop_s: float = 0.5
-    push_stop_error_m: float = 0.04
     capture_clearance_m: float = 0.4
     touchdown_force_n: float = 5.0  # a foot carrying less than this has not landed
     touchdown_wait_s: float = 0.06  # the plan's clock waits at most this long per step
@@ -646,17 +646,15 @@ class WholeBodyController:
 
     def _react_to_push(self, sensors: SensorReading) -> None:
         """Pushed while walking (the measured capture point runs capture_error_m ahead of the plan's): the next
-        footstep and those after it move toward it (once a step, and not toward another robot), and a push of
-        push_stop_error_m stops the walk for push_stop_s."""
+        footstep and those after it move toward it (once a step, and not toward another robot), and the walk
+        stops for push_stop_s."""
         s, traj = self.settings, self.trajectory
         error = self.capture_point_error(sensors)
-        size = float(np.hypot(*error))
-        if size < s.capture_error_m:
+        if float(np.hypot(*error)) < s.capture_error_m:
             return
-        if size >= s.push_stop_error_m:
-            if self._push_stop_s <= 0.0:
-                self.stats.pushes_felt += 1
-            self._push_stop_s = s.push_stop_s
+        if self._push_stop_s <= 0.0:
+            self.stats.pushes_felt += 1
+        self._push_stop_s = s.push_stop_s
         if self._walk_config is None or not self._can_replan() or self._robot_toward(error):
             return
         support = traj.get_support(self.t)
