@@ -194,10 +194,11 @@ class PhysicsWorld:
         here, for the whole match (`envs.variation`)."""
         root = match_rngs(seed, 1, PHYSICS_STREAM, first_match)[0]
         self.rng, ball_rng, *robot_rngs = root.spawn(2 + len(self.squad.robots))
-        self._vary_servos(robot_rngs)
+        self._vary_robots(robot_rngs)
         self._vary_ball(ball_rng)
 
-    def _vary_servos(self, robot_rngs: list[np.random.Generator]) -> None:
+    def _vary_robots(self, robot_rngs: list[np.random.Generator]) -> None:
+        """Each robot's sensor errors and servo gains, from the gains as built."""
         v, m, built = self.variation, self.model, self._as_built
         m.actuator_gainprm[:, 0] = built["servo_gain"]
         m.actuator_biasprm[:, 1:3] = built["servo_bias"]
