@@ -150,7 +150,7 @@ class PhysicsWorld:
         self._commands: list[Primitive | None] = [None] * r
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
-        ball = self.model.body("ball0").id
+        ball = self._ball_body = self.model.body("ball0").id
         self._as_built = {"servo_gain": self.model.actuator_gainprm[:, 0].copy(),
                           "servo_bias": self.model.actuator_biasprm[:, 1:3].copy(),
                           "ball_mass": float(self.model.body_mass[ball]),
@@ -211,7 +211,7 @@ class PhysicsWorld:
             m.actuator_biasprm[nao.actuators, 1:3] *= scale[:, None]
 
     def _vary_ball(self, rng: np.random.Generator) -> None:
-        v, m, built, ball = self.variation, self.model, self._as_built, self.model.body("ball0").id
+        v, m, built, ball = self.variation, self.model, self._as_built, self._ball_body
         mass, rolling = (1.0, 1.0) if v is None else (
             rng.uniform(1.0 - v.ball_mass_spread, 1.0 + v.ball_mass_spread),
             rng.uniform(1.0 - v.ball_rolling_friction_spread, 1.0 + v.ball_rolling_friction_spread))

@@ -2,9 +2,9 @@
 
 Match k of seed s (k counted from the first match of an evaluation or a training batch) draws from children
 of `SeedSequence(s)` keyed (k, stream): stream 0 and 1 are the two teams' (falls, kick spreads), stream 2 the
-referee's (coin tosses), stream 3 the physics world's (kick-off placement). So a match plays the same alone, in
-a batch of 64, or as the 20th match of a batch started at match 7: a runner may split an evaluation into
-batches any way it likes (`tactics.runner`).
+referee's (coin tosses), stream 3 the physics world's (`envs.variation`: kick-offs, sensors, servos, ball). So
+a match plays the same alone, in a batch of 64, or as the 20th match of a batch started at match 7: a runner
+may split an evaluation into batches any way it likes (`tactics.runner`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 
 TEAM_STREAMS = (0, 1)
 REFEREE_STREAM = 2
-PHYSICS_STREAM = 3  # the physics world's (kick-off placement)
+PHYSICS_STREAM = 3  # the physics world's variation (`envs.variation`)
 
 
 def match_rngs(seed: int | None, num_matches: int, stream: int, first_match: int = 0) -> list[np.random.Generator]:
