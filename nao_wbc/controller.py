@@ -281,8 +281,11 @@ class WholeBodyController:
         """Stand still in the initial posture, feet at the origin of the controller's own frame."""
         robot, s = self.robot, self.settings
         robot.reset()
-        # reset() keeps the support side; a leftover one (from a kick) anchors the wrong foot below.
+        # reset() keeps the support side and its pose: a leftover side (from a kick) anchors the wrong foot below,
+        # and a leftover pose (PlaCo leaves it when the side does not change) put the robot back, at the first
+        # support change of its next walk, where it stood before the reset. A fresh robot's: left, at the origin.
         robot.update_support_side("left")
+        robot.set_T_world_support(np.eye(4))
         for side in "LR":
             robot.set_joint(f"{side}KneePitch", 0.6)
             robot.set_joint(f"{side}HipPitch", -0.3)

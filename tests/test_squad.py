@@ -106,3 +106,23 @@ def test_robots_stood_up_on_one_tick_are_placed_alike_whatever_their_numbers():
     a, b = squad.robots[0].position_xy(), squad.robots[1].position_xy()
     assert a == pytest.approx(-b, abs=2e-3)  # mirror images: robot 0 did not choose first
     assert np.linalg.norm(a - b) > 0.26 + 2 * 0.05
+
+
+def test_a_robot_stood_up_elsewhere_walks_on_from_where_it_stands():
+    """A restarted controller plans from the stand, not from where its last walk left its support foot. PlaCo
+    keeps that pose when the support side does not change: a walk whose first support was the left foot (the
+    side a reset sets) jumped the plan back there, and a walk-up kick then saw the ball 'move away' by a metre."""
+    squad = Squad(1)
+    ctrl = squad.controllers[0]
+    squad.set_command(0, Command(Primitive.WALK, velocity=(0.25, 0.0, 0.6)))
+    for _ in range(round(2.3 / CONTROL_DT_S)):
+        squad.tick()
+    squad.stand_robot(0, 0.0, 0.0, 0.0)
+    squad.set_command(0, Command(Primitive.WALK, velocity=(0.2, 0.0, -0.5)))  # right foot first: left support
+    pose, largest_change = ctrl.torso_pose(), 0.0
+    for _ in range(round(1.5 / CONTROL_DT_S)):
+        squad.tick()
+        largest_change = max(largest_change, float(np.abs(ctrl.torso_pose() - pose).max()))
+        pose = ctrl.torso_pose()
+    assert largest_change < 0.05  # m or rad in 10 ms: the plan's torso moves a centimetre a tick, it never jumps
+    assert 0.05 < pose[0] < 0.6, pose
