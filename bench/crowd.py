@@ -26,11 +26,11 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import envs  # noqa: E402
+from envs.scripted import SCRIPTED_TEAMS  # noqa: E402
 from nao_wbc.controller import CONTROL_DT_S  # noqa: E402
 from nao_wbc.squad import getup_figures  # noqa: E402
 from tactics.match_loop import play_out  # noqa: E402
 from tactics.policy import load_policy  # noqa: E402
-from tactics.scripted import SCRIPTED_TEAMS  # noqa: E402
 
 TEAM_SIZE = 4
 

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from envs import make_match
+from envs.actions import ACTION_COUNT
 
 BATCHES = (1, 64, 1024)
 
@@ -29,7 +30,7 @@ def bench_batch(num_matches: int, team_size: int, seconds: float, seed: int = 0)
     match = make_match("tactical", team_size=team_size, num_matches=num_matches, seed=seed)
     match.reset()
     robots = 2 * team_size
-    actions = np.random.default_rng(seed).integers(0, 5, size=(64, num_matches, robots))
+    actions = np.random.default_rng(seed).integers(0, ACTION_COUNT, size=(64, num_matches, robots))
     for k in range(5):
         match.step(actions[k])
     steps, start = 0, time.perf_counter()

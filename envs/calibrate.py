@@ -5,11 +5,14 @@
 Experiments, each on its own floor (one robot unless stated):
   - walk: WALK for 14 s; speed along the heading from 4 s on (the start-up is not the gait);
   - turn: TURN_LEFT and TURN_RIGHT for 10 s each; the mean |yaw rate| from 3 s on;
-  - kicks: `--kicks` kicks with the ball placed ahead of the kicking foot, jittered a centimetre or so
-    (seeded) so the launch spread is sampled; per kick the busy time, the foot's contact time (first
-    ball motion), the launch speed and direction, and the roll-out distance. The rolling deceleration
-    is v0^2 / (2 d), the constant deceleration that matches launch speed and roll-out;
-  - reach: single kicks with the ball further ahead of or beside the foot; the farthest and widest
+  - walk-up kicks (SHOOT and PASS): `--kicks` kicks at a ball 0.25-1.0 m away, up to 60 degrees off the
+    facing, toward a target up to 60 degrees off it, at strengths 1.0-3.0 m and the strongest (all seeded);
+    the KICK is sent afresh every decision tick as the worlds do. Per kick: the walk-up time (command to lined
+    up, i.e. busy) against the ball's distance, the time from lined up to the ball's first motion and to the
+    kick's end, the launch speed and its direction against the target line, and the roll-out against the
+    asked strength. The rolling deceleration is v0^2 / (2 d), the constant deceleration that matches launch
+    speed and roll-out; the walk-up speed is the median of (distance to the kick pose) / (walk-up time);
+  - reach: single standing kicks with the ball further ahead of or beside the foot; the farthest and widest
     ball positions still kicked (ball travel > KICKED_TRAVEL_M) give reach and cone;
   - bounce: a ball rolled at a standing robot's feet; restitution = speed out / speed in (the ball
     runs up the toe box and rolls back, which returns about all of its speed);
@@ -31,9 +34,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from nao_wbc.approach import ApproachSettings
 from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M
-from nao_wbc.planar import wrap_rad
+from nao_wbc.planar import in_frame, wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import KICK_BALL_GAP_M, Squad
 
@@ -45,6 +49,7 @@ from .calibration import (
     validate_calibration,
     write_calibration,
 )
+from .physics import STRONGEST_KICK_M
 from .tactical import DECISION_TICK_S
 
 KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
@@ -66,10 +71,24 @@ class KickRecord:
 
 
 @dataclass
+class WalkUpRecord:
+    ball_distance_m: float  # from the torso when commanded
+    pose_distance_m: float  # from the stance to where it lined up
+    asked_m: float  # the strength asked (the strongest kick's roll-out for SHOOT)
+    outcome: str  # "kicked", "gave up: ...", or "timed out"
+    walk_up_s: float = math.nan  # command to lined up (busy)
+    contact_s: float = math.nan  # lined up to the ball's first motion
+    busy_s: float = math.nan  # lined up to the kick's end
+    launch_speed_mps: float = 0.0
+    direction_error_rad: float = math.nan  # launch direction against the line to the target
+    travel_m: float = 0.0
+
+
+@dataclass
 class Measurements:
     walk_speed_mps: float = 0.0
     turn_rates_radps: list[float] = field(default_factory=list)
-    kicks: list[KickRecord] = field(default_factory=list)
+    kicks: list[WalkUpRecord] = field(default_factory=list)
     reach_hits: list[KickRecord] = field(default_factory=list)
     restitutions: list[float] = field(default_factory=list)
     contact_ticks: int = 0
@@ -144,12 +163,70 @@ def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickR
                       ball_from_torso_m=ball_from_torso_m, ball_bearing_rad=math.atan2(ball_y, ball_x))
 
 
-def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[KickRecord]:
+WALK_UP_DISTANCE_M = (0.25, 1.0)  # ball distance from the torso for the walk-up kicks
+WALK_UP_ANGLE_RAD = math.radians(60.0)  # ball bearing and target direction at most this far off the facing
+WALK_UP_STRENGTHS_M = (1.0, 1.5, 2.0, 2.5, 3.0, None)  # None: the strongest kick (SHOOT)
+WALK_UP_TIMEOUT_S = 15.0
+
+
+def walk_up_kick(squad: Squad, ball_xy: np.ndarray, target_rad: float, strength_m: float | None) -> WalkUpRecord:
+    """One walk-up kick by robot 0 standing at the origin facing +x: the KICK re-sent every decision tick until
+    the robot is lined up; then watch the kick and the roll-out."""
+    nao, ctrl = squad.robots[0], squad.controllers[0]
+    squad.stand_robot(0, 0.0, 0.0, 0.0)
+    squad.place_ball(0, float(ball_xy[0]), float(ball_xy[1]))
+    _run(squad, 0.3)
+    ball0 = squad.ball_xy(0)
+    line = np.array([math.cos(target_rad), math.sin(target_rad)])
+    asked = strength_m if strength_m is not None else STRONGEST_KICK_M
+    rec = WalkUpRecord(ball_distance_m=float(np.linalg.norm(ball0 - nao.position_xy())), pose_distance_m=math.nan,
+                       asked_m=asked, outcome="timed out")
+    start_xy, per_tick = nao.position_xy(), round(DECISION_TICK_S / CONTROL_DT_S)
+    ctrl.kick_outcome = None
+    t, committed, contact, v0, v_dir = 0.0, None, None, 0.0, 0.0
+    for tick in range(round(WALK_UP_TIMEOUT_S / CONTROL_DT_S)):
+        if committed is None and tick % per_tick == 0:
+            if ctrl.kick_outcome is not None:
+                break  # gave up
+            pose = np.array([*nao.position_xy(), nao.yaw_rad()])
+            ball = squad.ball_xy(0)
+            squad.set_command(0, Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, ball)),
+                                         target_xy_m=tuple(in_frame(pose, ball + 3.0 * line)), strength_m=strength_m))
+        squad.tick()
+        t += CONTROL_DT_S
+        if committed is None and ctrl.busy:
+            committed = t
+            rec.pose_distance_m = float(np.linalg.norm(nao.position_xy() - start_xy))
+        speed = squad.ball_speed_mps(0)
+        if committed is not None and contact is None and speed > BALL_MOVING_MPS:
+            contact = t
+        if contact is not None and t - contact < 0.3 and speed > v0:
+            v = squad.data.qvel[squad.ball_dof[0]:squad.ball_dof[0] + 2]
+            v0, v_dir = speed, math.atan2(v[1], v[0])
+        if committed is not None and not ctrl.busy and math.isnan(rec.busy_s):
+            rec.busy_s = t - committed
+        if contact is not None and t - contact > 0.3 and speed < BALL_STILL_MPS:
+            break
+    if committed is not None:
+        rec.walk_up_s = committed
+    if ctrl.kick_outcome is not None:
+        rec.outcome = ctrl.kick_outcome
+    if contact is not None:
+        rec.contact_s = contact - committed
+        rec.launch_speed_mps, rec.direction_error_rad = v0, wrap_rad(v_dir - target_rad)
+        rec.travel_m = float(np.linalg.norm(squad.ball_xy(0) - ball0))
+    squad.set_command(0, Command(Primitive.STAY))
+    return rec
+
+
+def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[WalkUpRecord]:
     squad = Squad(1, balls=1)
     out = []
     for k in range(n):
-        out.append(kick_once(squad, left=k % 2 == 0, gap_m=KICK_BALL_GAP_M + rng.uniform(-0.005, 0.005),
-                             outward_m=rng.uniform(-0.01, 0.01)))
+        dist, bearing = rng.uniform(*WALK_UP_DISTANCE_M), rng.uniform(-WALK_UP_ANGLE_RAD, WALK_UP_ANGLE_RAD)
+        target_rad = float(rng.uniform(-WALK_UP_ANGLE_RAD, WALK_UP_ANGLE_RAD))
+        ball = dist * np.array([math.cos(bearing), math.sin(bearing)])
+        out.append(walk_up_kick(squad, ball, target_rad, WALK_UP_STRENGTHS_M[k % len(WALK_UP_STRENGTHS_M)]))
         bar.update()
     return out
 
@@ -229,29 +306,45 @@ def measure(kicks: int, seed: int, progress: bool = True) -> Measurements:
     return m
 
 
+def walk_up_table(kicks: list[WalkUpRecord]) -> str:
+    """Median walk-up time per band of the ball's distance, as the calibration's note gives it."""
+    rows = []
+    for low, high in ((0.25, 0.5), (0.5, 0.75), (0.75, 1.0)):
+        t = [k.walk_up_s for k in kicks if low <= k.ball_distance_m < high and math.isfinite(k.walk_up_s)]
+        rows.append(f"{low}-{high} m: {np.median(t):.2f} s (n={len(t)})" if t else f"{low}-{high} m: none")
+    return ", ".join(rows)
+
+
 def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     """The tactical parameters, and a note per field saying how it was obtained."""
-    good = [k for k in m.kicks if k.travel_m > KICKED_TRAVEL_M]
+    good = [k for k in m.kicks if k.outcome == "kicked" and k.travel_m > KICKED_TRAVEL_M]
     if not good:
-        raise RuntimeError("no kick moved the ball: the body's kick is broken, nothing to calibrate from")
+        raise RuntimeError("no walk-up kick moved the ball: the body's kick is broken, nothing to calibrate from")
     v0 = np.array([k.launch_speed_mps for k in good])
     travel = np.array([k.travel_m for k in good])
+    ratio = travel / np.array([k.asked_m for k in good])
     decel = float(np.mean(v0**2 / (2.0 * travel)))
+    speed = float(np.median([k.pose_distance_m / k.walk_up_s for k in good]))
     reach_m = max(0.0, max(k.ball_from_torso_m for k in m.reach_hits) - ROBOT_RADIUS_M - BALL_RADIUS_M)
     cone = max(abs(k.ball_bearing_rad) for k in m.reach_hits)
     n_contact = max(m.contact_ticks, 1)
     fall_chance = m.collision_falls / n_contact
     restitution = float(np.mean(m.restitutions)) if m.restitutions else Calibration().ball_restitution
+    approach = ApproachSettings()
     cal = replace(
         Calibration(),
         walk_speed_mps=m.walk_speed_mps,
         turn_rate_radps=float(np.mean(m.turn_rates_radps)),
-        kick_duration_s=float(np.mean([k.busy_s for k in good])),
+        approach_speed_mps=speed,
+        approach_turn_radps=approach.max_turn_radps,
+        walk_up_reach_m=approach.reach_m,
+        kick_duration_s=float(np.nanmean([k.busy_s for k in good])),
         kick_contact_s=float(np.nanmean([k.contact_s for k in good])),
         kick_reach_m=reach_m,
         kick_cone_rad=max(cone, 0.05),
-        ball_launch_speed_mps=float(v0.mean()),
-        ball_launch_speed_std_mps=float(v0.std(ddof=1)) if len(v0) > 1 else 0.0,
+        strongest_kick_m=STRONGEST_KICK_M,
+        kick_roll_ratio=float(ratio.mean()),
+        kick_roll_ratio_std=float(ratio.std(ddof=1)) if len(ratio) > 1 else 0.0,
         kick_direction_std_rad=float(np.sqrt(np.mean([k.direction_error_rad**2 for k in good]))),
         ball_rolling_decel_mps2=decel,
         ball_restitution=min(max(restitution, 0.0), 1.0),
@@ -259,18 +352,26 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         fall_chance_per_contact_tick=fall_chance,
         fall_recovery_s=FALL_RECOVERY_S,
     )
+    given_up = sum(k.outcome != "kicked" for k in m.kicks)
     notes = {
         "walk_speed_mps": "measured: WALK 14 s, speed along the heading from 4 s on",
         "turn_rate_radps": "measured: mean |yaw rate| of TURN_LEFT {:.3f} and TURN_RIGHT {:.3f} rad/s, 3-10 s".format(
             *m.turn_rates_radps),
-        "kick_duration_s": f"measured: mean busy time over {len(good)} kicks",
-        "kick_contact_s": "measured: mean time from KICK to the ball's first motion",
+        "approach_speed_mps": (f"measured: median (distance walked to the kick pose) / (walk-up time) over {len(good)} "
+                               f"walk-up kicks; walk-up time by ball distance: {walk_up_table(m.kicks)}; "
+                               f"{given_up} of {len(m.kicks)} not kicked"),
+        "approach_turn_radps": "nao_wbc.approach.ApproachSettings.max_turn_radps: the walk-up's turn limit",
+        "walk_up_reach_m": "nao_wbc.approach.ApproachSettings.reach_m: a farther ball is not walked up to",
+        "kick_duration_s": f"measured: mean time from lined up (busy) to the kick's end, {len(good)} walk-up kicks",
+        "kick_contact_s": "measured: mean time from lined up to the ball's first motion",
         "kick_reach_m": f"measured: farthest of the ball positions {REACH_GAPS_M} m ahead of the toe still kicked",
         "kick_cone_rad": f"measured: widest bearing of the ball positions {CONE_OFFSETS_M} m outward still kicked",
-        "ball_launch_speed_mps": f"measured: peak ball speed within 0.3 s of contact, {len(good)} kicks",
-        "ball_launch_speed_std_mps": "measured: sample std of the launch speed (ball placement jittered ~1 cm)",
-        "kick_direction_std_rad": "measured: rms angle between launch direction and heading",
-        "ball_rolling_decel_mps2": f"measured: mean v0^2/(2 d) over the kicks (roll-out {travel.mean():.2f} m)",
+        "strongest_kick_m": "nao_wbc.kick.KICK_ROLL_OUT: the strongest kick's roll-out, what SHOOT asks for",
+        "kick_roll_ratio": (f"measured: mean roll-out / asked strength over {len(good)} walk-up kicks at "
+                            f"{WALK_UP_STRENGTHS_M} m (None: the strongest)"),
+        "kick_roll_ratio_std": "measured: sample std of roll-out / asked strength",
+        "kick_direction_std_rad": "measured: rms angle between the launch direction and the line to the target",
+        "ball_rolling_decel_mps2": f"measured: mean v0^2/(2 d) over the kicks (mean roll-out {travel.mean():.2f} m)",
         "ball_restitution": (f"measured: ball rolled at 1 m/s into a standing robot's feet, {len(m.restitutions)} "
                              f"trials, speed out / in = {np.mean(m.restitutions):.2f} (clipped to [0, 1]): the ball "
                              "runs up the toe and rolls back, it does not bounce") if m.restitutions else "default",
@@ -288,7 +389,7 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m envs.calibrate", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--kicks", type=int, default=10, help="kicks for the launch distribution (2..200)")
+    parser.add_argument("--kicks", type=int, default=24, help="walk-up kicks for the launch distribution (2..200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the ball-placement jitter")
     parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")
     parser.add_argument("--json", action="store_true", help="print the written document as JSON on the last line")

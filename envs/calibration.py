@@ -7,13 +7,13 @@ import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from nao_wbc.kick import KickSettings
+from nao_wbc.approach import ApproachSettings
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
-CALIBRATION_SCHEMA_VERSION = 1
+CALIBRATION_SCHEMA_VERSION = 2  # 2: the walk-up kick (SHOOT, PASS)
 
-_KICK = KickSettings()
+_APPROACH = ApproachSettings()
 ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
 # How long a fall takes a robot out of play [s]. It was the referee's 5 s penalty; now the body gets up by itself
 # (nao_wbc.getup) and the time is the fall-to-standing of bench/crowd.py, rounded to the same 5 s until
@@ -23,18 +23,28 @@ FALL_RECOVERY_S = 5.0
 
 @dataclass(frozen=True)
 class Calibration:
-    """What each primitive does at the tactical level. Units in the names; sources in calibration.json."""
+    """What each action does at the tactical level. Units in the names; sources in calibration.json.
 
-    walk_speed_mps: float = 0.276  # WALK, forward along the heading
-    turn_rate_radps: float = 0.70  # TURN_LEFT / TURN_RIGHT, in place
-    kick_duration_s: float = _KICK.duration_s  # busy this long after a KICK starts
-    kick_contact_s: float = _KICK.shift_s + _KICK.lift_s + 0.5 * _KICK.swing_s  # foot meets ball this far in
-    kick_reach_m: float = 0.12  # ball's edge at most this far beyond the footprint, to be kicked
-    kick_cone_rad: float = 0.6  # ball at most this far off the heading, to be kicked
-    ball_launch_speed_mps: float = 1.732  # mean speed the kick gives the ball
-    ball_launch_speed_std_mps: float = 0.015
-    kick_direction_std_rad: float = math.radians(1.3)  # launch direction about the heading
-    ball_rolling_decel_mps2: float = 0.5  # the rolling ball slows by this much
+    SHOOT and PASS are the walk-up kick: the robot walks to the kick pose behind the ball (approach_*), is
+    busy from lined up to the kick's end (kick_duration_s), and the foot meets the ball kick_contact_s after
+    lining up. The ball then rolls kick_roll_ratio (drawn per kick) of the asked strength, up to the strongest
+    kick's roll-out.
+    """
+
+    walk_speed_mps: float = 0.31  # WALK, forward along the heading
+    turn_rate_radps: float = 1.8  # TURN_LEFT / TURN_RIGHT, in place
+    approach_speed_mps: float = 0.2  # walking up to the ball: speed toward the kick pose
+    approach_turn_radps: float = 1.2  # ... and turning onto the kick line
+    walk_up_reach_m: float = _APPROACH.reach_m  # a ball farther than this is not walked up to
+    kick_duration_s: float = 1.5  # busy this long from lined up to the kick's end
+    kick_contact_s: float = 1.0  # the foot meets the ball this long after lining up
+    kick_reach_m: float = 0.12  # ball's edge at most this far beyond the footprint at contact, to be kicked
+    kick_cone_rad: float = 0.6  # ball at most this far off the heading at contact, to be kicked
+    strongest_kick_m: float = 4.4  # how far the strongest kick (SHOOT) is asked to roll the ball [m]
+    kick_roll_ratio: float = 1.0  # mean of roll-out / asked strength
+    kick_roll_ratio_std: float = 0.1
+    kick_direction_std_rad: float = math.radians(5.0)  # launch direction about the kick line
+    ball_rolling_decel_mps2: float = 0.3  # the rolling ball slows by this much
     ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
     robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
     fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
@@ -46,12 +56,16 @@ class Calibration:
 CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "walk_speed_mps": (0.01, 1.0),
     "turn_rate_radps": (0.05, 4.0),
+    "approach_speed_mps": (0.01, 1.0),
+    "approach_turn_radps": (0.05, 4.0),
+    "walk_up_reach_m": (0.1, 5.0),
     "kick_duration_s": (0.1, 5.0),
     "kick_contact_s": (0.0, 5.0),
     "kick_reach_m": (0.0, 0.5),
     "kick_cone_rad": (0.05, math.pi),
-    "ball_launch_speed_mps": (0.1, 10.0),
-    "ball_launch_speed_std_mps": (0.0, 2.0),
+    "strongest_kick_m": (0.2, 20.0),
+    "kick_roll_ratio": (0.1, 3.0),
+    "kick_roll_ratio_std": (0.0, 1.0),
     "kick_direction_std_rad": (0.0, 1.0),
     "ball_rolling_decel_mps2": (0.01, 10.0),
     "ball_restitution": (0.0, 1.0),

@@ -71,7 +71,7 @@ class SoccerMatch:
         return obs, dist, controller
 
     def step(self, primitives: np.ndarray) -> MatchTick:
-        """One decision tick: primitives (B, R) Primitive values for every robot."""
+        """One decision tick: actions (B, R) `envs.actions.Action` values for every robot."""
         w = self.world
         prev_ball = w.ball_xy_m.copy()
         events = w.step(primitives)

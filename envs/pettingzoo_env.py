@@ -6,8 +6,7 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from nao_wbc.primitives import Primitive
-
+from .actions import ACTION_COUNT, Action
 from .match import SoccerMatch
 from .observation import __doc__ as OBSERVATION_DOC
 
@@ -25,7 +24,7 @@ def check_opponent(opponent):
         return opponent
     raise TypeError(f"opponent must be None (self-play) or a policy: a callable or an object with "
                     f"act(observations (N, D)) -> primitives (N,); got {opponent!r}. Scripted teams by name: "
-                    "tactics.scripted.scripted_team(name)")
+                    "envs.scripted.scripted_team(name)")
 
 
 def opponent_act(opponent, observations: np.ndarray) -> np.ndarray:
@@ -38,7 +37,7 @@ class SoccerParallelEnv(ParallelEnv):
 
     Agents: without an opponent, all 2N robots (self-play); with one, only blue's N robots, and the
     opponent policy plays red from red's own observations (rows in robot order).
-    Action: Discrete(5), a `nao_wbc.primitives.Primitive` (WALK, TURN_LEFT, TURN_RIGHT, KICK, STAY); a busy
+    Action: Discrete(6), an `envs.actions.Action` (WALK, TURN_LEFT, TURN_RIGHT, SHOOT, STAY, PASS); a busy
     or fallen robot's action is ignored. Reward: the composite chosen by name (`envs.rewards`); infos
     carry each term (r_goal, r_close, r_control) and the composite's parts. The episode is the match:
     truncated at full time, never terminated (goals restart from kick-off). infos also carry the score and,
@@ -62,7 +61,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._index = {a: i for i, a in enumerate(names)}
         low, high = match.layout.bounds(match.field)
         self._obs_space = gymnasium.spaces.Box(low, high, dtype=np.float32)
-        self._act_space = gymnasium.spaces.Discrete(len(Primitive))
+        self._act_space = gymnasium.spaces.Discrete(ACTION_COUNT)
         self._seed = seed
         self._obs = None
 
@@ -90,7 +89,7 @@ class SoccerParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, int]):
         n = self.team_size
-        primitives = np.full(2 * n, int(Primitive.STAY), dtype=np.int64)
+        primitives = np.full(2 * n, int(Action.STAY), dtype=np.int64)
         for agent, action in actions.items():
             primitives[self._index[agent]] = int(action)
         if self.opponent is not None:

@@ -2,9 +2,11 @@
 
 The same `World` interface as the TacticalWorld (see `envs.world`): the match loop, referee, observations,
 rewards and statistics do not know which world they drive. A decision tick (0.2 s) is 20 control ticks of
-the body (10 ms each). Each robot's primitive becomes a `nao_wbc` command; a KICK carries the ball's
-position in the robot's frame, so the body picks the foot. Falls happen in contact and are the body's:
-detected, counted, and served by the body's referee placement (`nao_wbc.squad`), while the match goes on.
+the body (10 ms each). Each robot's action (`envs.actions`) becomes a `nao_wbc` command; SHOOT and PASS become
+the walk-up KICK with the ball's position, the target and the strength in the robot's frame, sent afresh every
+tick while the robot walks up (the body picks the foot, and gives up if the ball moves away). Falls happen in
+contact and are the body's: detected, counted, got up from or served by the referee's placement
+(`nao_wbc.squad`), while the match goes on.
 The world draws from its seed where real matches vary (`envs.variation`): kick-off placement, sensor noise,
 servo gains, the ball; so two seeds play two matches.
 """
@@ -16,12 +18,15 @@ import math
 import mujoco
 import numpy as np
 
+from nao_wbc.approach import ApproachSettings
 from nao_wbc.body import NoisySensors
 from nao_wbc.controller import CONTROL_DT_S
+from nao_wbc.kick import KICK_ROLL_OUT
 from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
 
+from .actions import KICK_ACTIONS, Action, kick_targets, within_kick_cone
 from .field import Field, check_team_size, field_for_team_size
 from .possession import NO_ROBOT, uncontested_robot
 from .seeding import PHYSICS_STREAM, match_rngs
@@ -29,6 +34,8 @@ from .tactical import DECISION_TICK_S
 from .variation import PhysicsVariation
 from .world import WorldEvents
 
+STRONGEST_KICK_M = KICK_ROLL_OUT[0][0]  # the body's strongest kick rolls the ball this far [m]
+WALK_UP_REACH_M = ApproachSettings().reach_m  # the body walks up to a ball no farther than this [m]
 SEEDED = PhysicsVariation()  # the variation a physics match draws from its seed unless told otherwise
 
 TEAM_RGBA = ((0.15, 0.35, 0.9, 1.0), (0.9, 0.2, 0.15, 1.0))  # team 0 blue, team 1 red (the paper's snapshots)
@@ -147,7 +154,7 @@ class PhysicsWorld:
         self._robot_of_geom = np.full(self.model.ngeom, NO_ROBOT)
         for i, nao in enumerate(self.squad.robots):
             self._robot_of_geom[list(nao.geom_ids)] = i
-        self._commands: list[Primitive | None] = [None] * r
+        self._commands: list[Action | None] = [None] * r
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
         ball = self._ball_body = self.model.body("ball0").id
@@ -247,11 +254,11 @@ class PhysicsWorld:
         mujoco.mj_forward(self.model, self.data)
 
     # --- one decision tick ---
-    def step(self, primitives: np.ndarray) -> WorldEvents:
+    def step(self, actions: np.ndarray) -> WorldEvents:
         """Command every standing, idle robot, then run the body for one decision tick."""
-        a = np.asarray(primitives).reshape(-1)
-        for i, p in enumerate(a):
-            self._command(i, Primitive(int(p)))
+        a = np.asarray(actions).reshape(-1)
+        for i, action in enumerate(a):
+            self._command(i, Action(int(action)))
         falls_before = [r.falls for r in self.squad.records]
         kicker = toucher = NO_ROBOT
         launched = False
@@ -274,20 +281,42 @@ class PhysicsWorld:
         return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell,
                            launched=np.array([launched]))
 
-    def _command(self, i: int, primitive: Primitive) -> None:
+    def _command(self, i: int, action: Action) -> None:
         ctrl = self.squad.controllers[i]
         if self.squad.records[i].down or ctrl.busy:
             self._commands[i] = None  # a fallen or kicking robot takes its next command afresh
             return
-        if primitive is Primitive.KICK:
-            ctrl.set_command(Command(Primitive.KICK, ball_xy_m=self._ball_in_robot_frame(i)))
-        elif primitive != self._commands[i]:
-            ctrl.set_command(Command(primitive))
-        self._commands[i] = primitive
+        if int(action) in KICK_ACTIONS:
+            kick = self._walk_up_kick(i, action)
+            if kick is not None:
+                ctrl.set_command(kick)  # every tick: the body re-sights the ball and the target
+                self._commands[i] = action
+                return
+            action = Action.STAY  # out of reach: the robot stands, as in the tactical world
+        if action != self._commands[i]:
+            ctrl.set_command(Command(Primitive[action.name]))
+        self._commands[i] = action
 
-    def _ball_in_robot_frame(self, i: int) -> tuple[float, float]:
+    def _walk_up_kick(self, i: int, action: Action) -> Command | None:
+        """The body's KICK for robot i's SHOOT or PASS (targets by `envs.actions`' rule), or None when the ball
+        is out of reach."""
         nao = self.squad.robots[i]
-        rel = self.squad.ball_xy(0) - nao.position_xy()
+        ball = self.squad.ball_xy(0)
+        if math.dist(ball, nao.position_xy()) > WALK_UP_REACH_M:
+            return None
+        shot, pass_xy, pass_m = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field,
+                                             STRONGEST_KICK_M)
+        passing = action is Action.PASS
+        yaw = nao.yaw_rad()
+        facing = np.array([[math.cos(yaw), math.sin(yaw)]])
+        target = within_kick_cone(ball[None, :], pass_xy if passing else shot, facing)[0]
+        strength = float(pass_m[0]) if passing and pass_m[0] < STRONGEST_KICK_M else None  # None: the strongest
+        return Command(Primitive.KICK, ball_xy_m=self._in_robot_frame(i, ball), target_xy_m=self._in_robot_frame(
+            i, target), strength_m=strength)
+
+    def _in_robot_frame(self, i: int, xy_m: np.ndarray) -> tuple[float, float]:
+        nao = self.squad.robots[i]
+        rel = xy_m - nao.position_xy()
         c, s = math.cos(nao.yaw_rad()), math.sin(nao.yaw_rad())
         return float(c * rel[0] + s * rel[1]), float(-s * rel[0] + c * rel[1])
 

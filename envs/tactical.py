@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 
-from nao_wbc.primitives import Primitive
+from nao_wbc.approach import ApproachSettings
 
+from .actions import Action, kick_targets, within_kick_cone
 from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .observation import viewing_order
@@ -15,18 +16,22 @@ from .possession import NO_ROBOT, tied_for_least, uncontested_robot
 from .seeding import TEAM_STREAMS, match_rngs
 from .world import WorldEvents
 
-DECISION_TICK_S = 0.2  # one decision tick: each robot gets one primitive per tick [s]
+DECISION_TICK_S = 0.2  # one decision tick: each robot gets one action per tick [s]
 
-_WALK, _LEFT, _RIGHT, _KICK = int(Primitive.WALK), int(Primitive.TURN_LEFT), int(Primitive.TURN_RIGHT), int(
-    Primitive.KICK)
+_WALK, _LEFT, _RIGHT, _SHOOT, _PASS = (int(a) for a in (Action.WALK, Action.TURN_LEFT, Action.TURN_RIGHT,
+                                                           Action.SHOOT, Action.PASS))
+_APPROACH = ApproachSettings()  # the body's walk-up: where it lines up, how it goes round the ball
 
 
 class TacticalWorld:
     """B matches, 2N disc-shaped robots and a ball each; every step is array arithmetic over (B, 2N).
 
-    WALK moves a robot along its heading at walk speed, TURN_* turn it in place, KICK makes it busy for the
-    kick's duration and, at the foot's contact time, launches the ball along the heading (speed and
-    direction drawn from the calibration) if the ball is within reach and in front. Footprints never
+    WALK moves a robot along its heading at walk speed, TURN_* turn it in place. SHOOT and PASS are the
+    walk-up kick (`envs.actions`): a robot within reach of the ball steps toward its kick pose behind the ball
+    on the line to the target (round the ball, if it stands in front of it) and turns onto that line; once
+    there it is busy for the kick's duration and, at the foot's contact time, launches the ball along the line
+    (strength, roll-out and direction drawn from the calibration) if the ball is still within reach and in
+    front. Footprints never
     overlap (pairs are pushed apart); the ball rolls with constant deceleration, is swept against the
     footprints and bounces off them with restitution relative to the robot's motion, so a robot walking
     into the ball pushes it ahead (dribbling). A walking robot pushing another may fall (calibrated chance),
@@ -59,6 +64,8 @@ class TacticalWorld:
         self._facing = np.zeros((b, r, 2))  # unit vector of each heading (cos, sin)
         self._facing[..., 0] = 1.0
         self._kick_left = np.zeros((b, r), dtype=np.int32)  # ticks of the current kick still to run
+        self._kick_line = np.zeros((b, r, 2))  # unit vector from the ball toward the current kick's target
+        self._kick_strength_m = np.zeros((b, r))  # how far the current kick is asked to roll the ball
         self._down_left = np.zeros((b, r), dtype=np.int32)  # ticks a fallen robot still lies
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
@@ -75,6 +82,9 @@ class TacticalWorld:
         self._body_gap_m = 2.0 * c.robot_radius_m
         self._bounce_gap_m = c.robot_radius_m + c.ball_radius_m
         self._kick_range_m = self._bounce_gap_m + c.kick_reach_m
+        self._kick_pose_gap_m = self._bounce_gap_m + 0.5 * c.kick_reach_m  # lined up: robot centre to ball
+        self._approach_step_m = c.approach_speed_mps * dt
+        self._approach_turn_rad = c.approach_turn_radps * dt
         self._cos_cone = math.cos(c.kick_cone_rad)
         self._x_limit_m = self.field.half_length_m + self.field.border_strip_m - c.robot_radius_m
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
@@ -141,15 +151,15 @@ class TacticalWorld:
         self._ball_v[m] = 0.0
 
     # --- one decision tick ---
-    def step(self, primitives: np.ndarray) -> WorldEvents:
-        """Run one decision tick for all matches; primitives (B, R) of Primitive values (busy/fallen ignored)."""
-        a = np.asarray(primitives)
+    def step(self, actions: np.ndarray) -> WorldEvents:
+        """Run one decision tick for all matches; actions (B, R) of `Action` values (busy/fallen ignored)."""
+        a = np.asarray(actions)
         free = (self._kick_left == 0) & (self._down_left == 0)
         start_xy = self._xy.copy()
         self._turn(a, free)
         walking = free & (a == _WALK)
         self._walk(walking)
-        self._kick_left[free & (a == _KICK)] = self._kick_ticks
+        walking |= self._walk_up(a, free)
         pushed = self._separate_robots()
         self._keep_on_pitch()
         robot_v = (self._xy - start_xy) * (1.0 / self.tick_s)
@@ -173,6 +183,46 @@ class TacticalWorld:
 
     def _walk(self, walking: np.ndarray) -> None:
         self._xy += (walking * self._walk_step_m)[..., None] * self._facing
+
+    def _walk_up(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Step the robots told to SHOOT or PASS toward their kick poses; those lined up start the kick.
+        (B, R) bool: the robots that walked up (they may fall in contact, as walking ones do)."""
+        c = self.calibration
+        told = free & ((a == _SHOOT) | (a == _PASS))
+        told &= np.hypot(*(self._ball_xy[:, None, :] - self._xy).transpose(2, 0, 1)) <= c.walk_up_reach_m
+        if not told.any():
+            return told
+        b, r = np.nonzero(told)
+        ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
+        shot, pass_xy, pass_m = kick_targets(self._xy[b], r, ball, self.field, c.strongest_kick_m)
+        passing = a[b, r] == _PASS
+        target = within_kick_cone(ball, np.where(passing[:, None], pass_xy, shot), facing)
+        line = target - ball
+        length = np.hypot(line[:, 0], line[:, 1])
+        u = np.where((length > 1e-9)[:, None], line / np.maximum(length, 1e-9)[:, None], facing)
+        xy_next = _step_toward(xy, self._walk_up_waypoint(xy, ball, u), self._approach_step_m)
+        facing_next, error = _turn_toward(facing, u, self._approach_turn_rad)
+        pose = ball - u * self._kick_pose_gap_m
+        # lined up: on the pose to within half the kick's reach (so the foot meets a ball that stays put), and
+        # facing the line as the body must
+        lined_up = (np.hypot(*(pose - xy_next).T) <= 0.5 * c.kick_reach_m) & (error <= _APPROACH.lined_up_yaw_rad)
+        self._xy[b, r], self._facing[b, r] = xy_next, facing_next
+        kick = lined_up.nonzero()[0]
+        self._kick_left[b[kick], r[kick]] = self._kick_ticks
+        self._kick_line[b[kick], r[kick]] = u[kick]
+        self._kick_strength_m[b[kick], r[kick]] = np.where(passing, pass_m, c.strongest_kick_m)[kick]
+        return told
+
+    def _walk_up_waypoint(self, xy: np.ndarray, ball: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(K, 2) where a robot walking up goes next: its kick pose, or, while it is not yet behind the ball, a
+        point beside and behind the ball on its own side (the body walks round a ball in its way)."""
+        rel = xy - ball
+        along = rel[:, 0] * u[:, 0] + rel[:, 1] * u[:, 1]
+        side = np.where(u[:, 0] * rel[:, 1] - u[:, 1] * rel[:, 0] >= 0.0, 1.0, -1.0)
+        perp = np.stack([-u[:, 1], u[:, 0]], axis=1) * side[:, None]
+        around = ball - u * _APPROACH.behind_m + perp * _APPROACH.detour_m
+        pose = ball - u * self._kick_pose_gap_m
+        return np.where((along > -_APPROACH.behind_m)[:, None], around, pose)
 
     def _separate_robots(self) -> np.ndarray:
         """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed."""
@@ -242,10 +292,12 @@ class TacticalWorld:
         matches only; a team's spread draws from its own stream (`seed`)."""
         cal = self.calibration
         noise = self._team_draws(kicked, lambda rng, n: rng.standard_normal((2, n)), (2,))
-        speed = np.maximum(0.0, cal.ball_launch_speed_mps + cal.ball_launch_speed_std_mps * noise[0])
+        ratio = np.maximum(0.0, cal.kick_roll_ratio + cal.kick_roll_ratio_std * noise[0])
+        roll_m = np.minimum(self._kick_strength_m, cal.strongest_kick_m) * ratio
+        speed = np.sqrt(2.0 * cal.ball_rolling_decel_mps2 * roll_m)  # rolls roll_m at the constant deceleration
         turn = cal.kick_direction_std_rad * noise[1]
         c, s = np.cos(turn), np.sin(turn)
-        fx, fy = self._facing[..., 0], self._facing[..., 1]
+        fx, fy = self._kick_line[..., 0], self._kick_line[..., 1]
         return speed[..., None] * np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1)
 
     def _roll_ball(self, robot_v: np.ndarray) -> np.ndarray:
@@ -332,6 +384,22 @@ def facing_of(heading_rad: np.ndarray) -> np.ndarray:
     r = np.where(back, h - np.copysign(math.pi, h), h)
     v = np.stack([np.cos(r), np.sin(r)], axis=-1)
     return np.where(back[..., None], -v, v)
+
+
+def _step_toward(xy: np.ndarray, goal: np.ndarray, step_m: float) -> np.ndarray:
+    """(K, 2) xy moved toward goal by at most step_m (onto it when nearer)."""
+    d = goal - xy
+    dist = np.hypot(d[:, 0], d[:, 1])
+    return np.where((dist <= step_m)[:, None], goal, xy + d * (step_m / np.maximum(dist, 1e-12))[:, None])
+
+
+def _turn_toward(facing: np.ndarray, u: np.ndarray, step_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 2) unit facings turned toward the unit vectors u by at most step_rad, and (K,) the error left [rad]."""
+    error = np.arctan2(facing[:, 0] * u[:, 1] - facing[:, 1] * u[:, 0], facing[:, 0] * u[:, 0] + facing[:, 1] * u[:, 1])
+    turn = np.clip(error, -step_rad, step_rad)
+    c, s = np.cos(turn), np.sin(turn)
+    turned = _unit(np.stack([c * facing[:, 0] - s * facing[:, 1], s * facing[:, 0] + c * facing[:, 1]], axis=-1))
+    return turned, np.abs(error - turn)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -6,8 +6,7 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from nao_wbc.primitives import Primitive
-
+from .actions import ACTION_COUNT
 from .match import SoccerMatch
 from .pettingzoo_env import check_opponent, opponent_act
 
@@ -29,7 +28,7 @@ class SoccerVecEnv(VecEnv):
         low, high = match.layout.bounds(match.field)
         self.render_mode = None
         super().__init__(b * self._learners, gymnasium.spaces.Box(low, high, dtype=np.float32),
-                         gymnasium.spaces.Discrete(len(Primitive)))
+                         gymnasium.spaces.Discrete(ACTION_COUNT))
         self._seed = seed
         self._actions = np.zeros(self.num_envs, dtype=np.int64)
         self._obs = None

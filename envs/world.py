@@ -50,7 +50,7 @@ class World(Protocol):
 
     def seed(self, seed: int | None, first_match: int = 0) -> None: ...  # `envs.seeding`
 
-    def step(self, primitives: np.ndarray) -> WorldEvents: ...  # (B, R) int Primitive values
+    def step(self, primitives: np.ndarray) -> WorldEvents: ...  # (B, R) int `envs.actions.Action` values
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None: ...
 

@@ -13,10 +13,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from envs.scripted import SCRIPTED_TEAMS
 from tactics.checkpoint import ALGOS
 from tactics.cli import DefaultsHelpFormatter
 from tactics.play import MatchRequest, check_request, play_match, statistics_table
-from tactics.scripted import SCRIPTED_TEAMS
 from tactics.serve import MODES
 
 TEAM_CHOICES = f"{', '.join(ALGOS)} (trained, models/), {', '.join(SCRIPTED_TEAMS)} (scripted), or a checkpoint file"

@@ -1,6 +1,6 @@
-"""Tactics: learned and scripted policies that pick a primitive per robot."""
+"""Tactics: learned policies that pick an action per robot, and (from `envs.scripted`) the scripted teams."""
 
-from .scripted import SCRIPTED_TEAMS, ChaserTeam, FormationTeam, StaticTeam, scripted_team
+from envs.scripted import SCRIPTED_TEAMS, ChaserTeam, FormationTeam, StaticTeam, scripted_team
 
 _POLICY_API = ("load_policy", "shipped_policy", "shipped_policy_path")
 

@@ -15,13 +15,29 @@ from pathlib import Path
 
 import torch as th
 
+from envs.actions import ACTION_NAMES
+
 FORMAT = "nao-soccer-tactics"
 FORMAT_VERSION = 1
 ALGOS = ("dqn", "ppo", "hrl", "ac", "mfac")
 
 
+# What a checkpoint without an "actions" entry was trained on: the paper's five primitives, before PASS.
+PAPER_ACTIONS = ("walk", "turn_left", "turn_right", "kick", "stay")
+
+
 class CheckpointError(ValueError):
     """A file that is not a usable checkpoint for what was asked."""
+
+
+def check_action_space(metadata: dict, path: str | Path = "the checkpoint") -> None:
+    """A CheckpointError naming both action spaces when a checkpoint's is not this code's (`envs.actions`)."""
+    actions = tuple(metadata.get("actions", PAPER_ACTIONS))
+    if actions != ACTION_NAMES:
+        raise CheckpointError(
+            f"{path} was trained on the action space {list(actions)} ({len(actions)} actions); this code's is "
+            f"{list(ACTION_NAMES)} ({len(ACTION_NAMES)}): retrain it with `python -m tactics.train` (the models "
+            "shipped in models/ are on this code's)")
 
 
 def check_algo(algo: str) -> str:

@@ -24,11 +24,11 @@ from scipy import stats as scipy_stats
 from envs import WORLDS, make_match
 from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE
 from envs.referee import MATCH_LENGTH_S
+from envs.scripted import SCRIPTED_TEAMS
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, require
 from tactics.match_loop import play_out
 from tactics.runner import check_ray_address, run_jobs
-from tactics.scripted import SCRIPTED_TEAMS
 from tactics.transfer import play_physics_matches
 
 METRICS = ("goals_for", "goals_against", "goal_difference", "ball_control", "passes", "passes_attempted",

@@ -20,12 +20,12 @@ from pathlib import Path
 
 from openskill.models import PlackettLuce
 
+from envs.scripted import SCRIPTED_TEAMS
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, parse_named_paths, require
 from tactics.evaluate import Evaluation, evaluate_all
 from tactics.report import replace_section
 from tactics.runner import check_ray_address
-from tactics.scripted import SCRIPTED_TEAMS
 
 MIN_MATCHES_PER_TEAM = 20  # every rating is backed by at least this many matches
 Z95 = 1.959964

@@ -6,7 +6,8 @@ from dataclasses import asdict, dataclass
 
 import torch as th
 
-from tactics.checkpoint import check_algo, load_checkpoint, save_checkpoint
+from envs.actions import ACTION_NAMES
+from tactics.checkpoint import check_action_space, check_algo, load_checkpoint, save_checkpoint
 from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
 from tactics.options import DELTA_TICKS, OptionVecEnv
 from tactics.sb3_baselines import DQNSettings, PaperPPO, PPOSettings, make_dqn
@@ -37,7 +38,7 @@ class Learner:
     def policy_metadata(self) -> dict:
         """What `tactics.policy.policy_from_checkpoint` needs besides the weights."""
         return {"algo": self.algo, "hidden": self.hidden, "delta_ticks": self.delta_ticks,
-                "decision_ticks": self.decision_ticks}
+                "decision_ticks": self.decision_ticks, "actions": list(ACTION_NAMES)}
 
 
 def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,
@@ -82,6 +83,7 @@ def save_learner(path, learner: Learner, metadata: dict) -> None:
 def restore_learner(learner: Learner, path) -> dict:
     """Load a checkpoint of the same method into a freshly built learner; returns its metadata."""
     state, metadata = load_checkpoint(path, learner.algo)
+    check_action_space(metadata, path)
     model = learner.model
     model.policy.load_state_dict(state["policy"])
     model.policy.optimizer.load_state_dict(state["optimizer"])

@@ -17,8 +17,9 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.dqn.policies import DQNPolicy
 
-from nao_wbc.primitives import Primitive
-from tactics.checkpoint import ALGOS, check_algo, load_checkpoint
+from envs.actions import ACTION_COUNT
+from envs.scripted import SCRIPTED_TEAMS, scripted_team
+from tactics.checkpoint import ALGOS, check_action_space, check_algo, load_checkpoint
 from tactics.features import FEATURE_SIZE, robot_features
 from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
 from tactics.options import (
@@ -29,11 +30,10 @@ from tactics.options import (
     uniform_mean_option,
 )
 from tactics.sb3_baselines import SplitLrPolicy
-from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 from tactics.team_env import feature_space
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-ACTIONS = spaces.Discrete(len(Primitive))
+ACTIONS = spaces.Discrete(ACTION_COUNT)
 HIERARCHICAL = ("hrl", "ac", "mfac")
 
 
@@ -142,4 +142,5 @@ def load_policy(path_or_name: str | Path, deterministic: bool = True, algo: str 
         raise ValueError(f"{key!r} is neither a scripted team {list(SCRIPTED_TEAMS)}, a method {list(ALGOS)} "
                          "(shipped in models/), nor a checkpoint file")
     state, metadata = load_checkpoint(key, algo)
+    check_action_space(metadata, key)
     return policy_from_checkpoint(state, metadata, deterministic)

@@ -14,7 +14,7 @@ Server to robot:
 | type | fields |
 |---|---|
 | welcome | team, robot, team_size, mode ("sync" / "realtime"), tick (next expected), wait_ms (limit per tick) |
-| cmd | team, robot, tick (the observation's), primitive (0..4, `Primitive`), default (bool), next_tick (int) |
+| cmd | team, robot, tick (the observation's), primitive (0..5, `envs.actions`), default (bool), next_tick (int) |
 | error | code (one of ERROR_CODES), message (str, for people) |
 
 | error code | why |
@@ -47,16 +47,16 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
+from envs.actions import Action
 from envs.observation import ObservationLayout
-from nao_wbc.primitives import Primitive
 
 SCHEMA_VERSION = 1
 MAX_MESSAGE_BYTES = 4096  # larger messages are refused unread (an 11-a-side float64 observation is 600 bytes)
 TEAM_NAMES = ("blue", "red")  # = envs.pettingzoo_env.TEAM_NAMES (tested), not imported: that import takes 1.5 s
 OBSERVATION_DTYPES = {"f4": np.dtype("<f4"), "f8": np.dtype("<f8")}  # on the wire
 _NATIVE_DTYPES = {"f4": np.float32, "f8": np.float64}  # once decoded
-PRIMITIVE_VALUES = tuple(int(p) for p in Primitive)
-SAFE_DEFAULT = int(Primitive.STAY)
+PRIMITIVE_VALUES = tuple(int(a) for a in Action)
+SAFE_DEFAULT = int(Action.STAY)
 ERROR_CODES = ("malformed", "oversized", "wrong_version", "bad_token", "unknown_robot", "robot_taken",
                "not_registered", "bad_observation", "tick_ahead")  # the module docstring says what each means
 TICK_LIMIT = 2**62  # ticks are 0 .. TICK_LIMIT - 1: far more than any match, and within every msgpack int

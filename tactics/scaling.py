@@ -132,7 +132,7 @@ def scaling_main(a: ScalingArgs) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from tactics.scripted import SCRIPTED_TEAMS
+    from envs.scripted import SCRIPTED_TEAMS
 
     scaling_main(parse_into(ScalingArgs, __doc__.splitlines()[0], argv, {"opponent": tuple(SCRIPTED_TEAMS)},
                             prog="python -m tactics.scaling"))

@@ -13,7 +13,7 @@ A bad message gets an error reply and a log line and changes nothing else.
 
 Global state: the robots registered (hello: team, robot index, token) and the latest observation of each.
 A decision tick ("round") gathers the observations of the registered robots; the policy then sees, for each
-team it plays, all N rows of that team in robot order (row % N is the robot index, as `tactics.scripted` needs;
+team it plays, all N rows of that team in robot order (row % N is the robot index, as `envs.scripted` needs;
 a robot with nothing new this tick fills its row with its latest observation, zeros before any), and the robots
 that reported get their rows' primitives.
 
@@ -130,7 +130,7 @@ class PortInUseError(OSError):
 
 def policy_choices() -> list[str]:
     """The names resolve_policy knows for sure: the scripted teams (learned ones go through tactics.load_policy)."""
-    from .scripted import SCRIPTED_TEAMS
+    from envs.scripted import SCRIPTED_TEAMS
 
     return list(SCRIPTED_TEAMS)
 
@@ -138,7 +138,7 @@ def policy_choices() -> list[str]:
 def resolve_policy(name: str) -> Policy:
     """A scripted team by name, else a learned policy through tactics.load_policy (or tactics.policy.load_policy)
     where it exists, else a ValueError naming the choices."""
-    from . import scripted
+    from envs import scripted
 
     if name in scripted.SCRIPTED_TEAMS:
         return scripted.scripted_team(name)

@@ -1,7 +1,7 @@
 """The VecEnv a team trains on: envs' SoccerVecEnv against a named opponent, observations turned into features.
 
 One slot per learning robot (`envs.vec_env.SoccerVecEnv`); the policy is shared by all slots. Opponents by
-name: the scripted teams (`tactics.scripted`), "mixed" (the B matches shared round-robin between static,
+name: the scripted teams (`envs.scripted`), "mixed" (the B matches shared round-robin between static,
 chaser and formation: match b plays the (b mod 3)-th, so every rollout has easy and hard opponents), "league"
 (`LeagueOpponents`: the scripted teams, the shipped models and the learner's own past checkpoints, one drawn
 per match), or "self" (both teams learn: every robot is a slot). The match is watched by `TickRecorder`, so
@@ -35,9 +35,9 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from envs import make_match
 from envs.observation import ObservationLayout, team_size_of
+from envs.scripted import SCRIPTED_TEAMS, scripted_team
 from envs.vec_env import SoccerVecEnv
 from tactics.features import FEATURE_SIZE, robot_features
-from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 
 OPPONENTS = (*SCRIPTED_TEAMS, "mixed", "league", "self")
 LEAGUE_STREAM = 7  # child of the run's seed the league's draws come from (the matches' are `envs.seeding`'s)

@@ -27,10 +27,10 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
 
 from envs.field import MAX_TEAM_SIZE, MIN_TEAM_SIZE
+from envs.scripted import SCRIPTED_TEAMS
 from tactics.checkpoint import ALGOS
 from tactics.cli import parse_into, require
 from tactics.methods import Learner, build_learner, restore_learner, save_learner, settings_of
-from tactics.scripted import SCRIPTED_TEAMS
 from tactics.team_env import OPPONENTS, TrainingReward, check_opponent_name
 
 STAT_KEYS = ("goals_for", "goals_against", "ball_control_pct", "passes_attempted", "passes_completed", "shots")

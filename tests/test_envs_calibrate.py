@@ -11,6 +11,7 @@ from envs.calibrate import (
     ROBOT_RADIUS_M,
     KickRecord,
     Measurements,
+    WalkUpRecord,
     calibration_from,
     main,
 )
@@ -22,9 +23,14 @@ def _kick(travel_m=3.0, v0=1.2, error=0.02, ball_from_torso_m=0.2, bearing=0.3) 
                       ball_from_torso_m=ball_from_torso_m, ball_bearing_rad=bearing)
 
 
+def _walk_up(travel_m=3.0, v0=1.2, error=0.02, asked_m=2.5, outcome="kicked") -> WalkUpRecord:
+    return WalkUpRecord(ball_distance_m=0.6, pose_distance_m=0.4, asked_m=asked_m, outcome=outcome, walk_up_s=2.0,
+                        contact_s=1.5, busy_s=2.8, launch_speed_mps=v0, direction_error_rad=error, travel_m=travel_m)
+
+
 def _measurements(**kw) -> Measurements:
     m = Measurements(walk_speed_mps=0.28, turn_rates_radps=[0.7, 0.8],
-                     kicks=[_kick(v0=1.2), _kick(v0=1.4, error=-0.04)],
+                     kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75)],
                      reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
                      restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2)
@@ -36,7 +42,9 @@ def _measurements(**kw) -> Measurements:
 def test_parameters_follow_from_the_measurements():
     cal, notes = calibration_from(_measurements())
     assert cal.turn_rate_radps == pytest.approx(0.75)
-    assert cal.ball_launch_speed_mps == pytest.approx(1.3)
+    assert cal.approach_speed_mps == pytest.approx(0.4 / 2.0)
+    assert cal.kick_contact_s == pytest.approx(1.5) and cal.kick_duration_s == pytest.approx(2.8)
+    assert cal.kick_roll_ratio == pytest.approx((3.0 / 2.5 + 3.0 / 3.75) / 2)
     # constant deceleration that turns each launch speed into its roll-out: v0^2 / (2 d), averaged
     assert cal.ball_rolling_decel_mps2 == pytest.approx((1.2**2 / 6.0 + 1.4**2 / 6.0) / 2)
     assert cal.kick_direction_std_rad == pytest.approx(math.sqrt((0.02**2 + 0.04**2) / 2))
@@ -53,14 +61,16 @@ def test_no_fall_seen_gives_zero_chance_and_states_the_upper_bound():
     assert "upper bound 0.050" in notes["fall_chance_per_contact_tick"]
 
 
-def test_kicks_that_missed_the_ball_are_left_out():
-    cal, _ = calibration_from(_measurements(kicks=[_kick(v0=1.2), _kick(travel_m=0.01, v0=0.05)]))
-    assert cal.ball_launch_speed_mps == pytest.approx(1.2)
+def test_kicks_that_missed_the_ball_or_gave_up_are_left_out():
+    kicks = [_walk_up(v0=1.2), _walk_up(travel_m=0.01, v0=0.05), _walk_up(v0=2.0, outcome="gave up: out of reach")]
+    cal, notes = calibration_from(_measurements(kicks=kicks))
+    assert cal.ball_rolling_decel_mps2 == pytest.approx(1.2**2 / 6.0)
+    assert "1 of 3 not kicked" in notes["approach_speed_mps"]  # the one that gave up; the miss was a kick
 
 
 def test_no_kick_at_all_is_an_error():
-    with pytest.raises(RuntimeError, match="no kick moved the ball"):
-        calibration_from(_measurements(kicks=[_kick(travel_m=0.0)]))
+    with pytest.raises(RuntimeError, match="no walk-up kick moved the ball"):
+        calibration_from(_measurements(kicks=[_walk_up(travel_m=0.0)]))
 
 
 @pytest.mark.parametrize("argv, message", [(["--kicks", "1"], "--kicks must be in 2..200"),
@@ -75,8 +85,10 @@ def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     out = tmp_path / "calibration.json"
     assert main(["--kicks", "2", "--out", str(out)]) == 0
     cal = load_calibration(out)
-    # the body's published targets: walk >= 0.25 m/s, turn >= 0.4 rad/s, the kick's ball goes >= 2 m
-    assert cal.walk_speed_mps >= 0.25
-    assert cal.turn_rate_radps >= 0.4
-    assert cal.ball_launch_speed_mps**2 / (2 * cal.ball_rolling_decel_mps2) >= 2.0
-    assert cal.kick_contact_s < cal.kick_duration_s <= 2.5
+    # the body's figures (issue 12): walk >= 0.30 m/s, turn >= 1.5 rad/s; a walk-up kick rolls the ball about
+    # as far as asked and lines up within seconds
+    assert cal.walk_speed_mps >= 0.30
+    assert cal.turn_rate_radps >= 1.5
+    assert 0.5 < cal.kick_roll_ratio < 1.5
+    assert cal.kick_contact_s < cal.kick_duration_s <= 4.0
+    assert 0.05 < cal.approach_speed_mps < 0.4

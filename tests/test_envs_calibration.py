@@ -7,6 +7,7 @@ import pytest
 
 from envs.calibration import (
     CALIBRATION_RANGES,
+    CALIBRATION_SCHEMA_VERSION,
     DEFAULT_CALIBRATION_PATH,
     Calibration,
     CalibrationError,
@@ -26,7 +27,7 @@ def test_shipped_file_loads_and_says_how_it_was_made():
 
 def write(tmp_path, params):
     path = tmp_path / "cal.json"
-    path.write_text(json.dumps({"schema_version": 1, "source": "test", "parameters": params}))
+    path.write_text(json.dumps({"schema_version": CALIBRATION_SCHEMA_VERSION, "source": "test", "parameters": params}))
     return path
 
 

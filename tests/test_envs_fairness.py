@@ -6,19 +6,23 @@ one from a state, the other from its mirror image with the streams swapped.
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from envs import make_match
+from envs.actions import ACTION_COUNT, Action
+from envs.calibration import load_calibration
 from envs.possession import NO_ROBOT, ball_controller
 from envs.referee import NO_TEAM
 from envs.tactical import TacticalWorld, facing_of
 from nao_wbc.planar import wrap_rad
-from nao_wbc.primitives import Primitive
 from tactics import scripted_team
 
 N = 4
+# The shipped calibration saw no fall in contact (chance 0): these tests need falls to check that they are fair.
+FALLING = replace(load_calibration(), fall_chance_per_contact_tick=0.17)
 ATOL = 1e-12  # headings in radians go through atan2, whose h and h + pi round differently [rad]
 
 
@@ -40,6 +44,7 @@ def set_state(w: TacticalWorld, xy, facing, kick_left, down_left, ball_xy, ball_
     """Bodies, kick and fall timers, ball; facing (B, R, 2) unit vectors of the headings."""
     w._xy[:], w._kick_left[:], w._down_left[:] = xy, kick_left, down_left
     w._facing[:] = facing
+    w._kick_line[:], w._kick_strength_m[:] = facing, w.calibration.strongest_kick_m  # kicks under way: straight on
     w._ball_xy[:], w._ball_v[:] = ball_xy, ball_v
 
 
@@ -65,7 +70,7 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
 
 def mirror_pair(state, seed: int, b: int):
     n = state[0].shape[1] // 2
-    w, m = TacticalWorld(b, n, seed=seed), TacticalWorld(b, n, seed=seed)
+    w, m = TacticalWorld(b, n, seed=seed, calibration=FALLING), TacticalWorld(b, n, seed=seed, calibration=FALLING)
     m.team_rng = [streams[::-1] for streams in m.team_rng]  # each team keeps its own stream
     set_state(w, *state)
     set_state(m, *mirrored_state(*state))
@@ -93,7 +98,7 @@ def test_a_ball_squeezed_between_two_teams_is_nobodys():
     assert w._bounce_gap_m > 0.15  # the ball overlaps both footprints
     m = TacticalWorld(1, 1, seed=0)
     set_state(m, *mirrored_state(*state))
-    stay = np.full((1, 2), int(Primitive.STAY))
+    stay = np.full((1, 2), int(Action.STAY))
     touch, touch_m = w.step(stay).toucher[0], m.step(stay).toucher[0]
     assert touch_m == mirror_robot(np.array(touch), 1)
     assert touch == NO_ROBOT  # contested: neither team gets the touch, the restart or the credit
@@ -114,13 +119,14 @@ def kicks_at_a_ball_between_them(blue_kicks: bool, red_kicks: bool):
     gap = w._bounce_gap_m + 0.5 * w.calibration.kick_reach_m
     set_state(w, np.array([[[-gap, 0.5], [gap, 0.5]]]), facing_of(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
               np.zeros((1, 2), int), np.array([[0.0, 0.5]]), np.zeros((1, 2)))
-    choice = [int(Primitive.KICK if k else Primitive.STAY) for k in (blue_kicks, red_kicks)]
-    events = [w.step(np.array([choice])) for _ in range(w._kick_ticks)]
+    w._kick_left[0] = [w._kick_ticks if k else 0 for k in (blue_kicks, red_kicks)]  # both lined up, kicking
+    events = [w.step(np.array([[int(Action.STAY)] * 2])) for _ in range(w._kick_ticks)]
     return [e.kicker[0] for e in events], [e.launched[0] for e in events], np.linalg.norm(w.ball_velocity_mps[0])
 
 
 def test_two_kicks_from_both_sides_block_each_other_and_are_nobodys():
-    launch_speed = TacticalWorld(1, 1).calibration.ball_launch_speed_mps
+    cal = TacticalWorld(1, 1).calibration
+    launch_speed = math.sqrt(2 * cal.ball_rolling_decel_mps2 * cal.strongest_kick_m * cal.kick_roll_ratio)
     for blue_kicks, kicker in ((True, 0), (False, 1)):  # either kick alone reaches the ball and launches it
         kickers, launched, speed = kicks_at_a_ball_between_them(blue_kicks, not blue_kicks)
         assert kickers.count(kicker) == 1 and sum(launched) == 1
@@ -142,7 +148,7 @@ def test_two_robots_on_one_spot_facing_alike_part(red):
     state = (xy, facing_of(np.zeros((1, 4))), np.zeros((1, 4), int), np.zeros((1, 4), int), np.zeros((1, 2)),
              np.zeros((1, 2)))
     w, m = mirror_pair(state, 0, 1)
-    stay = np.full((1, 4), int(Primitive.STAY))
+    stay = np.full((1, 4), int(Action.STAY))
     for _ in range(5):
         w.step(stay)
         m.step(stay)
@@ -156,11 +162,11 @@ def test_mirrored_states_play_mirrored_ticks(seed):
     primitives: every body, event and random draw of the mirrored world is the mirror image."""
     rng = np.random.default_rng(100 + seed)
     b = 64
-    w, m = mirror_pair(random_midplay_state(TacticalWorld(b, N), rng), seed, b)
+    w, m = mirror_pair(random_midplay_state(TacticalWorld(b, N, calibration=FALLING), rng), seed, b)
     kicks = touches = falls = 0
     for _ in range(300):
-        a = rng.integers(0, len(Primitive), (b, 2 * N))
-        a[:, :] = np.where(rng.random((b, 2 * N)) < 0.3, int(Primitive.KICK), a)  # plenty of kicks
+        a = rng.integers(0, ACTION_COUNT, (b, 2 * N))
+        a[:, :] = np.where(rng.random((b, 2 * N)) < 0.3, int(Action.SHOOT), a)  # plenty of kicks
         ev, ev_m = w.step(a), m.step(swap_teams(a))
         np.testing.assert_array_equal(ev_m.kicker, mirror_robot(ev.kicker))
         np.testing.assert_array_equal(ev_m.toucher, mirror_robot(ev.toucher))
@@ -177,7 +183,8 @@ def test_mirrored_matches_score_observe_and_reward_alike():
     observation and reward in one match are red i's in the mirrored one, and the score is swapped."""
     rng = np.random.default_rng(7)
     b = 32
-    match, mirror = make_match("tactical", N, b, seed=3), make_match("tactical", N, b, seed=3)
+    match, mirror = (make_match("tactical", N, b, seed=3, calibration=FALLING),
+                     make_match("tactical", N, b, seed=3, calibration=FALLING))
     match.reset()
     mirror.reset()
     mirror.world.team_rng = [streams[::-1] for streams in mirror.world.team_rng]
@@ -188,7 +195,7 @@ def test_mirrored_matches_score_observe_and_reward_alike():
     obs, goals = match.observe()[0], 0
     for _ in range(400):
         a = chaser.act(obs.reshape(b * 2 * N, -1)).reshape(b, 2 * N)
-        a = np.where(rng.random((b, 2 * N)) < 0.2, rng.integers(0, len(Primitive), (b, 2 * N)), a)
+        a = np.where(rng.random((b, 2 * N)) < 0.2, rng.integers(0, ACTION_COUNT, (b, 2 * N)), a)
         t, t_m = match.step(a), mirror.step(swap_teams(a))
         obs = t.observation
         np.testing.assert_allclose(t_m.observation, swap_teams(t.observation), atol=1e-5)

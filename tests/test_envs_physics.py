@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 import envs
-from envs.physics import POST_RADIUS_M, SEEDED, PhysicsWorld, ball_contact_depths
+from envs.actions import ACTION_COUNT, Action, kick_targets
+from envs.physics import POST_RADIUS_M, SEEDED, STRONGEST_KICK_M, WALK_UP_REACH_M, PhysicsWorld, ball_contact_depths
 from envs.possession import NO_ROBOT, uncontested_robot
 from nao_wbc.mujoco_model import BALL_RADIUS_M
+from nao_wbc.planar import from_frame
 from nao_wbc.primitives import Primitive
 
 
@@ -67,8 +69,8 @@ def test_a_kick_is_reported_and_moves_the_ball_forward(world):
     foot = world.data.site_xpos[world.model.site("r0/left_foot").id]
     world.place_ball(np.ones(1, bool), np.array([[foot[0] + 0.14, foot[1]]]))
     kickers, touchers = set(), set()
-    for _ in range(15):
-        events = world.step(np.array([[int(Primitive.KICK), int(Primitive.STAY)]]))
+    for _ in range(30):  # SHOOT: the walk-up kick toward the goal, from a ball just ahead of the foot
+        events = world.step(np.array([[int(Action.SHOOT), int(Action.STAY)]]))
         kickers.add(int(events.kicker[0]))
         touchers.add(int(events.toucher[0]))
     assert 0 in kickers and 0 in touchers
@@ -77,9 +79,30 @@ def test_a_kick_is_reported_and_moves_the_ball_forward(world):
     assert not world.robot_fallen.any()
 
 
+def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
+    w = PhysicsWorld(team_size=2, variation=None)
+    xy = np.array([[[0.0, 0.0], [2.0, 1.0], [-2.0, 2.0], [-2.0, -2.0]]])
+    w.place_robots(np.ones(1, bool), xy, np.zeros((1, 4)))
+    w.place_ball(np.ones(1, bool), np.array([[0.5, 0.1]]))
+    shot, pass_xy, strength = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M)
+    pose = np.array([*w.squad.robots[0].position_xy(), w.squad.robots[0].yaw_rad()])
+    for action, target, asked in ((Action.SHOOT, shot[0], None), (Action.PASS, pass_xy[0], strength[0])):
+        kick = w._walk_up_kick(0, action)
+        assert kick.primitive is Primitive.KICK
+        np.testing.assert_allclose(from_frame(pose, kick.ball_xy_m), w.ball_xy_m[0], atol=1e-9)
+        np.testing.assert_allclose(from_frame(pose, kick.target_xy_m), target, atol=1e-9)
+        assert kick.strength_m == (None if asked is None else pytest.approx(asked))  # SHOOT: the strongest
+    assert pass_xy[0] == pytest.approx(w.robot_xy_m[0, 1], abs=0.02)  # to the teammate
+    w.step(np.array([[int(Action.PASS), int(Action.STAY), int(Action.STAY), int(Action.STAY)]]))
+    assert w.squad.controllers[0].command.primitive is Primitive.KICK  # walking up, not yet busy
+    far = w.robot_xy_m[0, 3] + [WALK_UP_REACH_M + 0.1, 0.0]
+    w.place_ball(np.ones(1, bool), far[None])
+    assert w._walk_up_kick(3, Action.SHOOT) is None  # out of reach: the robot stands, as in the tactical world
+
+
 def test_same_commands_same_match():
     rng = np.random.default_rng(3)
-    plan = rng.integers(0, len(Primitive), size=(15, 1, 2))
+    plan = rng.integers(0, ACTION_COUNT, size=(15, 1, 2))
     runs = []
     for _ in range(2):
         w = PhysicsWorld(team_size=1)

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
+from envs.actions import Action
 from envs.calibration import load_calibration
 from envs.field import field_for_team_size
 from envs.tactical import TacticalWorld
-from nao_wbc.primitives import Primitive
 
 CAL = load_calibration()
-WALK, LEFT, RIGHT, KICK, STAY = (int(p) for p in Primitive)
+WALK, LEFT, RIGHT, SHOOT, STAY, PASS = (int(a) for a in Action)
 
 
 def world():
@@ -24,30 +24,60 @@ def world():
 
 def test_walk_and_turn_at_calibrated_rates():
     w = world()
-    for _ in range(10):
+    for _ in range(5):
         w.step(np.array([[WALK, LEFT]]))
-    assert w.robot_xy_m[0, 0, 0] == pytest.approx(-2.0 + 10 * CAL.walk_speed_mps * w.tick_s)
-    assert w.robot_heading_rad[0, 1] == pytest.approx(10 * CAL.turn_rate_radps * w.tick_s)
+    assert w.robot_xy_m[0, 0, 0] == pytest.approx(-2.0 + 5 * CAL.walk_speed_mps * w.tick_s)
+    assert w.robot_heading_rad[0, 1] == pytest.approx(5 * CAL.turn_rate_radps * w.tick_s)
 
 
-def test_kick_is_busy_for_its_duration_and_launches_the_ball():
+def test_shoot_walks_up_lines_up_and_kicks_toward_the_goal():
     w = world()
-    x0 = -(CAL.robot_radius_m + CAL.ball_radius_m + 0.5 * CAL.kick_reach_m)  # the ball within reach
-    w.place_robots(np.array([True]), np.array([[[x0, 1.0], [2.0, 1.5]]]), np.zeros((1, 2)))
-    events = [w.step(np.array([[KICK, STAY]])) for _ in range(1)]
-    busy_ticks = 1
+    w.place_robots(np.array([True]), np.array([[[-0.8, 0.6], [2.0, 1.5]]]), np.zeros((1, 2)))
+    ticks, events = 0, []
+    while not w.robot_busy[0, 0]:  # walking up: not busy, a new action would replace it
+        events.append(w.step(np.array([[SHOOT, STAY]])))
+        ticks += 1
+        assert ticks < 100
+    walked = math.dist(w.robot_xy_m[0, 0], (-0.8, 0.6))
+    assert walked / (ticks * w.tick_s) == pytest.approx(CAL.approach_speed_mps, rel=0.15)
+    lined_up_xy = w.robot_xy_m[0, 0].copy()
+    busy = 0
     while w.robot_busy[0, 0]:
         events.append(w.step(np.array([[WALK, STAY]])))  # commands are ignored while busy
-        busy_ticks += 1
-    assert busy_ticks * w.tick_s == pytest.approx(math.ceil(CAL.kick_duration_s / w.tick_s) * w.tick_s)
-    assert w.robot_xy_m[0, 0, 0] == pytest.approx(x0)
+        busy += 1
+    assert busy + 1 == math.ceil(CAL.kick_duration_s / w.tick_s - 1e-9)  # the tick it lined up on counts
+    assert w.robot_xy_m[0, 0] == pytest.approx(lined_up_xy)
     assert [e.kicker[0] for e in events].count(0) == 1
-    for _ in range(60):
+    for _ in range(80):
         w.step(np.array([[STAY, STAY]]))
-    travel = w.ball_xy_m[0, 0]
-    expected = CAL.ball_launch_speed_mps**2 / (2 * CAL.ball_rolling_decel_mps2)
-    assert travel == pytest.approx(expected, rel=0.1)
-    assert abs(w.ball_xy_m[0, 1] - 1.0) < 0.2
+    roll = math.dist(w.ball_xy_m[0], (0.0, 1.0))
+    assert roll == pytest.approx(CAL.strongest_kick_m * CAL.kick_roll_ratio, rel=3 * CAL.kick_roll_ratio_std + 0.05)
+    heading = math.atan2(w.ball_xy_m[0, 1] - 1.0, w.ball_xy_m[0, 0])
+    f = w.field
+    assert math.atan2(-f.goal_half_width_m - 1.0, f.half_length_m) - 0.15 < heading < math.atan2(
+        f.goal_half_width_m - 1.0, f.half_length_m) + 0.15  # at the goal mouth, within the direction spread
+
+
+def test_a_ball_out_of_reach_is_not_walked_up_to():
+    w = world()
+    before = w.robot_xy_m.copy()
+    for _ in range(5):
+        w.step(np.array([[SHOOT, PASS]]))
+    assert w.robot_xy_m == pytest.approx(before) and not w.robot_busy.any()
+
+
+def test_pass_rolls_to_the_receiver():
+    w = TacticalWorld(1, 2, field=field_for_team_size(4), seed=0)
+    w.place_robots(np.ones(1, bool), np.array([[[-0.5, 0.0], [1.5, 1.5], [3.0, -2.0], [3.0, 2.0]]]),
+                   np.zeros((1, 4)))
+    w.place_ball(np.ones(1, bool), np.array([[-0.2, 0.0]]))
+    kicked = False
+    for _ in range(200):
+        kicked |= bool(w.step(np.array([[PASS, STAY, STAY, STAY]])).kicker[0] == 0)
+        if kicked and np.hypot(*w.ball_velocity_mps[0]) < 0.01:
+            break
+    assert kicked
+    assert math.dist(w.ball_xy_m[0], (1.5, 1.5)) < 0.6  # reached the receiver (it bounced off its feet)
 
 
 def test_footprints_never_overlap():

@@ -9,8 +9,9 @@ import pytest
 import torch as th
 
 from envs import make_match
+from envs.actions import ACTION_COUNT
 from tactics.checkpoint import ALGOS, CheckpointError, load_checkpoint, save_checkpoint
-from tactics.methods import build_learner, learner_state, save_learner
+from tactics.methods import build_learner, learner_state, restore_learner, save_learner
 from tactics.policy import load_policy, policy_from_checkpoint
 
 
@@ -23,7 +24,7 @@ def _observations(seed: int = 0, ticks: int = 30, matches: int = 8) -> list[np.n
     out = []
     for _ in range(ticks):
         out.append(obs[:, :4].reshape(4 * matches, -1).copy())
-        obs = match.step(rng.integers(0, 5, size=(matches, 8))).observation
+        obs = match.step(rng.integers(0, ACTION_COUNT, size=(matches, 8))).observation
     return out
 
 
@@ -33,9 +34,8 @@ def test_save_then_load_gives_identical_actions(algo, tmp_path):
     # perturb the weights so the check is not about the initialisation
     with th.no_grad():
         for p in learner.model.policy.parameters():
-            p.add_(0.1 * th.randn_like(p) * (10.0 if p.shape[0] == 5 else 1.0))
-    meta = {"algo": algo, "hidden": learner.hidden, "delta_ticks": learner.delta_ticks}
-    live = policy_from_checkpoint(learner_state(learner), meta)
+            p.add_(0.1 * th.randn_like(p) * (10.0 if p.shape[0] == ACTION_COUNT else 1.0))
+    live = policy_from_checkpoint(learner_state(learner), learner.policy_metadata())
     path = tmp_path / f"{algo}.pt"
     save_learner(path, learner, {})
     loaded = load_policy(path)
@@ -102,3 +102,23 @@ def test_train_cli_rejects_unknown_algo_and_opponent(argv, message, capsys):
         main(argv)
     err = capsys.readouterr().err
     assert message in err and "choose from" in err
+
+
+@pytest.mark.parametrize("actions", [None, ["walk", "turn_left", "turn_right", "shoot", "stay"]])
+def test_a_checkpoint_of_another_action_space_names_both(actions, tmp_path):
+    """A model trained before PASS (no "actions" entry: the paper's five) or on any other action list is refused
+    with both lists named, at loading and at resuming."""
+    learner = build_learner("ppo", "static", seed=1, num_matches=1)
+    path = tmp_path / "old.pt"
+    save_learner(path, learner, {})
+    state, meta = load_checkpoint(path)
+    if actions is None:
+        meta.pop("actions")
+    else:
+        meta["actions"] = actions
+    save_checkpoint(path, "ppo", state, meta)
+    old = "'kick'" if actions is None else "'shoot', 'stay']"
+    with pytest.raises(CheckpointError, match=rf"action space \[.*{old}.*this code's is \[.*'pass'\] \(6\)"):
+        load_policy(path)
+    with pytest.raises(CheckpointError, match="action space"):
+        restore_learner(build_learner("ppo", "static", seed=1, num_matches=1), path)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from envs.scripted import SCRIPTED_TEAMS
 from tactics import evaluate, plots, ship, train
-from tactics.scripted import SCRIPTED_TEAMS
 from tactics.train import OPPONENTS
 
 

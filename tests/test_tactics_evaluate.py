@@ -9,6 +9,7 @@ import pytest
 
 from envs.field import KICKOFF_BALL_GAP_M
 from envs.observation import ObservationLayout, team_size_of
+from envs.scripted import scripted_team
 from nao_wbc.primitives import Primitive
 from tactics.checkpoint import ALGOS
 from tactics.evaluate import (
@@ -21,7 +22,6 @@ from tactics.evaluate import (
     mean_ci95,
 )
 from tactics.policy import load_policy, shipped_policy_path
-from tactics.scripted import scripted_team
 
 
 def test_confidence_interval_by_hand():

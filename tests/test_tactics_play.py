@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 import envs
+from envs.scripted import SCRIPTED_TEAMS, scripted_team
 from tactics.checkpoint import ALGOS
 from tactics.play import MatchRequest, check_request, play_match, statistics_table
-from tactics.scripted import SCRIPTED_TEAMS, scripted_team
 from tactics.serve import PolicyServer, PortInUseError
 
 

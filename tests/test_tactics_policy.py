@@ -12,11 +12,11 @@ import tactics
 from envs import make_match
 from envs.field import field_for_team_size
 from envs.observation import ObservationLayout
+from envs.scripted import FormationTeam
 from tactics.features import FEATURE_SIZE, robot_features
 from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_ANGLES_RAD, option_encoding, option_following
 from tactics.policy import HierarchicalPolicy, load_policy, policy_from_checkpoint
-from tactics.scripted import FormationTeam
 from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, shaping_terms
 
 

@@ -17,10 +17,11 @@ import umsgpack
 import zmq
 
 import envs
+from envs.actions import Action
 from envs.field import MAX_TEAM_SIZE
 from envs.observation import ObservationLayout
 from envs.pettingzoo_env import TEAM_NAMES as ENV_TEAM_NAMES
-from nao_wbc.primitives import Primitive
+from envs.scripted import scripted_team
 from tactics import client as client_module
 from tactics import protocol, serve
 from tactics.client import TAKEN_RETRY_S, PolicyClient, RobotTakenError, act_all
@@ -40,12 +41,11 @@ from tactics.protocol import (
     decode,
     encode,
 )
-from tactics.scripted import scripted_team
 from tactics.serve import PolicyServer, PortInUseError, resolve_policy
 
 TEAM_SIZE = 4
 ROBOTS = [(team, i) for team in TEAM_NAMES for i in range(TEAM_SIZE)]  # the policy's row order
-STAY = int(Primitive.STAY)
+STAY = int(Action.STAY)
 WAIT_S = 10.0  # generous waits where the test does not measure the timing (a loaded 2-core machine)
 FORMATION = scripted_team("formation")
 
@@ -135,7 +135,7 @@ def assert_tick_served(clients, frames: np.ndarray, expected: np.ndarray, tick: 
 def test_shared_constants_match_their_sources():
     assert TEAM_NAMES == ENV_TEAM_NAMES
     assert client_module.DEFAULT_PORT == serve.DEFAULT_PORT
-    assert protocol.PRIMITIVE_VALUES == tuple(int(p) for p in Primitive)
+    assert protocol.PRIMITIVE_VALUES == tuple(int(a) for a in Action)
     assert 8 * ObservationLayout(MAX_TEAM_SIZE).size + 200 < MAX_MESSAGE_BYTES  # the largest real message fits
 
 
@@ -469,7 +469,7 @@ class SlowPolicy:
 
     def act(self, observations):
         time.sleep(self.delay_s)
-        return np.full(len(observations), int(Primitive.KICK))
+        return np.full(len(observations), int(Action.SHOOT))
 
 
 def test_a_late_command_gives_stay_and_is_not_mistaken_for_the_next(start_server, connect, rollout):
@@ -478,7 +478,7 @@ def test_a_late_command_gives_stay_and_is_not_mistaken_for_the_next(start_server
     (c,) = connect(server, [("blue", 0)], timeout_s=0.05)
     assert c.act(rollout[0][0]) == STAY and c.last_command is None and c.defaults == 1
     policy.delay_s = 0.0
-    assert c.receive(c.send(rollout[1][0]), timeout_s=WAIT_S) == int(Primitive.KICK)  # tick 0's reply is skipped
+    assert c.receive(c.send(rollout[1][0]), timeout_s=WAIT_S) == int(Action.SHOOT)  # tick 0's reply is skipped
     assert c.last_command.tick == 1
 
 

@@ -7,6 +7,7 @@ import pytest
 import torch as th
 
 from envs import make_match
+from envs.scripted import scripted_team
 from envs.vec_env import SoccerVecEnv
 from tactics.hierarchy import (
     HighLevelSettings,
@@ -30,7 +31,6 @@ from tactics.sb3_baselines import (
     normalise_returns,
     q_loss,
 )
-from tactics.scripted import scripted_team
 from tactics.team_env import HeldActionVecEnv, TickRecorder, make_team_env
 
 

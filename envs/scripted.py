@@ -1,7 +1,10 @@
 """Scripted baseline teams, weakest to strongest: static, chaser, formation; every result is reported against them.
 
+They live with the worlds, not with the learned tactics: they are the opponents every environment offers
+(`envs.make(..., opponent=...)`) and the players of the fidelity report's scripted matches (`envs.fidelity`).
+
 Each team reads only the team-frame observation (`envs.observation`: it attacks +x) and returns one
-primitive per row. Rows come grouped by team in robot order (M = k * N rows for k matches), as both
+action (`envs.actions.Action`) per row. Rows come grouped by team in robot order (M = k * N rows for k matches), as both
 `envs.make(..., opponent=team)` and `envs.vec_env.SoccerVecEnv` pass them; row % N is the robot's index,
 which fixes roles (robot 0 keeps goal).
 """
@@ -10,18 +13,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.calibration import Calibration, load_calibration
-from envs.field import Field, field_for_team_size
-from envs.observation import ObservationLayout, team_size_of
 from nao_wbc.planar import wrap_rad
-from nao_wbc.primitives import Primitive
 
-WALK, LEFT, RIGHT, KICK, STAY = (int(p) for p in Primitive)
-AIM_TOLERANCE_RAD = 0.25  # kick when the heading is this close to the aim
+from .actions import Action
+from .calibration import Calibration, load_calibration
+from .field import Field, field_for_team_size
+from .observation import ObservationLayout, team_size_of
+
+WALK, LEFT, RIGHT, SHOOT, STAY, PASS = (int(a) for a in Action)
 STEER_TOLERANCE_RAD = 0.3  # walk when the target is this close to the heading, else turn
 ARRIVED_M = 0.15  # a robot this close to its spot stops walking [m]
 SHOOT_RANGE_M = 3.5  # the formation shoots from this close to the goal, else passes [m]
 PRESS_COUNT = 2  # field players nearest the ball that go for it; all of them while it is in our half
+DRIBBLE_BEHIND_M = 0.35  # a dribbler lines up this far behind the ball before walking through it [m]
+PRESSURE_M = 1.0  # an opponent this near the ball leaves no time to line a kick up: dribble [m]
+SUPPORT_M = 0.7  # a presser not on the ball waits this far behind it and to its side [m]
 PASS_RANGE_M = 3.5  # ... to a teammate this close to the ball and ahead of it [m]
 
 
@@ -55,29 +61,25 @@ def face(view: _View, target_xy: np.ndarray) -> np.ndarray:
     return np.where(np.abs(error) > STEER_TOLERANCE_RAD, np.where(error > 0, LEFT, RIGHT), STAY)
 
 
-def kick_toward(view: _View, aim_xy: np.ndarray, calibration: Calibration) -> np.ndarray:
-    """Go round behind the ball on the aim line, walk into it, and kick once the heading is on the aim."""
-    reach_m = calibration.robot_radius_m + calibration.ball_radius_m + calibration.kick_reach_m
+def play_ball(view: _View, calibration: Calibration, passing: np.ndarray | bool = False) -> np.ndarray:
+    """Go to the ball; within the walk-up kick's reach SHOOT, or PASS where `passing` (M,) says so (the world
+    lines the robot up and picks the receiver)."""
+    near = np.hypot(*(view.ball - view.me).T) <= calibration.walk_up_reach_m
+    return np.where(near, np.where(passing, PASS, SHOOT), steer(view, view.ball))
+
+
+def dribble(view: _View, aim_xy: np.ndarray) -> np.ndarray:
+    """Walk the ball toward aim_xy (M, 2): from behind it (within a cone about the aim line) walk through it, a
+    robot walking into the ball pushes it ahead; from elsewhere go round to DRIBBLE_BEHIND_M behind it."""
     line = aim_xy - view.ball
     u = line / np.maximum(np.hypot(line[:, 0], line[:, 1]), 1e-9)[:, None]
     rel = view.me - view.ball
-    dist = np.hypot(rel[:, 0], rel[:, 1])
     along = rel[:, 0] * u[:, 0] + rel[:, 1] * u[:, 1]  # < 0: the robot is behind the ball
-    side = np.where(rel[:, 0] * -u[:, 1] + rel[:, 1] * u[:, 0] >= 0.0, 1.0, -1.0)
-    perp = np.stack([-u[:, 1], u[:, 0]], axis=1) * side[:, None]
-    behind = view.ball - u * (reach_m + 0.05)
-    around = view.ball - u * 0.2 + perp * 0.45
-    target = np.where((along > -0.1)[:, None], around, behind)
-    aim_error = wrap_rad(np.arctan2(u[:, 1], u[:, 0]) - view.heading)
-    to_ball = wrap_rad(np.arctan2(-rel[:, 1], -rel[:, 0]) - view.heading)
-    in_front = np.abs(to_ball) < calibration.kick_cone_rad
-    kick = (dist <= reach_m) & in_front & (np.abs(aim_error) < AIM_TOLERANCE_RAD)
-    lined_up = (along < -0.1) & (np.abs(aim_error) < 2 * AIM_TOLERANCE_RAD) & (dist < 2 * reach_m)
-    approach = np.where(lined_up, steer(view, view.ball), steer(view, target))
-    at_spot = approach == STAY  # behind the ball: turn onto the aim, then walk into the ball
-    turn = face(view, aim_xy)
-    approach = np.where(at_spot, np.where(turn == STAY, WALK, turn), approach)
-    return np.where(kick, KICK, approach)
+    across = rel[:, 0] * -u[:, 1] + rel[:, 1] * u[:, 0]
+    behind = (along < -0.1) & (np.abs(across) < 0.15 - 0.5 * along)
+    side = np.where(across >= 0.0, 1.0, -1.0)[:, None] * np.stack([-u[:, 1], u[:, 0]], axis=1)
+    around = view.ball - u * DRIBBLE_BEHIND_M + side * np.where(along > -0.1, 0.3, 0.0)[:, None]
+    return np.where(behind, steer(view, view.ball + u * 1.0), steer(view, around))
 
 
 class StaticTeam:
@@ -94,7 +96,7 @@ class StaticTeam:
 
 
 class ChaserTeam(StaticTeam):
-    """Everyone goes for the ball and kicks it toward the opponent goal."""
+    """Everyone goes for the ball and shoots."""
 
     name = "chaser"
 
@@ -102,15 +104,14 @@ class ChaserTeam(StaticTeam):
         self.calibration = calibration or load_calibration()
 
     def act(self, observations: np.ndarray) -> np.ndarray:
-        view = _View(observations)
-        goal = np.broadcast_to(field_for_team_size(view.n).opponent_goal_xy_m(), view.ball.shape)
-        return kick_toward(view, goal, self.calibration).astype(np.int64)
+        return play_ball(_View(observations), self.calibration).astype(np.int64)
 
 
 class FormationTeam(ChaserTeam):
-    """Robot 0 keeps goal; the PRESS_COUNT field players nearest the ball play it (all of them while it is in
-    our half): they shoot in range, else pass to an open teammate ahead, else kick upfield; the others hold
-    spots that shift with the ball."""
+    """Robot 0 keeps goal; the PRESS_COUNT field players nearest the ball press (all of them while it is in our
+    half). The nearest of them plays it: SHOOT in range, else PASS when a teammate ahead is open, else dribble it
+    toward the goal; the other pressers wait beside and behind the ball, SUPPORT_M off it (two robots walking
+    up to one kick pose block each other). The others hold spots that shift with the ball."""
 
     name = "formation"
 
@@ -119,39 +120,45 @@ class FormationTeam(ChaserTeam):
         field = field_for_team_size(view.n)
         goal = np.broadcast_to(field.opponent_goal_xy_m(), view.ball.shape)
         keeper = view.robot == 0
-        active = self._pressing(view)
-        aim = self._aim(view, field, goal)
-        play = kick_toward(view, aim, self.calibration)
-        hold = self._hold(view, field)
+        rank = self._rank_to_ball(view)
+        pressing = np.where(view.ball[:, 0] < 0.0, view.n - 1, PRESS_COUNT)
+        # a walk-up kick takes seconds to line up: only with no opponent near the ball, else dribble on
+        free = np.hypot(*(view.foes - view.ball[:, None, :]).transpose(2, 0, 1)).min(axis=1) > PRESSURE_M
+        passing = self._should_pass(view, field, goal) & free
+        shooting = (np.hypot(*(goal - view.ball).T) <= SHOOT_RANGE_M) & free
+        play = np.where(passing | shooting, play_ball(view, self.calibration, passing), dribble(view, goal))
+        on_ball = (rank == 0) | ((rank == 1) & ~free)  # a contested ball: the second presser dribbles too
+        action = np.where(on_ball, play, np.where(rank < pressing, self._support(view), self._hold(view, field)))
         keep = self._keep_goal(view, field, goal)
-        action = np.where(active, play, hold)
         return np.where(keeper, keep, action).astype(np.int64)
 
     @staticmethod
-    def _pressing(view: _View) -> np.ndarray:
-        """(M,) bool: this robot is one of the PRESS_COUNT field players nearest the ball (ties to the lower index)."""
+    def _rank_to_ball(view: _View) -> np.ndarray:
+        """(M,) how many field players are nearer the ball than this one (ties to the lower index; the keeper
+        is not counted, and gets rank N)."""
         d = np.hypot(*(view.mates - view.ball[:, None, :]).transpose(2, 0, 1))  # (M, N), self first
         others = np.array([[k for k in range(view.n) if k != i] for i in range(view.n)]).reshape(view.n, -1)
         mate_index = np.concatenate([view.robot[:, None], others[view.robot]], axis=1)  # robot index of each
         d = np.where(mate_index == 0, np.inf, d) + 1e-6 * mate_index  # the keeper never counts
-        rank = (d < d[:, :1]).sum(axis=1)
-        pressing = np.where(view.ball[:, 0] < 0.0, view.n - 1, PRESS_COUNT)
-        return (view.robot != 0) & (rank < pressing)
+        return np.where(view.robot == 0, view.n, (d < d[:, :1]).sum(axis=1))
 
-    def _aim(self, view: _View, field: Field, goal: np.ndarray) -> np.ndarray:
-        """Where the active player kicks: the goal in range, else the most advanced open teammate, else the goal."""
+    @staticmethod
+    def _support(view: _View) -> np.ndarray:
+        """Walk to a spot SUPPORT_M behind the ball and SUPPORT_M to this robot's side of it, then face the ball."""
+        side = np.where(view.me[:, 1] >= view.ball[:, 1], 1.0, -1.0)
+        spot = view.ball + SUPPORT_M * np.stack([-np.ones_like(side), side], axis=1)
+        there = np.hypot(*(spot - view.me).T) < 2 * ARRIVED_M
+        return np.where(there, face(view, view.ball), steer(view, spot))
+
+    def _should_pass(self, view: _View, field: Field, goal: np.ndarray) -> np.ndarray:
+        """(M,) bool: out of shooting range with an open teammate ahead of the ball, within passing range."""
         ball_to_goal = np.hypot(*(goal - view.ball).T)
         rel = view.mates[:, 1:] - view.ball[:, None, :]  # teammates other than self
         ahead = rel[..., 0] > 0.5
         near = np.hypot(rel[..., 0], rel[..., 1]) < PASS_RANGE_M
         open_ = self._open(view, view.mates[:, 1:])
         candidate = ahead & near & open_ & (view.mates[:, 1:, 0] > -field.half_length_m * 0.8)
-        score = np.where(candidate, view.mates[:, 1:, 0], -np.inf)
-        best = np.argmax(score, axis=1)
-        has_pass = np.isfinite(score[np.arange(score.shape[0]), best])
-        receiver = view.mates[np.arange(score.shape[0]), 1 + best]
-        passing = has_pass & (ball_to_goal > SHOOT_RANGE_M)
-        return np.where(passing[:, None], receiver, goal)
+        return candidate.any(axis=1) & (ball_to_goal > SHOOT_RANGE_M)
 
     @staticmethod
     def _open(view: _View, receivers: np.ndarray) -> np.ndarray:
@@ -182,7 +189,7 @@ class FormationTeam(ChaserTeam):
         near = np.hypot(*(view.ball - view.me).T) < 0.8
         there = np.hypot(*(spot - view.me).T) < 2 * ARRIVED_M
         guard = np.where(there, face(view, view.ball), steer(view, spot))
-        return np.where(near, kick_toward(view, goal, self.calibration), guard)
+        return np.where(near, play_ball(view, self.calibration), guard)
 
 
 SCRIPTED_TEAMS = {"static": StaticTeam, "chaser": ChaserTeam, "formation": FormationTeam}  # weakest first

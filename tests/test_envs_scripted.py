@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from envs import make_match
-from tactics import SCRIPTED_TEAMS, scripted_team
+from envs.scripted import SCRIPTED_TEAMS, scripted_team
 
 N = 4
 

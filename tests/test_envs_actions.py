@@ -1,0 +1,88 @@
+"""The shared action space: where SHOOT and PASS send the ball, by one rule for every robot, in both worlds."""
+
+import math
+
+import numpy as np
+import pytest
+
+from envs.actions import (
+    ACTION_NAMES,
+    MIN_PASS_M,
+    PASS_OVERRUN_M,
+    Action,
+    kick_targets,
+    within_kick_cone,
+)
+from envs.field import field_for_team_size
+
+FIELD = field_for_team_size(2)
+STRONGEST_M = 4.4
+
+
+def targets(robots, kicker, ball):
+    shot, pass_xy, strength = kick_targets(np.array([robots], float), np.array([kicker]), np.array([ball], float),
+                                           FIELD, STRONGEST_M)
+    return shot[0], pass_xy[0], strength[0]
+
+
+def test_the_paper_primitives_keep_their_indices_and_pass_is_added():
+    assert ACTION_NAMES == ("walk", "turn_left", "turn_right", "shoot", "stay", "pass")
+    assert int(Action.SHOOT) == 3 and int(Action.PASS) == 5
+
+
+def test_a_shot_aims_at_the_open_side_of_the_goal():
+    hx = FIELD.half_length_m
+    # blue 0 on the ball; red's keeper stands on the goal line, left of centre
+    robots = [(0.0, 0.0), (-2.0, 0.0), (hx - 0.2, 0.3), (-hx, 0.0)]
+    shot, _, _ = targets(robots, 0, (hx - 2.0, 0.0))
+    assert shot[0] == pytest.approx(hx)
+    assert -FIELD.goal_half_width_m < shot[1] < -0.2  # away from the keeper, inside the post
+    # nobody in the way: the centre
+    shot, _, _ = targets([(0.0, 0.0), (-2.0, 0.0), (-hx, 2.0), (-hx, -2.0)], 0, (1.0, 0.0))
+    assert shot == pytest.approx((hx, 0.0))
+
+
+def test_a_pass_goes_to_the_open_teammate_at_a_strength_that_reaches_it():
+    ball = (0.0, 0.0)
+    _, pass_xy, strength = targets([(-0.3, 0.0), (2.0, 1.0), (-3.0, 2.0), (-3.0, -2.0)], 0, ball)
+    assert pass_xy == pytest.approx((2.0, 1.0))
+    assert strength == pytest.approx(math.hypot(2.0, 1.0) + PASS_OVERRUN_M)
+    # 3 v 3: the teammate further up is marked (an opponent on the line to it), the other one is open
+    robots = np.array([[(-0.3, 0.0), (2.5, 0.0), (1.0, -1.5), (1.2, 0.05), (-3.0, 2.0), (-3.0, -2.0)]])
+    _, pass_xy, _ = kick_targets(robots, np.array([0]), np.array([ball]), field_for_team_size(3), STRONGEST_M)
+    assert pass_xy[0] == pytest.approx((1.0, -1.5))
+
+
+def test_with_no_receiver_a_pass_is_the_shot():
+    ball = (0.0, 0.0)
+    robots = [(-0.3, 0.0), (0.1, 0.1), (3.0, 2.0), (3.0, -2.0)]  # the only teammate stands at the ball
+    assert math.dist(robots[1], ball) < MIN_PASS_M
+    shot, pass_xy, strength = targets(robots, 0, ball)
+    assert pass_xy == pytest.approx(shot) and strength == STRONGEST_M
+    one_a_side = kick_targets(np.array([[(-0.3, 0.0), (3.0, 0.0)]]), np.array([0]), np.array([ball]),
+                              field_for_team_size(1), STRONGEST_M)
+    assert one_a_side[1] == pytest.approx(one_a_side[0]) and one_a_side[2][0] == STRONGEST_M
+
+
+def test_the_rule_is_the_same_for_both_teams():
+    """The mirrored state (half turn, teams swapped) gives the mirrored targets, to the bit."""
+    rng = np.random.default_rng(4)
+    robots = rng.uniform(-3, 3, (20, 8, 2))
+    ball = rng.uniform(-3, 3, (20, 2))
+    kicker = rng.integers(0, 8, 20)
+    mirrored = -np.concatenate([robots[:, 4:], robots[:, :4]], axis=1)
+    field = field_for_team_size(4)
+    a = kick_targets(robots, kicker, ball, field, STRONGEST_M)
+    b = kick_targets(mirrored, (kicker + 4) % 8, -ball, field, STRONGEST_M)
+    np.testing.assert_array_equal(b[0], -a[0])
+    np.testing.assert_array_equal(b[1], -a[1])
+    np.testing.assert_array_equal(b[2], a[2])
+
+
+def test_a_target_behind_the_robot_is_turned_to_its_side():
+    facing = np.array([[1.0, 0.0], [1.0, 0.0]])
+    ball = np.zeros((2, 2))
+    target = np.array([[-2.0, 0.5], [2.0, -0.5]])  # behind and to the left; ahead
+    turned = within_kick_cone(ball, target, facing)
+    assert turned[0] == pytest.approx((0.0, math.hypot(2.0, 0.5)))  # 90 degrees left, as far
+    assert turned[1] == pytest.approx(target[1])

@@ -1,0 +1,76 @@
+"""The fidelity report: bad input is named before any simulation; figures pair the worlds; a tiny real run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from envs.fidelity import (
+    KINDS,
+    KickTrace,
+    PlayTrace,
+    Report,
+    _layout_rng,
+    figures,
+    main,
+    parse_kinds,
+    pass_layout,
+    shot_layout,
+)
+from envs.field import field_for_team_size
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--scenarios", "0"], "--scenarios must be a positive count"),
+    (["--kinds", "shots,penalties"], "unknown scenario kind(s) ['penalties']"),
+    (["--match-s", "nan"], "--match-s must be a positive number"),
+    (["--out", "/no/such/folder/f.md"], "does not exist"),
+])
+def test_bad_input_is_named_before_any_simulation(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_kinds_parse_in_order_and_need_one():
+    assert parse_kinds("duels, shots") == ("duels", "shots")
+    with pytest.raises(ValueError, match="choose from"):
+        parse_kinds(" , ")
+    assert set(KINDS) == {"shots", "passes", "duels", "matches"}
+
+
+def test_a_scenario_is_the_same_for_a_seed_and_differs_between_seeds():
+    f = field_for_team_size(4)
+    a, b, c = (shot_layout(_layout_rng(s, "shots", 3), f) for s in (0, 0, 1))
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert not np.array_equal(a[2], c[2])
+    xy, heading, ball = pass_layout(_layout_rng(0, "passes", 0), field_for_team_size(4))
+    assert 1.0 - 0.5 <= math.dist(xy[1], ball) <= 4.0 + 0.5  # the receiver 1-4 m out (clipped to the pitch)
+
+
+def test_figures_pair_the_worlds_with_their_ratio():
+    plays = {"tactical": [PlayTrace(seconds=60, robots=8, goals=2, falls=0, possession_changes=10)],
+             "physics": [PlayTrace(seconds=120, robots=8, goals=1, falls=4, possession_changes=30)]}
+    kicks = {"tactical": [KickTrace(kicked=True, touch_s=2.0, goal=True, ball_after_kick=[[0, 0], [1, 0], [2, 0]])],
+             "physics": [KickTrace(kicked=True, touch_s=3.0, goal=False, ball_after_kick=[[0, 0.3], [1, 0], [3, 0]])]}
+    figs = figures(Report(kicks={"shots": kicks}, plays={"matches": plays}))
+    assert figs["goals per minute"] == {"tactical": 2.0, "physics": 0.5, "ratio": 0.25}
+    assert figs["possession changes per minute"]["ratio"] == pytest.approx(1.5)
+    assert figs["falls per robot-minute"]["physics"] == pytest.approx(4 / 16)
+    assert math.isnan(figs["falls per robot-minute"]["ratio"])  # no falls in the tactical world: no ratio
+    assert figs["shots: time to first touch [s]"]["ratio"] == pytest.approx(1.5)
+    assert figs["ball position error 1 s after a kick [m] (median)"]["physics"] == pytest.approx(0.3)
+    assert figs["ball position error 5 s after a kick [m] (median)"]["physics"] == pytest.approx(1.0)
+
+
+def test_a_tiny_run_writes_the_report_and_one_json_object_per_figure(tmp_path, capsys):
+    out = tmp_path / "fidelity.md"
+    assert main(["--scenarios", "1", "--kinds", "shots", "--out", str(out), "--json", "--no-progress"]) == 0
+    figs = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(figs["shots: kicked [share]"]) == {"tactical", "physics", "ratio"}
+    assert figs["shots: kicked [share]"]["tactical"] == 1.0  # a lone shooter behind the ball kicks it
+    assert "| shots: scored [share] |" in out.read_text()
