@@ -7,8 +7,8 @@ share of finished falls got up from at the first try, the median try time from t
 referee's placements (after `nao_wbc.squad.GETUP_TRIES` failed tries, clear of the others) and how far one had to
 move a robot, ball contacts per minute (a robot's contact with the ball that was not touching it the control tick
 before) and the real-time factor. --no-avoidance turns off walking round other robots (`nao_wbc.avoidance`), for
-the same match without it. The physics world's seed decides only the kick-off's coin toss so far, so seeds differ
-in which team kicks off, nothing else.
+the same match without it. A seed varies the kick-off's coin toss and placement, the sensors, the servos and the
+ball (`envs.variation`), so every seed plays its own match.
 """
 
 from __future__ import annotations

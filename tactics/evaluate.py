@@ -252,8 +252,9 @@ def evaluate_main(args: EvaluateArgs) -> dict:
     tables = {a: summarise(rows) for a, rows in evaluate_all(evaluations, args.workers, address, True).items()}
     print(f"World: {args.world}, {args.team_size} v {args.team_size}.")
     if args.world == "physics":
-        print("The physics world's seed decides only the kick-off's coin toss so far, so its matches are not "
-              "independent: matches with the same toss play alike, and the intervals below overstate what they show.")
+        print("Physics match k is seeded seed + k and varies with it (`envs.variation`); the two halves of a "
+              "side-balanced evaluation replay the same seeds with the sides swapped, so the matches come in pairs "
+              "and the intervals below, which treat them as independent, overstate what they show.")
     print(results_table(tables, args.opponent, args.matches, args.seed, args.match_length_s))
     if args.crossplay:
         teams = {**makers, **{name: partial(load_policy, name) for name in SCRIPTED_TEAMS}}
