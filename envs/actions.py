@@ -63,27 +63,35 @@ def team_sign(team_size: int) -> np.ndarray:
 
 
 def kick_targets(robot_xy_m: np.ndarray, kicker: np.ndarray, ball_xy_m: np.ndarray, field: Field,
-                 strongest_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where K kicking robots' SHOOT and PASS would send the ball (see the module docstring).
+                 strongest_m: float, passing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where K kicking robots send the ball, and how far (see the module docstring).
 
     robot_xy_m (K, R, 2): all robots of each kicker's match, world frame; kicker (K,) the kicking robot's index
-    (team = index // N); ball_xy_m (K, 2); strongest_m: the strongest kick's roll-out [m].
-    Returns (shot_xy (K, 2), pass_xy (K, 2), pass_strength_m (K,)) in the world frame; a PASS without a
-    receiver is the shot, at full strength.
+    (team = index // N); ball_xy_m (K, 2); strongest_m: the strongest kick's roll-out [m]; passing (K,) bool:
+    PASS (else SHOOT). Returns (target_xy (K, 2) in the world frame, strength_m (K,)); a PASS without a
+    receiver is the shot, at full strength. Each rule runs only on the rows that need it (the tactical world
+    calls this every tick for every robot walking up).
     """
     n = robot_xy_m.shape[1] // 2
     team = kicker // n
     sign = np.where(team == 0, 1.0, -1.0)[:, None]
     ball = ball_xy_m * sign  # the team frame: attacking +x
     rows = np.arange(len(kicker))[:, None]
-    own = robot_xy_m[rows, team[:, None] * n + np.arange(n)] * sign[..., None]  # (K, N, 2)
-    foes = robot_xy_m[rows, (1 - team)[:, None] * n + np.arange(n)] * sign[..., None]
-    shot = _shot_aim(ball, foes, field)
-    mate_xy, has_receiver = _best_receiver(ball, own, foes, kicker % n)
-    pass_xy = np.where(has_receiver[:, None], mate_xy, shot)
-    dist = np.hypot(*(pass_xy - ball).T)
-    strength = np.where(has_receiver, np.minimum(dist + PASS_OVERRUN_M, strongest_m), strongest_m)
-    return shot * sign, pass_xy * sign, strength
+    foes = robot_xy_m[rows, (1 - team)[:, None] * n + np.arange(n)] * sign[..., None]  # (K, N, 2)
+    target = np.zeros_like(ball)
+    strength = np.full(len(kicker), float(strongest_m))
+    shooting = ~np.asarray(passing, dtype=bool)
+    if not shooting.all():
+        p = ~shooting
+        own = robot_xy_m[rows[p], team[p, None] * n + np.arange(n)] * sign[p, None]
+        mate_xy, has = _best_receiver(ball[p], own, foes[p], kicker[p] % n)
+        dist = np.hypot(*(mate_xy - ball[p]).T)
+        target[p] = mate_xy
+        strength[p] = np.where(has, np.minimum(dist + PASS_OVERRUN_M, strongest_m), strongest_m)
+        shooting[np.flatnonzero(p)[~has]] = True
+    if shooting.any():
+        target[shooting] = _shot_aim(ball[shooting], foes[shooting], field)
+    return target * sign, strength
 
 
 def within_kick_cone(ball_xy_m: np.ndarray, target_xy_m: np.ndarray, facing: np.ndarray) -> np.ndarray:

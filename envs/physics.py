@@ -304,13 +304,12 @@ class PhysicsWorld:
         ball = self.squad.ball_xy(0)
         if math.dist(ball, nao.position_xy()) > WALK_UP_REACH_M:
             return None
-        shot, pass_xy, pass_m = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field,
-                                             STRONGEST_KICK_M)
-        passing = action is Action.PASS
+        target, strength = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field, STRONGEST_KICK_M,
+                                        np.array([action is Action.PASS]))
         yaw = nao.yaw_rad()
-        facing = np.array([[math.cos(yaw), math.sin(yaw)]])
-        target = within_kick_cone(ball[None, :], pass_xy if passing else shot, facing)[0]
-        strength = float(pass_m[0]) if passing and pass_m[0] < STRONGEST_KICK_M else None  # None: the strongest
+        target = within_kick_cone(ball[None, :], target, np.array([[math.cos(yaw), math.sin(yaw)]]))[0]
+        asked = float(strength[0])
+        strength = asked if asked < STRONGEST_KICK_M else None  # None: the strongest kick
         return Command(Primitive.KICK, ball_xy_m=self._in_robot_frame(i, ball), target_xy_m=self._in_robot_frame(
             i, target), strength_m=strength)
 

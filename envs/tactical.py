@@ -194,9 +194,8 @@ class TacticalWorld:
             return told
         b, r = np.nonzero(told)
         ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
-        shot, pass_xy, pass_m = kick_targets(self._xy[b], r, ball, self.field, c.strongest_kick_m)
-        passing = a[b, r] == _PASS
-        target = within_kick_cone(ball, np.where(passing[:, None], pass_xy, shot), facing)
+        target, strength = kick_targets(self._xy[b], r, ball, self.field, c.strongest_kick_m, a[b, r] == _PASS)
+        target = within_kick_cone(ball, target, facing)
         line = target - ball
         length = np.hypot(line[:, 0], line[:, 1])
         u = np.where((length > 1e-9)[:, None], line / np.maximum(length, 1e-9)[:, None], facing)
@@ -210,7 +209,7 @@ class TacticalWorld:
         kick = lined_up.nonzero()[0]
         self._kick_left[b[kick], r[kick]] = self._kick_ticks
         self._kick_line[b[kick], r[kick]] = u[kick]
-        self._kick_strength_m[b[kick], r[kick]] = np.where(passing, pass_m, c.strongest_kick_m)[kick]
+        self._kick_strength_m[b[kick], r[kick]] = strength[kick]
         return told
 
     def _walk_up_waypoint(self, xy: np.ndarray, ball: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -19,9 +19,17 @@ FIELD = field_for_team_size(2)
 STRONGEST_M = 4.4
 
 
+def both(robots, kicker, ball, field=FIELD):
+    """(shot_xy (K, 2), pass_xy (K, 2), pass strength (K,)) of K kickers: the rule run as SHOOT and as PASS."""
+    robots, ball = np.asarray(robots, float), np.asarray(ball, float)
+    shot, full = kick_targets(robots, kicker, ball, field, STRONGEST_M, np.zeros(len(kicker), bool))
+    assert (full == STRONGEST_M).all()  # a shot is always at full strength
+    pass_xy, strength = kick_targets(robots, kicker, ball, field, STRONGEST_M, np.ones(len(kicker), bool))
+    return shot, pass_xy, strength
+
+
 def targets(robots, kicker, ball):
-    shot, pass_xy, strength = kick_targets(np.array([robots], float), np.array([kicker]), np.array([ball], float),
-                                           FIELD, STRONGEST_M)
+    shot, pass_xy, strength = both([robots], np.array([kicker]), [ball])
     return shot[0], pass_xy[0], strength[0]
 
 
@@ -49,8 +57,18 @@ def test_a_pass_goes_to_the_open_teammate_at_a_strength_that_reaches_it():
     assert strength == pytest.approx(math.hypot(2.0, 1.0) + PASS_OVERRUN_M)
     # 3 v 3: the teammate further up is marked (an opponent on the line to it), the other one is open
     robots = np.array([[(-0.3, 0.0), (2.5, 0.0), (1.0, -1.5), (1.2, 0.05), (-3.0, 2.0), (-3.0, -2.0)]])
-    _, pass_xy, _ = kick_targets(robots, np.array([0]), np.array([ball]), field_for_team_size(3), STRONGEST_M)
+    _, pass_xy, _ = both(robots, np.array([0]), [ball], field_for_team_size(3))
     assert pass_xy[0] == pytest.approx((1.0, -1.5))
+
+
+def test_a_batch_mixing_shots_and_passes_gives_each_row_its_own_rule():
+    rng = np.random.default_rng(5)
+    robots, ball, kicker = rng.uniform(-3, 3, (12, 8, 2)), rng.uniform(-3, 3, (12, 2)), rng.integers(0, 8, 12)
+    passing = rng.random(12) < 0.5
+    shot, pass_xy, strength = both(robots, kicker, ball, field_for_team_size(4))
+    mixed, mixed_m = kick_targets(robots, kicker, ball, field_for_team_size(4), STRONGEST_M, passing)
+    np.testing.assert_array_equal(mixed, np.where(passing[:, None], pass_xy, shot))
+    np.testing.assert_array_equal(mixed_m, np.where(passing, strength, STRONGEST_M))
 
 
 def test_with_no_receiver_a_pass_is_the_shot():
@@ -59,9 +77,8 @@ def test_with_no_receiver_a_pass_is_the_shot():
     assert math.dist(robots[1], ball) < MIN_PASS_M
     shot, pass_xy, strength = targets(robots, 0, ball)
     assert pass_xy == pytest.approx(shot) and strength == STRONGEST_M
-    one_a_side = kick_targets(np.array([[(-0.3, 0.0), (3.0, 0.0)]]), np.array([0]), np.array([ball]),
-                              field_for_team_size(1), STRONGEST_M)
-    assert one_a_side[1] == pytest.approx(one_a_side[0]) and one_a_side[2][0] == STRONGEST_M
+    shot, pass_xy, strength = both([[(-0.3, 0.0), (3.0, 0.0)]], np.array([0]), [ball], field_for_team_size(1))
+    assert pass_xy == pytest.approx(shot) and strength[0] == STRONGEST_M  # team size 1: PASS is SHOOT
 
 
 def test_the_rule_is_the_same_for_both_teams():
@@ -72,8 +89,8 @@ def test_the_rule_is_the_same_for_both_teams():
     kicker = rng.integers(0, 8, 20)
     mirrored = -np.concatenate([robots[:, 4:], robots[:, :4]], axis=1)
     field = field_for_team_size(4)
-    a = kick_targets(robots, kicker, ball, field, STRONGEST_M)
-    b = kick_targets(mirrored, (kicker + 4) % 8, -ball, field, STRONGEST_M)
+    a = both(robots, kicker, ball, field)
+    b = both(mirrored, (kicker + 4) % 8, -ball, field)
     np.testing.assert_array_equal(b[0], -a[0])
     np.testing.assert_array_equal(b[1], -a[1])
     np.testing.assert_array_equal(b[2], a[2])

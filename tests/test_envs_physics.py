@@ -84,7 +84,9 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
     xy = np.array([[[0.0, 0.0], [2.0, 1.0], [-2.0, 2.0], [-2.0, -2.0]]])
     w.place_robots(np.ones(1, bool), xy, np.zeros((1, 4)))
     w.place_ball(np.ones(1, bool), np.array([[0.5, 0.1]]))
-    shot, pass_xy, strength = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M)
+    shot, _ = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M, np.array([False]))
+    pass_xy, strength = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M,
+                                     np.array([True]))
     pose = np.array([*w.squad.robots[0].position_xy(), w.squad.robots[0].yaw_rad()])
     for action, target, asked in ((Action.SHOOT, shot[0], None), (Action.PASS, pass_xy[0], strength[0])):
         kick = w._walk_up_kick(0, action)
