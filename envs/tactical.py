@@ -224,40 +224,46 @@ class TacticalWorld:
         return np.where((along > -_APPROACH.behind_m)[:, None], around, pose)
 
     def _separate_robots(self) -> np.ndarray:
-        """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed."""
+        """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed.
+        Only the matches with a touching pair do the arithmetic (a few in a hundred)."""
         i, j = self._pair_i, self._pair_j
         x, y = self._xy[..., 0], self._xy[..., 1]
         dx = x[:, i] - x[:, j]  # (B, P) from j to i, over the R (R - 1) / 2 pairs
         dy = y[:, i] - y[:, j]
         dist2 = dx * dx + dy * dy
         touching = dist2 < self._body_gap_m**2
-        if not touching.any():
-            return np.zeros(self._xy.shape[:2], dtype=bool)
-        dist = np.sqrt(dist2)
+        pushed = np.zeros(self._xy.shape[:2], dtype=bool)
+        rows = np.flatnonzero(touching.any(axis=1))
+        if not rows.size:
+            return pushed
+        dx, dy, touching = dx[rows], dy[rows], touching[rows]
+        dist = np.sqrt(dist2[rows])
         apart = dist > 1e-9
         half_overlap = np.where(touching, 0.5 * (self._body_gap_m - dist), 0.0)
         scale = half_overlap / np.where(apart, dist, 1.0)
         px, py = dx * scale, dy * scale
         if (touching & ~apart).any():  # two robots on one spot
-            part = self._parting_directions() * half_overlap[..., None]
+            part = self._parting_directions(rows) * half_overlap[..., None]
             px = np.where(apart, px, part[..., 0])
             py = np.where(apart, py, part[..., 1])
-        push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (B, R, R - 1, 2)
-        self._xy += push.sum(axis=2)
-        return touching[:, self._pairs_seen].any(axis=2)
+        push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (M, R, R - 1, 2)
+        self._xy[rows] += push.sum(axis=2)
+        pushed[rows] = touching[:, self._pairs_seen].any(axis=2)
+        return pushed
 
-    def _parting_directions(self) -> np.ndarray:
-        """(B, P, 2) unit direction in which pair (i, j) would move i away from j, were they on one spot: along
-        the difference of their headings, else (facing alike) sideways to it, to the left for the lower-numbered
-        teammate, and between opponents to the left for the one attacking the half the spot is in (none on the
-        halfway line). Every choice maps onto itself in the mirror: no team is favoured."""
+    def _parting_directions(self, rows: np.ndarray) -> np.ndarray:
+        """(M, P, 2) unit direction in which pair (i, j) of the matches `rows` would move i away from j, were
+        they on one spot: along the difference of their headings, else (facing alike) sideways to it, to the left
+        for the lower-numbered teammate, and between opponents to the left for the one attacking the half the
+        spot is in (none on the halfway line). Every choice maps onto itself in the mirror: no team is favoured."""
         i, j = self._pair_i, self._pair_j
-        u = self._facing[:, i] - self._facing[:, j]
+        facing, xy = self._facing[rows], self._xy[rows]
+        u = facing[:, i] - facing[:, j]
         norm = np.sqrt(u[..., 0] ** 2 + u[..., 1] ** 2)
-        left = np.stack([-self._facing[:, i, 1], self._facing[:, i, 0]], axis=-1)
+        left = np.stack([-facing[:, i, 1], facing[:, i, 0]], axis=-1)
         n = self.team_size
         attack = np.where(i < n, 1.0, -1.0)  # i's attacking direction along x
-        side = np.where(i // n == j // n, 1.0, np.sign(self._xy[:, i, 0] * attack))
+        side = np.where(i // n == j // n, 1.0, np.sign(xy[:, i, 0] * attack))
         return np.where((norm > 1e-9)[..., None], u / np.maximum(norm, 1e-9)[..., None], side[..., None] * left)
 
     def _keep_on_pitch(self) -> None:
@@ -272,31 +278,37 @@ class TacticalWorld:
         both sides block each other), and a kick contested by both teams is nobody's.
         """
         contact = self._kick_left == self._contact_left
-        if not contact.any():
-            return np.full(self.num_matches, NO_ROBOT), np.zeros(self.num_matches, dtype=bool)
-        to_ball = self._ball_xy[:, None, :] - self._xy
+        kicker, kicked = np.full(self.num_matches, NO_ROBOT), np.zeros(self.num_matches, dtype=bool)
+        rows = np.flatnonzero(contact.any(axis=1))  # only the matches with a foot at the ball this tick
+        if not rows.size:
+            return kicker, kicked
+        to_ball = self._ball_xy[rows, None, :] - self._xy[rows]
+        facing = self._facing[rows]
         dist = np.sqrt(to_ball[..., 0] ** 2 + to_ball[..., 1] ** 2)
-        ahead = to_ball[..., 0] * self._facing[..., 0] + to_ball[..., 1] * self._facing[..., 1]
-        reach = contact & (dist <= self._kick_range_m) & (ahead >= self._cos_cone * dist)
+        ahead = to_ball[..., 0] * facing[..., 0] + to_ball[..., 1] * facing[..., 1]
+        reach = contact[rows] & (dist <= self._kick_range_m) & (ahead >= self._cos_cone * dist)
         score = np.where(reach, dist, np.inf)
         kicking = tied_for_least(score)
-        kicked = kicking.any(axis=1)
-        launch = self._sum_over_robots(self._launch_velocities(kicked) * kicking[..., None])
+        hit = kicking.any(axis=1)
+        launch = self._sum_over_robots(self._launch_velocities(rows, hit) * kicking[..., None])
         launch /= np.maximum(kicking.sum(axis=1), 1)[:, None]
-        self._ball_v = np.where(kicked[:, None], launch, self._ball_v)
-        return uncontested_robot(score, self.team_size), kicked
+        self._ball_v[rows[hit]] = launch[hit]
+        kicker[rows], kicked[rows] = uncontested_robot(score, self.team_size), hit
+        return kicker, kicked
 
-    def _launch_velocities(self, kicked: np.ndarray) -> np.ndarray:
-        """(B, R, 2) the ball's launch velocity if each robot kicked it now [m/s], drawn in the kicked (B,)
-        matches only; a team's spread draws from its own stream (`seed`)."""
+    def _launch_velocities(self, rows: np.ndarray, kicked: np.ndarray) -> np.ndarray:
+        """(M, R, 2) the ball's launch velocity in the matches `rows` if each robot kicked it now [m/s], drawn in
+        the kicked (M,) ones only; a team's spread draws from its own stream (`seed`)."""
         cal = self.calibration
-        noise = self._team_draws(kicked, lambda rng, n: rng.standard_normal((2, n)), (2,))
+        needed = np.zeros(self.num_matches, dtype=bool)
+        needed[rows[kicked]] = True
+        noise = self._team_draws(needed, lambda rng, n: rng.standard_normal((2, n)), (2,))[:, rows]
         ratio = np.maximum(0.0, cal.kick_roll_ratio + cal.kick_roll_ratio_std * noise[0])
-        roll_m = np.minimum(self._kick_strength_m, cal.strongest_kick_m) * ratio
+        roll_m = np.minimum(self._kick_strength_m[rows], cal.strongest_kick_m) * ratio
         speed = np.sqrt(2.0 * cal.ball_rolling_decel_mps2 * roll_m)  # rolls roll_m at the constant deceleration
         turn = cal.kick_direction_std_rad * noise[1]
         c, s = np.cos(turn), np.sin(turn)
-        fx, fy = self._kick_line[..., 0], self._kick_line[..., 1]
+        fx, fy = self._kick_line[rows, :, 0], self._kick_line[rows, :, 1]
         return speed[..., None] * np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1)
 
     def _roll_ball(self, robot_v: np.ndarray) -> np.ndarray:
@@ -316,7 +328,8 @@ class TacticalWorld:
         self._ball_xy = self._ball_xy + disp * t_hit[:, None]
         self._ball_v = v_after
         if hit.any():
-            self._bounce(meets, robot_v)
+            rows = np.flatnonzero(hit)
+            self._bounce(rows, meets[rows], robot_v[rows])
         return uncontested_robot(np.where(meets, t, np.inf), self.team_size)
 
     def _contact_fractions(self, disp: np.ndarray) -> np.ndarray:
@@ -333,20 +346,22 @@ class TacticalWorld:
         t = np.where(cc <= 0.0, 0.0, t)
         return np.where(t >= 0.0, t, np.inf)
 
-    def _bounce(self, meets: np.ndarray, robot_v: np.ndarray) -> None:
-        """Move the ball out of the footprints it meets (B, R) and reflect its velocity relative to each robot's.
+    def _bounce(self, rows: np.ndarray, meets: np.ndarray, robot_v: np.ndarray) -> None:
+        """Move the ball of the matches `rows` out of the footprints it meets (M, R) and reflect its velocity
+        relative to each robot's (M, R, 2).
 
         Several footprints at once (a squeeze) act together: their corrections and impulses add up.
         """
-        n = self._ball_xy[:, None, :] - self._xy  # (B, R, 2) from each robot's centre to the ball
+        n = self._ball_xy[rows, None, :] - self._xy[rows]  # (M, R, 2) from each robot's centre to the ball
         norm = np.sqrt(n[..., 0] ** 2 + n[..., 1] ** 2)
-        n = np.where((norm > 1e-9)[..., None], n / np.maximum(norm, 1e-9)[..., None], self._facing)  # centred: ahead
+        centred = self._facing[rows]  # a ball on a robot's centre goes out ahead
+        n = np.where((norm > 1e-9)[..., None], n / np.maximum(norm, 1e-9)[..., None], centred)
         depth = np.where(meets, self._bounce_gap_m + 1e-6 - norm, 0.0)
-        rel = self._ball_v[:, None, :] - robot_v
+        rel = self._ball_v[rows, None, :] - robot_v
         vn = rel[..., 0] * n[..., 0] + rel[..., 1] * n[..., 1]
         impulse = np.where(meets & (vn < 0.0), -(1.0 + self.calibration.ball_restitution) * vn, 0.0)
-        self._ball_xy += self._sum_over_robots(depth[..., None] * n)
-        self._ball_v += self._sum_over_robots(impulse[..., None] * n)
+        self._ball_xy[rows] += self._sum_over_robots(depth[..., None] * n)
+        self._ball_v[rows] += self._sum_over_robots(impulse[..., None] * n)
 
     def _team_draws(self, needed: np.ndarray, draw, lead: tuple[int, ...]) -> np.ndarray:
         """(*lead, B, R) draws, in the needed (B,) matches from both teams' streams (draw(rng, N) -> (*lead, N)),
