@@ -1,6 +1,6 @@
 """Measure the tactical world's parameters from the body: the primitives of nao_wbc run in MuJoCo.
 
-    python -m envs.calibrate [--kicks 10] [--seed 0] [--out envs/calibration.json] [--json]
+    python -m envs.calibrate [--kicks 24] [--falls 16] [--seed 0] [--out envs/calibration.json] [--json]
 
 Experiments, each on its own floor (one robot unless stated):
   - walk: WALK for 14 s; speed along the heading from 4 s on (the start-up is not the gait);
@@ -17,7 +17,11 @@ Experiments, each on its own floor (one robot unless stated):
   - bounce: a ball rolled at a standing robot's feet; restitution = speed out / speed in (the ball
     runs up the toe box and rolls back, which returns about all of its speed);
   - collisions: two robots walking head-on (three lateral offsets); falls per robot per decision tick
-    in contact. With no fall seen the chance is written as 0 and the note gives the 95% upper bound.
+    in contact. With no fall seen the chance is written as 0 and the note gives the 95% upper bound;
+  - get-ups: `--falls` pushes that topple a standing robot, forward and backward in turn (seeded impulse and
+    direction), every other pair of them with a second robot standing 0.45-0.75 m away where it falls (most
+    failed tries in matches are robots lying against another); per fall, the time out of play (the fall to
+    standing again), the tries and whether the referee had to stand it up (`nao_wbc.squad.GETUP_TRIES`).
 The robot's footprint radius is geometry (half the NAO's 0.275 m width), not measured here.
 """
 
@@ -39,11 +43,10 @@ from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.planar import in_frame, wrap_rad
 from nao_wbc.primitives import Command, Primitive
-from nao_wbc.squad import KICK_BALL_GAP_M, Squad
+from nao_wbc.squad import GETUP_TRIES, KICK_BALL_GAP_M, Squad
 
 from .calibration import (
     DEFAULT_CALIBRATION_PATH,
-    FALL_RECOVERY_S,
     ROBOT_RADIUS_M,
     Calibration,
     validate_calibration,
@@ -85,6 +88,15 @@ class WalkUpRecord:
 
 
 @dataclass
+class FallRecord:
+    forward: bool  # pushed forward (it lies on its front), else backward
+    beside_robot: bool  # another robot stood where it fell
+    out_s: float  # the fall to standing again, by itself or by the referee
+    tries: int  # get-up tries it made
+    placed: bool  # the referee stood it up after GETUP_TRIES failed tries
+
+
+@dataclass
 class Measurements:
     walk_speed_mps: float = 0.0
     turn_rates_radps: list[float] = field(default_factory=list)
@@ -93,6 +105,7 @@ class Measurements:
     restitutions: list[float] = field(default_factory=list)
     contact_ticks: int = 0
     collision_falls: int = 0
+    falls: list[FallRecord] = field(default_factory=list)
 
 
 def _run(squad: Squad, seconds: float, each_tick=None) -> None:
@@ -288,10 +301,51 @@ def measure_collisions(bar: tqdm) -> tuple[int, int]:
     return contact_ticks, falls
 
 
+# ----------------------------------------------------------------- getting up
+FALL_PUSH_NS = (9.0, 12.0)  # impulse range that topples a standing NAO (WBC notes: 9 N s did, forward and back)
+FALL_WITHIN_S = 3.0  # a push that has not toppled the robot by then did not (left out)
+GETUP_WITHIN_S = 60.0  # GETUP_TRIES tries take well under this
+
+
+def fall_and_get_up(rng: np.random.Generator, forward: bool, beside_robot: bool) -> FallRecord | None:
+    """Push a standing robot over and wait until it stands again; None if the push did not topple it."""
+    squad = Squad(2 if beside_robot else 1)
+    squad.stand_robot(0, 0.0, 0.0, 0.0)
+    direction = (0.0 if forward else math.pi) + rng.uniform(-0.4, 0.4)
+    along, across = rng.uniform(0.45, 0.75), rng.uniform(-0.2, 0.2)
+    if beside_robot:
+        c, s = math.cos(direction), math.sin(direction)
+        squad.stand_robot(1, along * c - across * s, along * s + across * c, rng.uniform(-math.pi, math.pi))
+    impulse = rng.uniform(*FALL_PUSH_NS)
+    _run(squad, 0.3)
+    squad.push(0, (impulse * math.cos(direction), impulse * math.sin(direction)))
+    rec, fell_s = squad.records[0], None
+    while squad.time_s < GETUP_WITHIN_S:
+        squad.tick()
+        if fell_s is None and rec.down:
+            fell_s = squad.time_s
+        elif fell_s is None and squad.time_s > FALL_WITHIN_S:
+            return None
+        elif fell_s is not None and not rec.down:
+            tries = GETUP_TRIES if rec.placements else rec.failed_getups + 1
+            return FallRecord(forward, beside_robot, squad.time_s - fell_s, tries, bool(rec.placements))
+    raise RuntimeError(f"a fallen robot neither got up nor was stood up within {GETUP_WITHIN_S} s")
+
+
+def measure_falls(n: int, rng: np.random.Generator, bar: tqdm) -> list[FallRecord]:
+    out = []
+    for k in range(n):
+        record = fall_and_get_up(rng, forward=k % 2 == 0, beside_robot=k % 4 >= 2)
+        if record is not None:
+            out.append(record)
+        bar.update()
+    return out
+
+
 # ----------------------------------------------------------------- the file
-def measure(kicks: int, seed: int, progress: bool = True) -> Measurements:
+def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True) -> Measurements:
     rng = np.random.default_rng(seed)
-    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + 3
+    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + 3 + falls
     m = Measurements()
     with tqdm(total=steps, desc="calibrating", unit="trial", disable=not progress, file=sys.stderr) as bar:
         m.walk_speed_mps = measure_walk_speed()
@@ -303,6 +357,7 @@ def measure(kicks: int, seed: int, progress: bool = True) -> Measurements:
         m.reach_hits = measure_reach(bar)
         m.restitutions = measure_restitution(bar)
         m.contact_ticks, m.collision_falls = measure_collisions(bar)
+        m.falls = measure_falls(falls, np.random.default_rng([seed, 1]), bar)  # its own stream: kicks stay as they were
     return m
 
 
@@ -313,6 +368,20 @@ def walk_up_table(kicks: list[WalkUpRecord]) -> str:
         t = [k.walk_up_s for k in kicks if low <= k.ball_distance_m < high and math.isfinite(k.walk_up_s)]
         rows.append(f"{low}-{high} m: {np.median(t):.2f} s (n={len(t)})" if t else f"{low}-{high} m: none")
     return ", ".join(rows)
+
+
+def getup_table(falls: list[FallRecord]) -> str:
+    """Per kind of fall: how many, got up at the first try, median time out of play."""
+    rows = []
+    for forward in (True, False):
+        for beside in (False, True):
+            group = [f for f in falls if f.forward == forward and f.beside_robot == beside]
+            if not group:
+                continue
+            first = sum(f.tries == 1 and not f.placed for f in group)
+            rows.append(f"{'front' if forward else 'back'}{' beside a robot' if beside else ''}: {first} of "
+                        f"{len(group)} at the first try, median {np.median([f.out_s for f in group]):.2f} s")
+    return "; ".join(rows)
 
 
 def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
@@ -330,6 +399,11 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     n_contact = max(m.contact_ticks, 1)
     fall_chance = m.collision_falls / n_contact
     restitution = float(np.mean(m.restitutions)) if m.restitutions else Calibration().ball_restitution
+    if not m.falls:
+        raise RuntimeError("no push toppled the robot: nothing to measure get-ups from")
+    tries = sum(f.tries for f in m.falls)
+    failed = sum(f.tries - (not f.placed) for f in m.falls)
+    one_try = [f.out_s for f in m.falls if f.tries == 1]
     approach = ApproachSettings()
     cal = replace(
         Calibration(),
@@ -350,7 +424,10 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         ball_restitution=min(max(restitution, 0.0), 1.0),
         robot_radius_m=ROBOT_RADIUS_M,
         fall_chance_per_contact_tick=fall_chance,
-        fall_recovery_s=FALL_RECOVERY_S,
+        getup_try_s=sum(f.out_s for f in m.falls) / tries,
+        getup_try_std_s=float(np.std(one_try, ddof=1)) if len(one_try) > 1 else 0.0,
+        getup_failure_chance=failed / tries,
+        getup_tries=GETUP_TRIES,
     )
     given_up = sum(k.outcome != "kicked" for k in m.kicks)
     notes = {
@@ -380,7 +457,14 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
             f"measured: {m.collision_falls} falls in {m.contact_ticks} robot decision ticks in contact "
             f"(two robots walking head-on, 3 offsets)"
             + (f"; none seen, 95% upper bound {3.0 / n_contact:.3f}" if m.collision_falls == 0 else "")),
-        "fall_recovery_s": "envs.calibration.FALL_RECOVERY_S: a fall takes a robot out of play this long",
+        "getup_try_s": (f"measured: time out of play over get-up tries, {len(m.falls)} falls ({tries} tries); "
+                        f"{getup_table(m.falls)}"),
+        "getup_try_std_s": f"measured: sample std of the time out of play of the {len(one_try)} falls got up from "
+                           "at the first try",
+        "getup_failure_chance": (f"measured: {failed} of {tries} get-up tries failed; "
+                                 f"{sum(f.placed for f in m.falls)} of {len(m.falls)} falls ended in the referee's "
+                                 "placement"),
+        "getup_tries": "nao_wbc.squad.GETUP_TRIES: failed tries after which the referee stands a robot up",
         "ball_radius_m": "nao_wbc.mujoco_model.BALL_RADIUS_M",
     }
     return validate_calibration(cal), notes
@@ -390,17 +474,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m envs.calibrate", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--kicks", type=int, default=24, help="walk-up kicks for the launch distribution (2..200)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the ball-placement jitter")
+    parser.add_argument("--falls", type=int, default=16, help="pushed falls for the get-up figures (2..200)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the ball placement and push jitter")
     parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")
     parser.add_argument("--json", action="store_true", help="print the written document as JSON on the last line")
     args = parser.parse_args(argv)
     if not 2 <= args.kicks <= 200:
         parser.error(f"--kicks must be in 2..200, got {args.kicks}")
+    if not 2 <= args.falls <= 200:
+        parser.error(f"--falls must be in 2..200, got {args.falls}")
     if not args.out.parent.is_dir():
         parser.error(f"--out: folder {args.out.parent} does not exist")
-    m = measure(args.kicks, args.seed)
+    m = measure(args.kicks, args.seed, args.falls)
     cal, notes = calibration_from(m)
-    source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --seed {args.seed}` on {date.today()}: "
+    source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --falls {args.falls} --seed {args.seed}` "
+              f"on {date.today()}: "
               "nao_wbc's primitives in MuJoCo (see each note)")
     write_calibration(args.out, cal, source, notes)
     for name, value in vars(cal).items():

@@ -11,14 +11,10 @@ from nao_wbc.approach import ApproachSettings
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
-CALIBRATION_SCHEMA_VERSION = 2  # 2: the walk-up kick (SHOOT, PASS)
+CALIBRATION_SCHEMA_VERSION = 3  # 2: the walk-up kick (SHOOT, PASS); 3: get-up tries in place of a fixed recovery
 
 _APPROACH = ApproachSettings()
 ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
-# How long a fall takes a robot out of play [s]. It was the referee's 5 s penalty; now the body gets up by itself
-# (nao_wbc.getup) and the time is the fall-to-standing of bench/crowd.py, rounded to the same 5 s until
-# `envs.calibrate` measures it with its spread (issue 14), so the tactical world and its models stay as trained.
-FALL_RECOVERY_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -48,7 +44,13 @@ class Calibration:
     ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
     robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
     fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
-    fall_recovery_s: float = FALL_RECOVERY_S  # a fallen robot is out of play this long
+    # A fallen robot gets up by itself (nao_wbc.getup): each try takes getup_try_s (drawn, from the fall or the
+    # failed try before to the try's end) and fails with getup_failure_chance; after getup_tries failed tries the
+    # referee stands it up. It is out of play until then.
+    getup_try_s: float = 4.0
+    getup_try_std_s: float = 1.0
+    getup_failure_chance: float = 0.2
+    getup_tries: int = 3
     ball_radius_m: float = BALL_RADIUS_M
 
 
@@ -71,7 +73,10 @@ CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "ball_restitution": (0.0, 1.0),
     "robot_radius_m": (0.05, 0.5),
     "fall_chance_per_contact_tick": (0.0, 1.0),
-    "fall_recovery_s": (0.0, 60.0),
+    "getup_try_s": (0.2, 30.0),
+    "getup_try_std_s": (0.0, 30.0),
+    "getup_failure_chance": (0.0, 1.0),
+    "getup_tries": (1, 10),
     "ball_radius_m": (0.01, 0.2),
 }
 
@@ -90,6 +95,9 @@ def validate_calibration(calibration: Calibration) -> Calibration:
                                    f"got {value!r}")
         if not low <= value <= high:
             raise CalibrationError(f"calibration field {f.name!r} = {value} is out of range; allowed [{low}, {high}]")
+    if calibration.getup_tries != int(calibration.getup_tries):
+        raise CalibrationError(f"calibration field 'getup_tries' must be a whole number in [1, 10], "
+                               f"got {calibration.getup_tries!r}")
     if calibration.kick_contact_s > calibration.kick_duration_s:
         raise CalibrationError(f"calibration field 'kick_contact_s' = {calibration.kick_contact_s} must not exceed "
                                f"'kick_duration_s' = {calibration.kick_duration_s}; allowed [0, kick_duration_s]")

@@ -35,8 +35,8 @@ class TacticalWorld:
     overlap (pairs are pushed apart); the ball rolls with constant deceleration, is swept against the
     footprints and bounces off them with restitution relative to the robot's motion, so a robot walking
     into the ball pushes it ahead (dribbling). A walking robot pushing another may fall (calibrated chance),
-    then lies for the recovery time. Robots stay on the field and its border strip; the ball is left to the
-    referee once it crosses a line.
+    then lies while it gets up (tries of calibrated length and failure chance). Robots stay on the field and
+    its border strip; the ball is left to the referee once it crosses a line.
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
     once (a squeeze, two kicks) bounces off all of them and is credited to nobody (`envs.possession`); two
@@ -78,7 +78,6 @@ class TacticalWorld:
         self._turn_cos, self._turn_sin = math.cos(c.turn_rate_radps * dt), math.sin(c.turn_rate_radps * dt)
         self._kick_ticks = max(1, math.ceil(c.kick_duration_s / dt - 1e-9))
         self._contact_left = self._kick_ticks - min(self._kick_ticks - 1, round(c.kick_contact_s / dt))
-        self._down_ticks = max(1, math.ceil(c.fall_recovery_s / dt - 1e-9))
         self._body_gap_m = 2.0 * c.robot_radius_m
         self._bounce_gap_m = c.robot_radius_m + c.ball_radius_m
         self._kick_range_m = self._bounce_gap_m + c.kick_reach_m
@@ -384,9 +383,24 @@ class TacticalWorld:
             return np.zeros_like(pushing)
         draws = self._team_draws(pushing.any(axis=1), lambda rng, n: rng.random(n), ())
         fell = pushing & (draws < chance)
-        self._down_left[fell] = self._down_ticks
-        self._kick_left[fell] = 0
+        if fell.any():
+            self._down_left[fell] = self._getup_ticks(fell)[fell]
+            self._kick_left[fell] = 0
         return fell
+
+    def _getup_ticks(self, fell: np.ndarray) -> np.ndarray:
+        """(B, R) ticks each robot that fell (B, R) lies and gets up: get-up tries of drawn length until one
+        succeeds, or until the calibrated number failed and the referee stands it up (drawn from the team's
+        stream in the matches with a fall only)."""
+        c = self.calibration
+        tries = int(c.getup_tries)
+        draws = self._team_draws(fell.any(axis=1), lambda rng, n: np.concatenate(
+            [rng.standard_normal((tries, n)), rng.random((tries, n))]), (2 * tries,))
+        try_s = np.maximum(self.tick_s, c.getup_try_s + c.getup_try_std_s * draws[:tries])  # (tries, B, R)
+        failed = draws[tries:] < c.getup_failure_chance
+        made = np.cumprod(np.concatenate([np.ones_like(failed[:1]), failed[:-1]]), axis=0)  # the tries before failed
+        seconds = (try_s * made).sum(axis=0)
+        return np.maximum(1, np.ceil(seconds / self.tick_s - 1e-9)).astype(np.int32)
 
 
 def facing_of(heading_rad: np.ndarray) -> np.ndarray:

@@ -8,7 +8,9 @@ import pytest
 
 from envs.calibrate import (
     BALL_RADIUS_M,
+    GETUP_TRIES,
     ROBOT_RADIUS_M,
+    FallRecord,
     KickRecord,
     Measurements,
     WalkUpRecord,
@@ -33,7 +35,9 @@ def _measurements(**kw) -> Measurements:
                      kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75)],
                      reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
-                     restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2)
+                     restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2,
+                     falls=[FallRecord(True, False, 3.0, 1, False), FallRecord(False, False, 5.0, 1, False),
+                            FallRecord(True, True, 7.0, 2, False), FallRecord(True, True, 12.0, GETUP_TRIES, True)])
     for k, v in kw.items():
         setattr(m, k, v)
     return m
@@ -52,7 +56,18 @@ def test_parameters_follow_from_the_measurements():
     assert cal.kick_cone_rad == pytest.approx(0.6)
     assert cal.fall_chance_per_contact_tick == pytest.approx(2 / 40)
     assert cal.ball_restitution == pytest.approx(0.6)
+    # get-ups: 1 + 1 + 2 + 3 tries over 27 s out of play; failed: the second fall's first try, all three of the last
+    assert cal.getup_try_s == pytest.approx(27.0 / 7)
+    assert cal.getup_failure_chance == pytest.approx(4 / 7)
+    assert cal.getup_try_std_s == pytest.approx(math.sqrt(2.0))  # the two falls got up from at the first try
+    assert cal.getup_tries == GETUP_TRIES
+    assert "1 of 4 falls ended in the referee's placement" in notes["getup_failure_chance"]
     assert set(notes) == set(CALIBRATION_RANGES)
+
+
+def test_no_fall_toppled_is_an_error():
+    with pytest.raises(RuntimeError, match="no push toppled the robot"):
+        calibration_from(_measurements(falls=[]))
 
 
 def test_no_fall_seen_gives_zero_chance_and_states_the_upper_bound():
@@ -74,6 +89,7 @@ def test_no_kick_at_all_is_an_error():
 
 
 @pytest.mark.parametrize("argv, message", [(["--kicks", "1"], "--kicks must be in 2..200"),
+                                           (["--falls", "0"], "--falls must be in 2..200"),
                                            (["--out", "/no/such/folder/cal.json"], "does not exist")])
 def test_bad_arguments_are_named(argv, message, capsys):
     with pytest.raises(SystemExit):
@@ -83,7 +99,7 @@ def test_bad_arguments_are_named(argv, message, capsys):
 
 def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     out = tmp_path / "calibration.json"
-    assert main(["--kicks", "2", "--out", str(out)]) == 0
+    assert main(["--kicks", "2", "--falls", "2", "--out", str(out)]) == 0
     cal = load_calibration(out)
     # the body's figures (issue 12): walk >= 0.30 m/s, turn >= 1.5 rad/s; a walk-up kick rolls the ball about
     # as far as asked and lines up within seconds
@@ -92,3 +108,4 @@ def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     assert 0.5 < cal.kick_roll_ratio < 1.5
     assert cal.kick_contact_s < cal.kick_duration_s <= 4.0
     assert 0.05 < cal.approach_speed_mps < 0.4
+    assert 1.0 < cal.getup_try_s < 15.0  # a pushed robot got up (or was stood up) within seconds

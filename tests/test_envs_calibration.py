@@ -54,6 +54,9 @@ def test_unknown_field_and_wrong_type(tmp_path):
     params = asdict(Calibration()) | {"turn_rate_radps": "fast"}
     with pytest.raises(CalibrationError, match="'turn_rate_radps' must be a finite number"):
         load_calibration(write(tmp_path, params))
+    params = asdict(Calibration()) | {"getup_tries": 2.5}
+    with pytest.raises(CalibrationError, match="'getup_tries' must be a whole number"):
+        load_calibration(write(tmp_path, params))
 
 
 def test_round_trip(tmp_path):

@@ -62,7 +62,7 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
     xy = centre + rng.normal(0.0, 0.35, (b, r, 2))
     heading = facing_of(rng.uniform(-math.pi, math.pi, (b, r)))
     kick_left = np.where(rng.random((b, r)) < 0.2, rng.integers(1, w._kick_ticks + 1, (b, r)), 0)
-    down_left = np.where(rng.random((b, r)) < 0.05, rng.integers(1, w._down_ticks + 1, (b, r)), 0)
+    down_left = np.where(rng.random((b, r)) < 0.05, rng.integers(1, 40, (b, r)), 0)
     ball_xy = centre[:, 0] + rng.normal(0.0, 0.2, (b, 2))
     ball_v = rng.normal(0.0, 0.8, (b, 2))
     return xy, heading, kick_left, down_left, ball_xy, ball_v

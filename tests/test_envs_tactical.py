@@ -119,6 +119,34 @@ def test_fall_chance_one_makes_pushers_fall():
     np.testing.assert_allclose(w.robot_xy_m[0, 0], xy)  # lies still
 
 
+@pytest.mark.parametrize("failure, ticks", [(0.0, 20), (1.0, 3 * 20)])
+def test_a_fallen_robot_lies_for_its_get_up_tries(failure, ticks):
+    from dataclasses import replace
+
+    # every try 4 s (20 ticks); a try that always fails: the referee stands it up after getup_tries of them
+    cal = replace(CAL, fall_chance_per_contact_tick=1.0, getup_try_s=4.0, getup_try_std_s=0.0,
+                  getup_failure_chance=failure, getup_tries=3)
+    w = TacticalWorld(1, 1, calibration=cal, seed=0)
+    w.place_robots(np.array([True]), np.array([[[0.0, 0.0], [0.27, 0.0]]]), np.zeros((1, 2)))
+    assert w.step(np.array([[WALK, STAY]])).fell[0, 0]
+    down = 1
+    while w.robot_fallen[0, 0]:
+        w.step(np.array([[WALK, STAY]]))
+        down += 1
+    assert down == ticks  # from the tick it fell on to the end of its last try
+
+
+def test_get_up_times_are_drawn_with_their_spread():
+    from dataclasses import replace
+
+    cal = replace(CAL, getup_try_s=4.0, getup_try_std_s=1.0, getup_failure_chance=0.5, getup_tries=3)
+    w = TacticalWorld(400, 1, calibration=cal, seed=0)
+    ticks = w._getup_ticks(np.ones((400, 2), bool)) * w.tick_s
+    assert len(np.unique(ticks)) > 10  # drawn, not one figure
+    # expected tries 1 + 0.5 + 0.25 = 1.75 of 4 s each
+    assert ticks.mean() == pytest.approx(1.75 * 4.0, rel=0.1)
+
+
 def test_num_matches_checked():
     with pytest.raises(ValueError, match="num_matches"):
         TacticalWorld(0, 4)
