@@ -23,7 +23,7 @@ from nao_wbc.body import NoisySensors
 from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.kick import KICK_ROLL_OUT
 from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
-from nao_wbc.primitives import Command, Primitive
+from nao_wbc.primitives import MIN_KICK_DISTANCE_M, Command, Primitive
 from nao_wbc.squad import Squad
 
 from .actions import KICK_ACTIONS, Action, kick_targets, within_kick_cone
@@ -36,6 +36,7 @@ from .world import WorldEvents
 
 STRONGEST_KICK_M = KICK_ROLL_OUT[0][0]  # the body's strongest kick rolls the ball this far [m]
 WALK_UP_REACH_M = ApproachSettings().reach_m  # the body walks up to a ball no farther than this [m]
+AIM_FROM_BALL_M = 10 * MIN_KICK_DISTANCE_M  # a KICK's target lies at least this far from the ball (`_away_from_ball`)
 SEEDED = PhysicsVariation()  # the variation a physics match draws from its seed unless told otherwise
 
 TEAM_RGBA = ((0.15, 0.35, 0.9, 1.0), (0.9, 0.2, 0.15, 1.0))  # team 0 blue, team 1 red (the paper's snapshots)
@@ -307,7 +308,8 @@ class PhysicsWorld:
         target, strength = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field, STRONGEST_KICK_M,
                                         np.array([action is Action.PASS]))
         yaw = nao.yaw_rad()
-        target = within_kick_cone(ball[None, :], target, np.array([[math.cos(yaw), math.sin(yaw)]]))[0]
+        facing = np.array([math.cos(yaw), math.sin(yaw)])
+        target = _away_from_ball(ball, within_kick_cone(ball[None, :], target, facing[None, :])[0], facing)
         asked = float(strength[0])
         strength = asked if asked < STRONGEST_KICK_M else None  # None: the strongest kick
         return Command(Primitive.KICK, ball_xy_m=self._in_robot_frame(i, ball), target_xy_m=self._in_robot_frame(
@@ -323,6 +325,19 @@ class PhysicsWorld:
         """(R,) how deep each robot presses into the ball now [m] (inf: not touching it)."""
         c = self.data.contact  # arrays over this step's contacts
         return ball_contact_depths(c.geom1, c.geom2, c.dist, self._ball_geom, self._robot_of_geom, 2 * self.team_size)
+
+
+def _away_from_ball(ball_xy: np.ndarray, target_xy: np.ndarray, facing: np.ndarray) -> np.ndarray:
+    """The target moved out along its line to at least AIM_FROM_BALL_M from the ball: a ball that lies on
+    its aim point (a shot at the goal line's aim point from 4 cm, say) still has a direction for the body's
+    KICK, which refuses a target on the ball; the direction is all a kick takes from it (SHOOT kicks at full
+    strength). A target exactly on the ball takes the facing, as the tactical world does."""
+    line = target_xy - ball_xy
+    length = math.hypot(*line)
+    if length >= AIM_FROM_BALL_M:
+        return target_xy
+    u = line / length if length > 1e-9 else facing
+    return ball_xy + AIM_FROM_BALL_M * u
 
 
 def ball_contact_depths(geom1: np.ndarray, geom2: np.ndarray, dist_m: np.ndarray, ball_geom: int,

@@ -10,7 +10,15 @@ import pytest
 
 import envs
 from envs.actions import ACTION_COUNT, Action, kick_targets
-from envs.physics import POST_RADIUS_M, SEEDED, STRONGEST_KICK_M, WALK_UP_REACH_M, PhysicsWorld, ball_contact_depths
+from envs.physics import (
+    AIM_FROM_BALL_M,
+    POST_RADIUS_M,
+    SEEDED,
+    STRONGEST_KICK_M,
+    WALK_UP_REACH_M,
+    PhysicsWorld,
+    ball_contact_depths,
+)
 from envs.possession import NO_ROBOT, uncontested_robot
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.planar import from_frame
@@ -100,6 +108,22 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
     far = w.robot_xy_m[0, 3] + [WALK_UP_REACH_M + 0.1, 0.0]
     w.place_ball(np.ones(1, bool), far[None])
     assert w._walk_up_kick(3, Action.SHOOT) is None  # out of reach: the robot stands, as in the tactical world
+
+
+def test_a_ball_on_its_aim_point_is_still_kicked_toward_it(world):
+    # the ball 4 cm before the goal line at the goal's centre: the shot's aim point lies 4 cm from it (a
+    # match once ended here with the body's 'target on the ball' error)
+    f = world.field
+    world.place_robots(np.ones(1, bool), np.array([[[f.half_length_m - 0.5, 0.0], [-1.0, 1.5]]]),
+                       np.array([[0.0, math.pi]]))
+    world.place_ball(np.ones(1, bool), np.array([[f.half_length_m - 0.04, 0.0]]))
+    target, _ = kick_targets(world.robot_xy_m, np.array([0]), world.ball_xy_m, f, STRONGEST_KICK_M,
+                             np.array([False]))
+    assert math.dist(target[0], world.ball_xy_m[0]) < 0.05  # what the rule gives: on the ball for the body
+    kick = world._walk_up_kick(0, Action.SHOOT)
+    ball, aim = np.array(kick.ball_xy_m), np.array(kick.target_xy_m)
+    assert np.linalg.norm(aim - ball) >= AIM_FROM_BALL_M - 1e-9
+    assert (aim - ball)[0] > 0.99 * np.linalg.norm(aim - ball)  # still toward the goal, ahead of the robot
 
 
 def test_same_commands_same_match():
