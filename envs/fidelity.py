@@ -325,7 +325,7 @@ def figures(report: Report) -> dict[str, dict[str, float]]:
             put("passes: completed [share]", lambda w, k=k: float(np.mean([t.received for t in k[w]])))
             put("passes: closest approach to the receiver [m]", lambda w, k=k: _median(t.closest_m for t in k[w]))
     errors = _ball_errors(report)
-    for i, s in enumerate(AFTER_KICK_S):
+    for i, s in enumerate(AFTER_KICK_S if report.kicks else ()):
         # one number across the worlds: the physics ball's distance from the tactical one (tactical: none)
         out[f"ball position error {s:g} s after a kick [m] (median)"] = {
             "tactical": math.nan, "physics": _median(row[i] for row in errors if len(row) > i), "ratio": math.nan}
@@ -342,14 +342,21 @@ def _ball_errors(report: Report) -> list[list[float]]:
     return rows
 
 
-def markdown(figs: dict[str, dict[str, float]], command: str, scenarios: int, seed: int, match_s: float) -> str:
+def markdown(figs: dict[str, dict[str, float]], command: str, scenarios: int, seed: int, match_s: float,
+             kinds: tuple[str, ...] = KINDS) -> str:
     def cell(x: float) -> str:
         return "-" if not math.isfinite(x) else f"{x:.3g}"
 
+    played = []
+    scenario_kinds = [k for k in ("shots", "passes", "duels") if k in kinds]
+    if scenario_kinds:
+        played.append(f"{scenarios} seeded scenarios of each kind ({', '.join(scenario_kinds)})")
+    if "matches" in kinds:
+        played.append(f"the scripted 4 v 4 matches {', '.join(f'`{b}` v `{r}`' for b, r in MATCH_PAIRS)} of "
+                      f"{match_s:g} s")
     lines = ["# Fidelity: the tactical world against physics", "",
-             f"`{command}`: {scenarios} seeded scenarios of each kind (shots, passes, 1 v 1 duels), and the "
-             f"scripted 4 v 4 matches {', '.join(f'`{b}` v `{r}`' for b, r in MATCH_PAIRS)} of {match_s:g} s, "
-             f"seed {seed}, played in both worlds (`envs.fidelity` says how each is set up).", "",
+             f"`{command}`: {', and '.join(played)}, seed {seed}, played in both worlds (`envs.fidelity` says how "
+             "each is set up).", "",
              "| figure | tactical | physics | physics / tactical |", "|---|---|---|---|"]
     for name, f in figs.items():
         lines.append(f"| {name} | {cell(f['tactical'])} | {cell(f['physics'])} | {cell(f['ratio'])} |")
@@ -388,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
     report = run(args.scenarios, args.seed, kinds, args.match_s, args.progress)
     figs = figures(report)
     command = "python -m envs.fidelity " + " ".join(sys.argv[1:] if argv is None else argv)
-    text = markdown(figs, command.strip(), args.scenarios, args.seed, args.match_s)
+    text = markdown(figs, command.strip(), args.scenarios, args.seed, args.match_s, kinds)
     args.out.write_text(text)
     print(text)
     print(f"wrote {args.out}")

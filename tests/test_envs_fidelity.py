@@ -16,6 +16,7 @@ from envs.fidelity import (
     _layout_rng,
     figures,
     main,
+    markdown,
     parse_kinds,
     pass_layout,
     shot_layout,
@@ -65,6 +66,15 @@ def test_figures_pair_the_worlds_with_their_ratio():
     assert figs["shots: time to first touch [s]"]["ratio"] == pytest.approx(1.5)
     assert figs["ball position error 1 s after a kick [m] (median)"]["physics"] == pytest.approx(0.3)
     assert figs["ball position error 5 s after a kick [m] (median)"]["physics"] == pytest.approx(1.0)
+    matches_only = figures(Report(plays={"matches": plays}))
+    assert not [name for name in matches_only if "after a kick" in name]  # no kicks played: no kick figures
+
+
+def test_the_report_names_only_the_kinds_it_played():
+    text = markdown({}, "python -m envs.fidelity --kinds matches", 50, 0, 600.0, ("matches",))
+    assert "of 600 s" in text and "scenarios" not in text
+    text = markdown({}, "python -m envs.fidelity --kinds shots,duels", 50, 0, 600.0, ("shots", "duels"))
+    assert "50 seeded scenarios of each kind (shots, duels)" in text and "4 v 4 matches" not in text
 
 
 def test_a_tiny_run_writes_the_report_and_one_json_object_per_figure(tmp_path, capsys):
