@@ -48,19 +48,33 @@ def training_command(run: dict) -> str:
     return f"python -m tactics.train {rest}" if first.endswith("tactics/train.py") else command
 
 
+def where_it_ran(run: dict) -> tuple[str, str]:
+    """The taskset prefix of the command as it was run, and the CPUs it trained on, from run.json's record
+    (runs from before it was recorded say so rather than guess)."""
+    cpus, machine = run.get("cpus"), run.get("machine_cpus")
+    if cpus is None or machine is None:
+        return "", "CPUs not recorded"
+    pinned = len(cpus) < machine
+    prefix = f"taskset -c {','.join(str(c) for c in cpus)} " if pinned else ""
+    used = f"{len(cpus)} of this {machine}-core machine's cores" if pinned else f"all {machine} cores"
+    return prefix, used + (", taskset" if pinned else "")
+
+
 def model_card(algo: str, run: dict, evaluation: dict | None, source: str, setup: str = "", note: str = "") -> str:
     args = run["train_args"]
+    taskset, cpus = where_it_ran(run)
     lines = [f"# {METHOD_NAMES[algo]}: model card", "",
              f"Weights: `models/{algo}/{algo}.pt`, a `tactics.checkpoint` file (state_dicts and JSON metadata; "
              "loads with `torch.load(weights_only=True)`). Use: `tactics.load_policy(\"" + algo + "\")`.", "",
              "## Training", "",
-             f"- command: `taskset -c 1 {training_command(run)}`",
-             f"- agent-steps: {run['steps']:,d} ({args['matches']} matches in parallel, 4 learning robots each, "
+             f"- command: `{taskset}{training_command(run)}`",
+             f"- agent-steps: {run['steps']:,d} ({args['matches']} matches in parallel, "
+             f"{args.get('team_size', 4)} learning robots each, "
              "one shared parameter set)",
              f"- opponent: `{args['opponent']}`; seed {args['seed']}",
-             f"- wall time: {run['train_wall_s'] / 60:.1f} min of training on one core of this 2-core machine "
-             f"(plus {run.get('eval_wall_s', 0.0) / 60:.1f} min of periodic evaluation), taskset to one core, "
-             "one torch thread",
+             f"- wall time: {run['train_wall_s'] / 60:.1f} min of training "
+             f"(plus {run.get('eval_wall_s', 0.0) / 60:.1f} min of periodic evaluation) on {cpus}, "
+             f"{args.get('threads', 1)} torch thread(s)",
              "- observation: `tactics.features` (40 robot-centred numbers from the env's team-frame observation); "
              "reward: `tactics.team_env.TrainingReward` (the env's shaped composite plus ball progress and ball "
              "reach); statistics are always the env's",

@@ -244,8 +244,10 @@ def keep_earlier_log(tb_dir: Path, steps: int) -> None:
 
 
 def run_metadata(args: TrainArgs, learner: Learner) -> dict:
+    # the CPUs the run may use (a taskset pins it) and the machine's, so its card states how it was timed
     return {"train_args": asdict(args), "settings": settings_of(learner),
-            "command": "python -m tactics.train " + " ".join(sys.argv[1:])}
+            "command": "python -m tactics.train " + " ".join(sys.argv[1:]),
+            "cpus": sorted(os.sched_getaffinity(0)), "machine_cpus": os.cpu_count()}
 
 
 def train(args: TrainArgs) -> Learner:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -38,5 +39,19 @@ def test_plots_from_training_logs_and_evaluation(tiny_runs, tmp_path):
 def test_model_card_states_command_steps_wall_time_and_seed(tiny_runs):
     run = json.loads((tiny_runs / "ppo" / "run.json").read_text())
     card = model_card("ppo", run, None, "")
-    assert "agent-steps: 3,072" in card and "seed 0" in card and "min of training on one core" in card
+    assert "agent-steps: 3,072" in card and "seed 0" in card and "min of training" in card
     assert "python -m tactics.evaluate --algo ppo" in card  # not evaluated yet, and says how
+    assert run["cpus"] == sorted(os.sched_getaffinity(0)) and run["machine_cpus"] == os.cpu_count()
+
+
+def test_model_card_states_the_cpus_the_run_recorded():
+    """The card's command carries the taskset the run ran under, from its record, and no other."""
+    run = {"train_args": {"matches": 8, "opponent": "static", "seed": 3, "team_size": 2, "threads": 1},
+           "settings": {}, "command": "python -m tactics.train --algo ppo", "steps": 10, "train_wall_s": 60.0}
+    pinned = model_card("ppo", {**run, "cpus": [1], "machine_cpus": 2}, None, "")
+    assert "`taskset -c 1 python -m tactics.train --algo ppo`" in pinned
+    assert "1 of this 2-core machine's cores, taskset" in pinned and "2 learning robots each" in pinned
+    free = model_card("ppo", {**run, "cpus": [0, 1], "machine_cpus": 2}, None, "")
+    assert "taskset" not in free and "on all 2 cores" in free
+    unknown = model_card("ppo", run, None, "")
+    assert "taskset" not in unknown and "CPUs not recorded" in unknown
