@@ -141,7 +141,7 @@ def duel_layout(rng: np.random.Generator, field_) -> tuple[np.ndarray, np.ndarra
 
 def _place(world, xy, heading, ball) -> None:
     one = np.ones(1, dtype=bool)
-    xy, heading = world.kick_off_spots(xy[None], heading[None])
+    xy, heading = world.kick_off_spots(xy[None], heading[None], one)
     world.place_robots(one, xy, heading)
     world.place_ball(one, np.asarray(ball, float)[None])
 

@@ -227,9 +227,11 @@ class PhysicsWorld:
         m.body_inertia[ball] = built["ball_inertia"] * mass
         m.geom_friction[self._ball_geom] = built["ball_friction"] * np.array([1.0, 1.0, rolling])
 
-    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray,
+                       mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Where robots sent to (B, R, 2) [m] facing (B, R) [rad] stand for a kick-off: each within the
-        variation's jitter of its spot and heading, drawn from the seed (exactly there without variation)."""
+        variation's jitter of its spot and heading, drawn from the seed (exactly there without variation).
+        The one match is always the masked one when this is asked."""
         xy = np.array(xy_m, dtype=float)
         heading = np.array(heading_rad, dtype=float)
         v = self.variation

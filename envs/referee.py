@@ -99,7 +99,7 @@ class Referee:
         for team in (0, 1):
             m = mask & (kicking_team == team)
             if m.any():
-                xy, heading = world.kick_off_spots(*(spots[None] for spots in self._layouts[team]))
+                xy, heading = world.kick_off_spots(*(spots[None] for spots in self._layouts[team]), m)
                 world.place_robots(m, xy, heading)
                 world.place_ball(m, np.zeros((1, 2)))
         self.last_touch_team[mask] = NO_TEAM

@@ -8,12 +8,13 @@ import numpy as np
 
 from nao_wbc.approach import ApproachSettings
 
-from .actions import Action, kick_targets, within_kick_cone
+from .actions import Action, kick_targets, team_sign, within_kick_cone
 from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .observation import viewing_order
 from .possession import NO_ROBOT, tied_for_least, uncontested_robot
 from .seeding import TEAM_STREAMS, match_rngs
+from .variation import KICK_OFF_JITTER_M
 from .world import WorldEvents
 
 DECISION_TICK_S = 0.2  # one decision tick: each robot gets one action per tick [s]
@@ -138,10 +139,16 @@ class TacticalWorld:
         self._kick_left[m] = 0
         self._down_left[m] = 0
 
-    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Robots stand for a kick-off exactly where they are sent (the tactical world's fall and kick spreads are
-        its variation)."""
-        return xy_m, heading_rad
+    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray,
+                       mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Robots of the masked matches stand for a kick-off within the physics world's jitter of their spots
+        (`envs.variation`: a referee sets them down by hand), drawn from each team's stream in the masked
+        matches only, in the team's own frame (so the mirror gets the mirrored spots); headings exact. Without
+        it, a match in which nobody kicks or falls replays the same match whatever its seed."""
+        xy = np.array(np.broadcast_to(xy_m, self._xy.shape), dtype=float)
+        jitter = self._team_draws(np.asarray(mask, dtype=bool), lambda rng, n: rng.uniform(-1.0, 1.0, (2, n)), (2,))
+        xy += KICK_OFF_JITTER_M * np.moveaxis(jitter, 0, -1) * team_sign(self.team_size)[None, :, None]
+        return xy, heading_rad
 
     def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None:
         """Put the ball of the masked matches at xy_m (B or 1, 2), at rest."""

@@ -10,16 +10,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from nao_wbc.body import SensorNoise
+if TYPE_CHECKING:
+    from nao_wbc.body import SensorNoise
+
+KICK_OFF_JITTER_M = 0.03  # each robot stands at a kick-off within this of its spot (uniform; both worlds) [m]
+
+
+def _sensor_noise():
+    from nao_wbc.body import SensorNoise  # the body (PlaCo) loads only for physics; the tactical world needs none
+
+    return SensorNoise()
 
 
 @dataclass(frozen=True)
 class PhysicsVariation:
     # each robot stands at a kick-off within this of its spot, and of its heading (uniform)
-    kick_off_jitter_m: float = 0.03
+    kick_off_jitter_m: float = KICK_OFF_JITTER_M
     kick_off_jitter_rad: float = math.radians(3.0)
-    sensors: SensorNoise = field(default_factory=SensorNoise)
+    sensors: SensorNoise = field(default_factory=_sensor_noise)
     # each servo's stiffness and damping x U(1 - spread, 1 + spread), per robot and joint: our choice (no
     # published spread); the heat model already varies what each motor can give in a match
     servo_gain_spread: float = 0.05

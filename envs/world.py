@@ -54,7 +54,9 @@ class World(Protocol):
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None: ...
 
-    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
-    # where robots sent to (B, R, 2) facing (B, R) stand for a kick-off: exactly, or as the world varies it
+    def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray,
+                       mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    # where robots of the masked (B,) matches sent to (B, R, 2) facing (B, R) stand for a kick-off, as the
+    # world varies it (drawn in those matches only)
 
     def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None: ...  # (B,) mask, (B, 2) at rest

@@ -66,3 +66,22 @@ def test_a_match_plays_the_same_in_any_batch():
     assert part_stats == whole_stats[2:5]
     assert sum(s["teams"][0]["shots"] + s["teams"][1]["shots"] for s in part_stats) > 0  # kicks drew noise
     assert not np.array_equal(whole[0], whole[1])  # and the matches of a batch differ
+
+
+def test_tactical_kick_offs_vary_with_the_seed_even_when_nobody_kicks():
+    """Robots are set down within the kick-off jitter of their spots, drawn per match: a match of walking and
+    turning only (no kick spread, no falls) still differs from seed to seed, and replays for one seed."""
+    from envs import make_match
+
+    def positions(seed: int) -> np.ndarray:
+        match = make_match("tactical", team_size=4, num_matches=2, seed=seed)
+        match.reset()
+        acts = np.random.default_rng(0).integers(0, 3, size=(50, 1, 8)).repeat(2, axis=1)  # walk and turn only
+        for a in acts:
+            match.step(a)
+        return match.world.robot_xy_m.copy()
+
+    a, b = positions(0), positions(1)
+    np.testing.assert_array_equal(a, positions(0))
+    assert not np.array_equal(a, b)
+    assert not np.array_equal(a[0], a[1])  # the two matches of one batch differ too, on the same actions

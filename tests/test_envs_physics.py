@@ -183,7 +183,7 @@ def test_a_seed_places_the_kick_off_within_its_jitter_and_two_seeds_play_two_mat
     other_start, other_played = _kick_off_and_play(1)
     assert not np.array_equal(start, other_start) and not np.array_equal(played, other_played)
     world = envs.make_match("physics", team_size=2, seed=0).world
-    xy, heading = world.kick_off_spots(np.zeros((1, 4, 2)), np.zeros((1, 4)))
+    xy, heading = world.kick_off_spots(np.zeros((1, 4, 2)), np.zeros((1, 4)), np.ones(1, bool))
     assert 0.0 < np.abs(xy).max() <= SEEDED.kick_off_jitter_m
     assert 0.0 < np.abs(heading).max() <= SEEDED.kick_off_jitter_rad
 

@@ -8,6 +8,7 @@ import pytest
 from envs import make_match
 from envs.field import KICKOFF_BALL_GAP_M, field_for_team_size, kickoff_positions
 from envs.referee import INSET_M, NO_TEAM, goal_scored, out_of_play_spot
+from envs.variation import KICK_OFF_JITTER_M
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 from nao_wbc.primitives import Primitive
 
@@ -62,10 +63,11 @@ def test_goal_restarts_from_kickoff_by_the_conceding_team():
     assert match.referee.score[0].tolist() == [1, 0]
     np.testing.assert_allclose(w.ball_xy_m[0], [0.0, 0.0])
     red_xy, _ = kickoff_positions(4, match.field, kicking_off=True)
-    np.testing.assert_allclose(w.robot_xy_m[0, 4:], -red_xy)  # red conceded, red kicks off
-    assert np.isclose(w.robot_xy_m[0, 7, 0], KICKOFF_BALL_GAP_M)
+    jitter = KICK_OFF_JITTER_M + 1e-12  # set down by hand, within the jitter of each spot
+    np.testing.assert_allclose(w.robot_xy_m[0, 4:], -red_xy, atol=jitter)  # red conceded, red kicks off
+    assert abs(w.robot_xy_m[0, 7, 0] - KICKOFF_BALL_GAP_M) <= jitter
     blue_xy, _ = kickoff_positions(4, match.field, kicking_off=False)
-    np.testing.assert_allclose(w.robot_xy_m[0, :4], blue_xy)
+    np.testing.assert_allclose(w.robot_xy_m[0, :4], blue_xy, atol=jitter)
     assert np.allclose(w.robot_heading_rad[0, 4:] % (2 * math.pi), math.pi)
     assert tick.terms["goal"][0].tolist() == [1.0] * 4 + [-1.0] * 4
     assert tick.terms["goal"][1].tolist() == [0.0] * 8

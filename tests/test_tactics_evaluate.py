@@ -10,6 +10,7 @@ import pytest
 from envs.field import KICKOFF_BALL_GAP_M
 from envs.observation import ObservationLayout, team_size_of
 from envs.scripted import scripted_team
+from envs.variation import KICK_OFF_JITTER_M
 from nao_wbc.primitives import Primitive
 from tactics.checkpoint import ALGOS
 from tactics.evaluate import (
@@ -127,7 +128,7 @@ class KickOffCounter:
     def act(self, obs):
         if self.fresh:
             lay = ObservationLayout(team_size_of(obs))
-            at_ball = np.linalg.norm(obs[:, 0:2] - obs[:, lay.ball], axis=1) <= KICKOFF_BALL_GAP_M + 1e-6
+            at_ball = np.linalg.norm(obs[:, 0:2] - obs[:, lay.ball], axis=1) <= KICKOFF_BALL_GAP_M + 2 * KICK_OFF_JITTER_M
             per_match = at_ball.reshape(-1, lay.team_size).any(axis=1)
             self.kick_offs += int(per_match.sum())
             self.matches += per_match.size

@@ -20,7 +20,7 @@ SMALL = {"opponent": "static", "num_matches": 8, "team_size": 2}  # 2 v 2 agains
 TINY_PPO = PPOSettings(n_steps=32, batch_size=256, n_epochs=4)
 TINY_DQN = DQNSettings(learning_starts=500, buffer_size=20_000, batch_size=64, train_freq=1, gradient_steps=1,
                        target_update_interval=1_000, exploration_fraction=0.3)
-STEPS = {"dqn": 30_000, "ppo": 60_000, "hrl": 100_000, "ac": 100_000, "mfac": 100_000}
+STEPS = {"dqn": 60_000, "ppo": 60_000, "hrl": 100_000, "ac": 100_000, "mfac": 100_000}
 # PPO at 30 k beat random play with one training seed of three once blue no longer always kicked off; the option
 # policy at 30 k was still near uniform, at random play's level
 
@@ -78,7 +78,8 @@ def test_tiny_run_beats_random_play(algo):
     learned = scenario_reward(as_policy(learner))
     random = scenario_reward(RandomTeam(0))
     # every method learns to go for the ball and push it (measured over 32 matches against random play's 1.6:
-    # DQN 5.5-8.3, PPO 2.5-3.7 over training seeds 0-2, hierarchies 3.8-4.4 with seed 0)
+    # DQN 5.5-8.3, PPO 2.5-3.7 over training seeds 0-2, hierarchies 3.8-4.4 with seed 0; random play is at
+    # 3.9-4.0 since the walk-up kick, and with the kick-off jitter DQN needed 60 k steps: 5.6, 4.4 at 30 k)
     assert learned > random + 0.75, (learned, random)
 
 
