@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from envs.actions import Action
 from envs.field import KICKOFF_BALL_GAP_M
 from envs.observation import ObservationLayout, team_size_of
 from envs.scripted import scripted_team
@@ -89,7 +90,7 @@ def test_shipped_policy_acts_for_any_batch(algo):
     policy = load_policy(algo)
     obs = make_match("tactical", team_size=4, num_matches=3, seed=0).reset()
     actions = policy.act(obs[:, :4].reshape(12, -1))
-    assert actions.shape == (12,) and actions.dtype == np.int64 and set(actions) <= set(range(5))
+    assert actions.shape == (12,) and actions.dtype == np.int64 and set(actions) <= set(range(len(Action)))
 
 
 def test_evaluate_rejects_unknown_opponent_and_algo():
@@ -128,7 +129,8 @@ class KickOffCounter:
     def act(self, obs):
         if self.fresh:
             lay = ObservationLayout(team_size_of(obs))
-            at_ball = np.linalg.norm(obs[:, 0:2] - obs[:, lay.ball], axis=1) <= KICKOFF_BALL_GAP_M + 2 * KICK_OFF_JITTER_M
+            gap = np.linalg.norm(obs[:, 0:2] - obs[:, lay.ball], axis=1)
+            at_ball = gap <= KICKOFF_BALL_GAP_M + 2 * KICK_OFF_JITTER_M
             per_match = at_ball.reshape(-1, lay.team_size).any(axis=1)
             self.kick_offs += int(per_match.sum())
             self.matches += per_match.size
