@@ -231,7 +231,8 @@ class PhysicsWorld:
                        mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Where robots sent to (B, R, 2) [m] facing (B, R) [rad] stand for a kick-off: each within the
         variation's jitter of its spot and heading, drawn from the seed (exactly there without variation).
-        The one match is always the masked one when this is asked."""
+        mask is the World's (B,) one; a physics world holds a single match, which is masked whenever this is
+        called, so it needs no reading."""
         xy = np.array(xy_m, dtype=float)
         heading = np.array(heading_rad, dtype=float)
         v = self.variation
