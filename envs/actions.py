@@ -3,8 +3,11 @@
 A policy picks one `Action` per robot per decision tick. The first five are the paper's primitives (move
 forward, turn left, turn right, shoot, stay); PASS is the body's walk-up kick aimed at a teammate. SHOOT and
 PASS are both the walk-up kick (`nao_wbc`'s KICK with a ball, a target and a strength): the robot walks up to
-the ball, lines a foot up behind it on the line to the target and kicks; while it walks up, a new action
-replaces it, and only once lined up is it busy. A ball farther than the body's reach (`Calibration.
+the ball, lines a foot up behind it on the line to the target and kicks. The robot is busy (committed, its
+new actions ignored) from the tick it is told until the kick ends, or until the walk-up gives up as the body's
+does (`nao_wbc.approach`: the ball out of reach or moved away, or not lined up in time): one choice is one
+whole kick, as a RoboCup behaviour's kick decision is, where a walk-up that any other action cut short would
+ask a policy for 10-40 PASS choices in a row. A ball farther than the body's reach (`Calibration.
 walk_up_reach_m`) is not walked to: the robot stands.
 
 The targets are the world's, by one rule for every robot (`kick_targets`), computed in each team's frame so

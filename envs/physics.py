@@ -4,7 +4,8 @@ The same `World` interface as the TacticalWorld (see `envs.world`): the match lo
 rewards and statistics do not know which world they drive. A decision tick (0.2 s) is 20 control ticks of
 the body (10 ms each). Each robot's action (`envs.actions`) becomes a `nao_wbc` command; SHOOT and PASS become
 the walk-up KICK with the ball's position, the target and the strength in the robot's frame, sent afresh every
-tick while the robot walks up (the body picks the foot, and gives up if the ball moves away). Falls happen in
+tick while the robot walks up, committed whatever it is told next (the body picks the foot, and gives up if the
+ball moves away). Falls happen in
 contact and are the body's: detected, counted, got up from or served by the referee's placement
 (`nao_wbc.squad`), while the match goes on.
 The world draws from its seed where real matches vary (`envs.variation`): kick-off placement, sensor noise,
@@ -177,7 +178,7 @@ class PhysicsWorld:
 
     @property
     def robot_busy(self) -> np.ndarray:
-        return np.array([[c.busy for c in self.squad.controllers]])
+        return np.array([[c.busy or c.walking_up for c in self.squad.controllers]])
 
     @property
     def robot_fallen(self) -> np.ndarray:
@@ -290,6 +291,8 @@ class PhysicsWorld:
         if self.squad.records[i].down or ctrl.busy:
             self._commands[i] = None  # a fallen or kicking robot takes its next command afresh
             return
+        if self._commands[i] in KICK_ACTIONS and ctrl.walking_up:
+            action = self._commands[i]  # a walk-up is committed (`envs.actions`): it goes on, whatever it is told
         if int(action) in KICK_ACTIONS:
             kick = self._walk_up_kick(i, action)
             if kick is not None:

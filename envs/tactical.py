@@ -22,6 +22,7 @@ DECISION_TICK_S = 0.2  # one decision tick: each robot gets one action per tick 
 _WALK, _LEFT, _RIGHT, _SHOOT, _PASS = (int(a) for a in (Action.WALK, Action.TURN_LEFT, Action.TURN_RIGHT,
                                                            Action.SHOOT, Action.PASS))
 _APPROACH = ApproachSettings()  # the body's walk-up: where it lines up, how it goes round the ball
+_NO_WALK_UP = -1
 
 
 class TacticalWorld:
@@ -29,15 +30,15 @@ class TacticalWorld:
 
     WALK moves a robot along its heading at walk speed, TURN_* turn it in place. SHOOT and PASS are the
     walk-up kick (`envs.actions`): a robot within reach of the ball steps toward its kick pose behind the ball
-    on the line to the target (round the ball, if it stands in front of it) and turns onto that line; once
-    there it is busy for the kick's duration and, at the foot's contact time, launches the ball along the line
-    (strength, roll-out and direction drawn from the calibration) if the ball is still within reach and in
-    front. Footprints never
-    overlap (pairs are pushed apart); the ball rolls with constant deceleration, is swept against the
-    footprints and bounces off them with restitution relative to the robot's motion, so a robot walking
-    into the ball pushes it ahead (dribbling). A walking robot pushing another may fall (calibrated chance),
-    then lies while it gets up (tries of calibrated length and failure chance). Robots stay on the field and
-    its border strip; the ball is left to the referee once it crosses a line.
+    on the line to the target (round the ball, if it stands in front of it) and turns onto that line, busy
+    (committed) until it gives up or lines up; then it is busy for the kick's duration and, at the foot's
+    contact time, launches the ball along the line (strength, roll-out and direction drawn from the
+    calibration) if the ball is still within reach and in front. Footprints never overlap (pairs are pushed
+    apart); the ball rolls with constant deceleration, is swept against the footprints and bounces off them
+    with restitution relative to the robot's motion, so a robot walking into the ball pushes it ahead
+    (dribbling). A walking robot pushing another may fall (calibrated chance), then lies while it gets up
+    (tries of calibrated length and failure chance). Robots stay on the field and its border strip; the ball
+    is left to the referee once it crosses a line.
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
     once (a squeeze, two kicks) bounces off all of them and is credited to nobody (`envs.possession`); two
@@ -68,6 +69,9 @@ class TacticalWorld:
         self._kick_line = np.zeros((b, r, 2))  # unit vector from the ball toward the current kick's target
         self._kick_strength_m = np.zeros((b, r))  # how far the current kick is asked to roll the ball
         self._down_left = np.zeros((b, r), dtype=np.int32)  # ticks a fallen robot still lies
+        self._walk_up_kind = np.full((b, r), _NO_WALK_UP, dtype=np.int8)  # SHOOT or PASS a robot walks up for
+        self._walk_up_ticks = np.zeros((b, r), dtype=np.int32)  # ticks it has walked up so far
+        self._walk_up_ball = np.zeros((b, r, 2))  # the ball where it last saw it
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
         self._make_pairs(r)
@@ -85,6 +89,7 @@ class TacticalWorld:
         self._kick_pose_gap_m = self._bounce_gap_m + 0.5 * c.kick_reach_m  # lined up: robot centre to ball
         self._approach_step_m = c.approach_speed_mps * dt
         self._approach_turn_rad = c.approach_turn_radps * dt
+        self._walk_up_timeout_ticks = math.ceil(_APPROACH.timeout_s / dt - 1e-9)
         self._cos_cone = math.cos(c.kick_cone_rad)
         self._x_limit_m = self.field.half_length_m + self.field.border_strip_m - c.robot_radius_m
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
@@ -111,7 +116,7 @@ class TacticalWorld:
 
     @property
     def robot_busy(self) -> np.ndarray:
-        return self._kick_left > 0
+        return (self._kick_left > 0) | (self._walk_up_kind != _NO_WALK_UP)
 
     @property
     def robot_fallen(self) -> np.ndarray:
@@ -138,6 +143,7 @@ class TacticalWorld:
         self._facing[m] = facing_of(np.broadcast_to(heading_rad, self._xy.shape[:2])[m])
         self._kick_left[m] = 0
         self._down_left[m] = 0
+        self._walk_up_kind[m] = _NO_WALK_UP
 
     def kick_off_spots(self, xy_m: np.ndarray, heading_rad: np.ndarray,
                        mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,8 +165,8 @@ class TacticalWorld:
     # --- one decision tick ---
     def step(self, actions: np.ndarray) -> WorldEvents:
         """Run one decision tick for all matches; actions (B, R) of `Action` values (busy/fallen ignored)."""
-        a = np.asarray(actions)
         free = (self._kick_left == 0) & (self._down_left == 0)
+        a = np.where(self._walk_up_kind != _NO_WALK_UP, self._walk_up_kind, np.asarray(actions))  # committed
         start_xy = self._xy.copy()
         self._turn(a, free)
         walking = free & (a == _WALK)
@@ -191,13 +197,22 @@ class TacticalWorld:
         self._xy += (walking * self._walk_step_m)[..., None] * self._facing
 
     def _walk_up(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
-        """Step the robots told to SHOOT or PASS toward their kick poses; those lined up start the kick.
+        """Step the robots told to SHOOT or PASS, or walking up already, toward their kick poses; those lined up
+        start the kick. A walk-up is committed until then, or until it gives up as the body's does: the ball out
+        of reach, moved away since the last tick, or not lined up in time (the robot stands that tick).
         (B, R) bool: the robots that walked up (they may fall in contact, as walking ones do)."""
         c = self.calibration
         told = free & ((a == _SHOOT) | (a == _PASS))
-        told &= np.hypot(*(self._ball_xy[:, None, :] - self._xy).transpose(2, 0, 1)) <= c.walk_up_reach_m
+        going = self._walk_up_kind != _NO_WALK_UP
+        ball_all = np.broadcast_to(self._ball_xy[:, None, :], self._xy.shape)
+        gave_up = going & ((np.hypot(*(ball_all - self._walk_up_ball).transpose(2, 0, 1)) > _APPROACH.ball_moved_m)
+                           | (self._walk_up_ticks >= self._walk_up_timeout_ticks))
+        told &= ~gave_up & (np.hypot(*(ball_all - self._xy).transpose(2, 0, 1)) <= c.walk_up_reach_m)
+        self._walk_up_kind = np.where(told, a, _NO_WALK_UP).astype(np.int8)
+        self._walk_up_ticks = np.where(told, self._walk_up_ticks + 1, 0)
         if not told.any():
             return told
+        self._walk_up_ball[told] = ball_all[told]
         b, r = np.nonzero(told)
         ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
         target, strength = kick_targets(self._xy[b], r, ball, self.field, c.strongest_kick_m, a[b, r] == _PASS)
@@ -216,6 +231,8 @@ class TacticalWorld:
         self._kick_left[b[kick], r[kick]] = self._kick_ticks
         self._kick_line[b[kick], r[kick]] = u[kick]
         self._kick_strength_m[b[kick], r[kick]] = strength[kick]
+        self._walk_up_kind[b[kick], r[kick]] = _NO_WALK_UP
+        self._walk_up_ticks[b[kick], r[kick]] = 0
         return told
 
     def _walk_up_waypoint(self, xy: np.ndarray, ball: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -393,6 +410,7 @@ class TacticalWorld:
         if fell.any():
             self._down_left[fell] = self._getup_ticks(fell)[fell]
             self._kick_left[fell] = 0
+            self._walk_up_kind[fell] = _NO_WALK_UP
         return fell
 
     def _getup_ticks(self, fell: np.ndarray) -> np.ndarray:

@@ -415,6 +415,11 @@ class WholeBodyController:
         Walking up to the ball is not committed: a new command replaces it."""
         return self.mode == "kick" or (self._approach is not None and self._approach.committed)
 
+    @property
+    def walking_up(self) -> bool:
+        """True while walking up to the ball for a kick, not yet lined up."""
+        return self._approach is not None and not self._approach.committed
+
     def _walk_step(self, command: Command) -> tuple[float, float, float] | None:
         """(dx [m], dy [m], dtheta [rad]) per step for a walking command, None for STAY/KICK."""
         s = self.settings

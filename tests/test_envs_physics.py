@@ -104,7 +104,9 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
         assert kick.strength_m == (None if asked is None else pytest.approx(asked))  # SHOOT: the strongest
     assert pass_xy[0] == pytest.approx(w.robot_xy_m[0, 1], abs=0.02)  # to the teammate
     w.step(np.array([[int(Action.PASS), int(Action.STAY), int(Action.STAY), int(Action.STAY)]]))
-    assert w.squad.controllers[0].command.primitive is Primitive.KICK  # walking up, not yet busy
+    assert w.squad.controllers[0].command.primitive is Primitive.KICK and w.robot_busy[0, 0]  # walking up
+    w.step(np.array([[int(Action.WALK), int(Action.STAY), int(Action.STAY), int(Action.STAY)]]))
+    assert w.squad.controllers[0].command.primitive is Primitive.KICK  # committed: the WALK is ignored
     far = w.robot_xy_m[0, 3] + [WALK_UP_REACH_M + 0.1, 0.0]
     w.place_ball(np.ones(1, bool), far[None])
     assert w._walk_up_kick(3, Action.SHOOT) is None  # out of reach: the robot stands, as in the tactical world

@@ -30,23 +30,20 @@ def test_walk_and_turn_at_calibrated_rates():
     assert w.robot_heading_rad[0, 1] == pytest.approx(5 * CAL.turn_rate_radps * w.tick_s)
 
 
-def test_shoot_walks_up_lines_up_and_kicks_toward_the_goal():
+def test_one_shoot_is_the_whole_walk_up_kick_toward_the_goal():
     w = world()
     w.place_robots(np.array([True]), np.array([[[-0.8, 0.6], [2.0, 1.5]]]), np.zeros((1, 2)))
-    ticks, events = 0, []
-    while not w.robot_busy[0, 0]:  # walking up: not busy, a new action would replace it
-        events.append(w.step(np.array([[SHOOT, STAY]])))
-        ticks += 1
-        assert ticks < 100
-    walked = math.dist(w.robot_xy_m[0, 0], (-0.8, 0.6))
-    assert walked / (ticks * w.tick_s) == pytest.approx(CAL.approach_speed_mps, rel=0.15)
-    lined_up_xy = w.robot_xy_m[0, 0].copy()
-    busy = 0
+    events = [w.step(np.array([[SHOOT, STAY]]))]  # one choice; from here on its commands are ignored
+    track = [(-0.8, 0.6), tuple(w.robot_xy_m[0, 0])]
     while w.robot_busy[0, 0]:
-        events.append(w.step(np.array([[WALK, STAY]])))  # commands are ignored while busy
-        busy += 1
-    assert busy + 1 == math.ceil(CAL.kick_duration_s / w.tick_s - 1e-9)  # the tick it lined up on counts
-    assert w.robot_xy_m[0, 0] == pytest.approx(lined_up_xy)
+        events.append(w.step(np.array([[WALK, STAY]])))
+        track.append(tuple(w.robot_xy_m[0, 0]))
+        assert len(events) < 100
+    walk_up = next(k for k in range(1, len(track)) if track[k] == track[k - 1]) - 1  # it stands to kick
+    walked = math.dist(track[walk_up], track[0])
+    assert walked / (walk_up * w.tick_s) == pytest.approx(CAL.approach_speed_mps, rel=0.15)
+    assert len(events) - walk_up + 1 == math.ceil(CAL.kick_duration_s / w.tick_s - 1e-9)  # lining up counts
+    assert len(set(track[walk_up:])) == 1  # it kicked where it lined up, not walking on as told
     assert [e.kicker[0] for e in events].count(0) == 1
     for _ in range(80):
         w.step(np.array([[STAY, STAY]]))
@@ -64,6 +61,20 @@ def test_a_ball_out_of_reach_is_not_walked_up_to():
     for _ in range(5):
         w.step(np.array([[SHOOT, PASS]]))
     assert w.robot_xy_m == pytest.approx(before) and not w.robot_busy.any()
+
+
+def test_a_walk_up_gives_up_when_the_ball_is_moved_away():
+    w = world()
+    w.place_robots(np.array([True]), np.array([[[-0.8, 0.6], [2.0, 1.5]]]), np.zeros((1, 2)))
+    for _ in range(3):
+        w.step(np.array([[SHOOT, STAY]]))
+        assert w.robot_busy[0, 0]
+    w.place_ball(np.ones(1, bool), np.array([[-0.5, 1.2]]))  # still within reach, but 0.5 m from where it was
+    xy = w.robot_xy_m[0, 0].copy()
+    events = w.step(np.array([[WALK, STAY]]))
+    assert not w.robot_busy[0, 0] and w.robot_xy_m[0, 0] == pytest.approx(xy)  # it stood, and is free again
+    w.step(np.array([[WALK, STAY]]))
+    assert w.robot_xy_m[0, 0, 0] > xy[0] and events.kicker[0] != 0
 
 
 def test_pass_rolls_to_the_receiver():
