@@ -15,7 +15,8 @@ weights below, PPO learned to stand at the ball and keep it):
 - ball_progress = BALL_PROGRESS_PER_M x (the ball's advance toward the attacked goal this tick) [m], zero on
   the ticks the referee places the ball (goals, out of play, kick-offs);
 - ball_reach = ball_reach_per_m x (how much nearer the robot walked to where the ball was at the start of
-  the tick) [m], the robot's own: its own motion only, so a kick that sends the ball away costs nothing.
+  the tick) [m], the robot's own: its own motion only, so a kick that sends the ball away costs nothing;
+  with `reach_nearest_only`, only the team's robot nearest the ball earns it;
 - pass_completed = TrainingReward.pass_completed to each robot of a team on the tick a teammate receives its
   pass, and -pass_intercepted on the tick an opponent takes it (the events of `envs.stats`, so the reward
   counts exactly the passes the results table counts). Both are 0 unless a run asks for them
@@ -73,6 +74,8 @@ class TrainingReward:
     """reward per metre the ball advances toward the attacked goal (whole team)"""
     ball_reach_per_m: float = 1.0
     """reward per metre the robot gains on the ball (its own)"""
+    reach_nearest_only: bool = False
+    """pay ball_reach only to the team's robot nearest the ball: its teammates are free to get open"""
     pass_completed: float = 0.0
     """reward to the whole team when a teammate receives its pass (envs.stats' definition)"""
     pass_intercepted: float = 0.0
@@ -97,7 +100,10 @@ def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
     was = np.hypot(prev_raw[:, 0] - ball0[:, 0], prev_raw[:, 1] - ball0[:, 1])
     now = np.hypot(raw[:, 0] - ball0[:, 0], raw[:, 1] - ball0[:, 1])  # to where the ball was: own motion only
     live = ~restarted
-    return {"ball_progress": np.where(live, weights.ball_progress_per_m * (ball1[:, 0] - ball0[:, 0]), 0.0),
+    if weights.reach_nearest_only:
+        team = prev_raw[:, lay.own].reshape(len(prev_raw), -1, 2) - ball0[:, None, :]
+        live &= was <= np.hypot(team[..., 0], team[..., 1]).min(axis=1) + 1e-9  # ties: both are paid
+    return {"ball_progress": np.where(~restarted, weights.ball_progress_per_m * (ball1[:, 0] - ball0[:, 0]), 0.0),
             "ball_reach": np.where(live, weights.ball_reach_per_m * (was - now), 0.0)}
 
 

@@ -70,6 +70,8 @@ class TrainArgs:
     """training reward to the team for each completed pass (tactics.team_env.TrainingReward)"""
     interception_penalty: float = TrainingReward.pass_intercepted
     """training penalty to the team for each of its passes an opponent takes"""
+    reach_nearest_only: bool = TrainingReward.reach_nearest_only
+    """pay the ball_reach shaping only to the team's robot nearest the ball (tactics.team_env.TrainingReward)"""
     warmup_fraction: float = 0.1
     """hierarchy only: share of the steps with uniform options and no high-level learning"""
     log_every: int = 64
@@ -256,7 +258,8 @@ def train(args: TrainArgs) -> Learner:
     th.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty)
+    reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty,
+                            reach_nearest_only=args.reach_nearest_only)
     learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden,
                             team_size=args.team_size, reward=reward)
     checkpoint = out / "checkpoint.pt"

@@ -85,6 +85,19 @@ def test_ball_reach_counts_the_robots_own_motion_only():
     assert shaping_terms(before, kicked, np.ones(1, dtype=bool), w)["ball_progress"][0] == 0.0
 
 
+def test_ball_reach_for_the_nearest_only_leaves_teammates_free_to_get_open():
+    near = TrainingReward(reach_nearest_only=True)
+    none = np.zeros(1, dtype=bool)
+    before = _one_robot_obs([0.0, 0.0], 0.0, [1.0, 0.0])  # teammates at (-2, 0): 3 m from the ball
+    walked = _one_robot_obs([0.1, 0.0], 0.0, [1.0, 0.0])
+    assert shaping_terms(before, walked, none, near)["ball_reach"][0] == pytest.approx(0.1)  # the nearest
+    behind = _one_robot_obs([-2.5, 0.0], 0.0, [1.0, 0.0])  # now a teammate is nearer than this robot
+    stepped = _one_robot_obs([-2.4, 0.0], 0.0, [1.0, 0.0])
+    assert shaping_terms(behind, stepped, none, TrainingReward())["ball_reach"][0] == pytest.approx(0.1)
+    terms = shaping_terms(behind, stepped, none, near)
+    assert terms["ball_reach"][0] == 0.0 and terms["ball_progress"][0] == 0.0
+
+
 def test_pass_reward_goes_to_the_passing_team_and_the_penalty_to_the_intercepted_one():
     tick = SimpleNamespace(pass_completed_by=np.array([0, 1, -1]), pass_intercepted_from=np.array([-1, -1, 1]))
     w = TrainingReward(pass_completed=0.5, pass_intercepted=0.25)
