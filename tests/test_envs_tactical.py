@@ -77,6 +77,17 @@ def test_a_walk_up_gives_up_when_the_ball_is_moved_away():
     assert w.robot_xy_m[0, 0, 0] > xy[0] and events.kicker[0] != 0
 
 
+def test_a_walk_up_not_lined_up_in_time_gives_up():
+    w = world()
+    w.place_robots(np.array([True]), np.array([[[-0.8, 0.6], [2.0, 1.5]]]), np.zeros((1, 2)))
+    w.step(np.array([[SHOOT, STAY]]))
+    assert w.robot_busy[0, 0]
+    w._walk_up_ticks[0, 0] = w._walk_up_timeout_ticks  # as if it had walked up for the body's 10 s
+    xy = w.robot_xy_m[0, 0].copy()
+    w.step(np.array([[WALK, STAY]]))
+    assert not w.robot_busy[0, 0] and w.robot_xy_m[0, 0] == pytest.approx(xy)
+
+
 def test_pass_rolls_to_the_receiver():
     w = TacticalWorld(1, 2, field=field_for_team_size(4), seed=0)
     w.place_robots(np.ones(1, bool), np.array([[[-0.5, 0.0], [1.5, 1.5], [3.0, -2.0], [3.0, 2.0]]]),
