@@ -10,7 +10,7 @@ of N (team frame: the team attacks +x; team 1's frame is the world turned half a
 | if_c | 2N | 1 for the robot controlling the ball (`envs.possession`), in P's then P_oppo's order |
 | P_oppo | 2N | opponents' (x, y) [m] in index order |
 | heading | 2 | cos, sin of this robot's heading in the team frame |
-| busy | 1 | 1 while a kick is in progress (commands are ignored), also while fallen |
+| busy | 1 | 1 while a walk-up kick is in progress, from the tick it is told (commands are ignored), also while fallen |
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ class World(Protocol):
     def robot_heading_rad(self) -> np.ndarray: ...  # (B, R) [rad], 0 along +x, counter-clockwise
 
     @property
-    def robot_busy(self) -> np.ndarray: ...  # (B, R) bool: a kick in progress; commands are ignored
+    def robot_busy(self) -> np.ndarray: ...  # (B, R) bool: a walk-up kick in progress; commands ignored
 
     @property
     def robot_fallen(self) -> np.ndarray: ...  # (B, R) bool

@@ -13,7 +13,7 @@ field's half length, so the numbers stay near [-1, 1] on any scaled field.
 | shot line | 2 | unit vector from the ball to the attack goal, in the body frame (aligned with x: a kick scores) |
 | place | 4 | own (x, y) and ball (x, y) in the team frame |
 | heading | 2 | cos, sin of the heading in the team frame |
-| busy | 1 | kicking or fallen |
+| busy | 1 | walking up to kick, kicking, or fallen |
 | control | 3 | this robot / a teammate / an opponent controls the ball |
 | ball rank | 1 | share of teammates nearer the ball than this robot (0: it is the nearest) |
 | teammates | 3K | the K nearest teammates: body-frame (x, y) and distance, nearest first (see below) |

@@ -11,7 +11,7 @@ PPO (`PaperPPO`) keeps SB3's rollout loop and writes only its update (`train`), 
   advantages are scaled to mean 0, std 1 (`PPOSettings.normalise_advantages`, on as shipped; off leaves
   eq. (4) alone).
 - eqs. (5)-(7): L = -L^CLIP + c1 (V - R_norm)^2 - c2 H, clip epsilon 0.2. Ticks on which the robot was
-  busy (a kick in progress, or fallen: its command is ignored) carry no policy gradient; they still train
+  busy (a walk-up kick in progress, or fallen: its command is ignored) carry no policy gradient; they still train
   the critic.
 - The optimizer has two parameter groups: the actor's (policy MLP and action head) at 3e-4 and the
   critic's (value MLP and value head) at 1e-3; SB3's one-learning-rate schedule is replaced by a per-group
