@@ -5,9 +5,8 @@ rewards and statistics do not know which world they drive. A decision tick (0.2 
 the body (10 ms each). Each robot's action (`envs.actions`) becomes a `nao_wbc` command; SHOOT and PASS become
 the walk-up KICK with the ball's position, the target and the strength in the robot's frame, sent afresh every
 tick while the robot walks up, committed whatever it is told next (the body picks the foot, and gives up if the
-ball moves away). Falls happen in
-contact and are the body's: detected, counted, got up from or served by the referee's placement
-(`nao_wbc.squad`), while the match goes on.
+ball moves away). Falls happen in contact and are the body's: detected, counted, got up from or served by the
+referee's placement (`nao_wbc.squad`), while the match goes on.
 The world draws from its seed where real matches vary (`envs.variation`): kick-off placement, sensor noise,
 servo gains, the ball; so two seeds play two matches.
 """

@@ -100,11 +100,12 @@ def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
     was = np.hypot(prev_raw[:, 0] - ball0[:, 0], prev_raw[:, 1] - ball0[:, 1])
     now = np.hypot(raw[:, 0] - ball0[:, 0], raw[:, 1] - ball0[:, 1])  # to where the ball was: own motion only
     live = ~restarted
+    reach_paid = live
     if weights.reach_nearest_only:
         team = prev_raw[:, lay.own].reshape(len(prev_raw), -1, 2) - ball0[:, None, :]
-        live &= was <= np.hypot(team[..., 0], team[..., 1]).min(axis=1) + 1e-9  # ties: both are paid
-    return {"ball_progress": np.where(~restarted, weights.ball_progress_per_m * (ball1[:, 0] - ball0[:, 0]), 0.0),
-            "ball_reach": np.where(live, weights.ball_reach_per_m * (was - now), 0.0)}
+        reach_paid = live & (was <= np.hypot(team[..., 0], team[..., 1]).min(axis=1) + 1e-9)  # ties: both paid
+    return {"ball_progress": np.where(live, weights.ball_progress_per_m * (ball1[:, 0] - ball0[:, 0]), 0.0),
+            "ball_reach": np.where(reach_paid, weights.ball_reach_per_m * (was - now), 0.0)}
 
 
 class HeldActionVecEnv(VecEnvWrapper):
