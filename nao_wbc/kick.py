@@ -34,7 +34,9 @@ class KickSettings:
     # rolled the ball 4.39 m (0.12 and 0.035: 3.60 m); 0.16 tilted the torso 0.22 rad, 0.18 (5.4 m) fell.
     swing_x_m: float = 0.15
     swing_z_m: float = 0.045
-    aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much outward ...
+    # The foot aims sideways at the ball by at most this much outward (a ball farther out is stepped up to): a pass
+    # whose slow swing held the foot 3 cm or more outward rolled the robot over that way, every time ...
+    aim_limit_m: float = 0.025
     # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
     # and a foot aimed farther in caught the support ankle and shin and fell.
     inward_aim_limit_m: float = 0.006

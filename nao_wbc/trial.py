@@ -32,7 +32,7 @@ from tqdm import tqdm
 from .controller import CONTROL_DT_S
 from .kick import KickSettings
 from .planar import in_frame, wrap_rad
-from .primitives import Command, Primitive
+from .primitives import MAX_KICK_OFF_FACING_RAD, Command, Primitive
 from .squad import Squad, getup_figures
 
 PRIMITIVES = [*Primitive.choices(), "kick_at", "random"]
@@ -125,6 +125,13 @@ def _kick_at_command(squad: Squad, i: int, track: KickAtTrack, strength_m: float
                    strength_m=strength_m)
 
 
+def _target_ahead(command: Command) -> bool:
+    """A new KICK may aim there: the target at most MAX_KICK_OFF_FACING_RAD off the robot's facing, seen from
+    the ball."""
+    d = np.subtract(command.target_xy_m, command.ball_xy_m)
+    return abs(math.atan2(d[1], d[0])) <= MAX_KICK_OFF_FACING_RAD
+
+
 def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Generator,
                   strength_m: float | None) -> None:
     ctrl = squad.controllers[i]
@@ -144,7 +151,11 @@ def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Gener
             track.phase, track.roll_s = "rolling", 0.0
         elif (not ctrl.busy and track.contact_s is None
               and round(track.timer_s / CONTROL_DT_S) % round(SIGHTING_PERIOD_S / CONTROL_DT_S) == 0):
-            squad.set_command(i, _kick_at_command(squad, i, track, strength_m))
+            command = _kick_at_command(squad, i, track, strength_m)
+            if ctrl.walking_up or _target_ahead(command):
+                squad.set_command(i, command)
+            else:  # the walk-up ended in a fall, and the robot now faces away from the target: place anew
+                track.phase, track.roll_s = "rolling", 0.0
     elif track.phase == "rolling":
         track.roll_s += CONTROL_DT_S
         if squad.ball_speed_mps(i) < 0.01 or track.roll_s > BALL_ROLL_S:
@@ -307,6 +318,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "min_robot_distance_m": closest_m if robots > 1 else None,
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
         "pushes_felt": sum(s.pushes_felt for s in stats), "capture_steps": sum(s.capture_steps for s in stats),
+        "kick_realignments": sum(s.kick_realignments for s in stats),
         "rtf": sim_s / wall,
         "kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
         "ball_travel_error_rel": _roll_out_error(np.array(travels), strength_m) if kicking else None,
