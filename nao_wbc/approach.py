@@ -29,7 +29,8 @@ class ApproachSettings:
     # few cm (at 0.02 m they pushed the ball away), and the swing reaches 0.12 m past the toe.
     toe_gap_m: float = 0.05
     # ... and the ball this far outward of its centre: the stop leaves the kicking foot 1-2 cm out from where the
-    # approach steered it, and the kick aims out 2.5 cm but in only 6 mm (8 of 16 walk-up kicks stepped up again).
+    # approach steered it, and the kick aims out 4 cm (a slow swing 2.5) but in only 6 mm (8 of 16 walk-up kicks
+    # stepped up again).
     ball_outward_m: float = 0.015
     reach_m: float = 1.2  # a ball farther than this from the stance is out of reach: the KICK gives up
     # Lined up: the stance within these of the kick pose, along and across the line (the kick's aim takes up

@@ -483,7 +483,7 @@ class WholeBodyController:
 
     def _ball_in_kick_window(self) -> bool:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
-        a, k = self._approach, self.kick_settings
+        a, k = self._approach, settings_for_strength(self.kick_settings, self._kick_strength_m)
         T_kick, T_support = self._kick_and_support_feet(a.kick_left)
         toe_gap, foot_to_ball_y = _ball_from_toe(a.ball_xy, T_kick, T_support)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))

@@ -34,9 +34,7 @@ class KickSettings:
     # rolled the ball 4.39 m (0.12 and 0.035: 3.60 m); 0.16 tilted the torso 0.22 rad, 0.18 (5.4 m) fell.
     swing_x_m: float = 0.15
     swing_z_m: float = 0.045
-    # The foot aims sideways at the ball by at most this much outward (a ball farther out is stepped up to): a pass
-    # whose slow swing held the foot 3 cm or more outward rolled the robot over that way, every time ...
-    aim_limit_m: float = 0.025
+    aim_limit_m: float = 0.04  # the foot aims sideways at the ball by at most this much outward ...
     # ... and this much toward the support foot: the soles stand 1.2 cm apart (0.10 m spacing, 0.088 m soles),
     # and a foot aimed farther in caught the support ankle and shin and fell.
     inward_aim_limit_m: float = 0.006
@@ -57,6 +55,12 @@ STRENGTH_TOE_GAP_M = 0.01  # the kicks below met a ball this far ahead of the to
 # The pass's swing (swing_x_m, swing_z_m): a slow swing that reached as far as the long kick's fell in 3-6 of 16
 # walk-up kicks, so the weaker kicks swing shorter and lower.
 PASS_SWING_M = (0.12, 0.035)
+# A swing slower than SLOW_SWING_S (every pass, and the long kick at 3.5 m) aims at most SLOW_SWING_AIM_LIMIT_M
+# outward [m] (the quick long kick: KickSettings.aim_limit_m), and a ball farther out is stepped up to: a slow
+# swing held 3 cm or more outward of the support foot rolled the robot over that way, every time; the quick swing
+# does not (at 2.5 cm it fell 3 times in 465 walk-up kicks, at 4 cm never).
+SLOW_SWING_S = 0.2
+SLOW_SWING_AIM_LIMIT_M = 0.025
 # How far the ball rolls [m] after a standing kick with each swing time [s], long kick (KickSettings' swing) or
 # pass (PASS_SWING_M); strongest first. Measured with `python bench/kick_strength.py --measure-table` (the ball
 # where `kick` trials put it, STRENGTH_TOE_GAP_M off the toe); without the flag it checks that asked strengths
@@ -90,10 +94,12 @@ def settings_for_strength(settings: KickSettings, strength_m: float | None) -> K
 
 
 def settings_for_kick(settings: KickSettings, swing_s: float, kind: str) -> KickSettings:
-    """The settings with a swing time [s], and the pass's swing if `kind` is "pass"."""
+    """The settings with a swing time [s], the pass's swing if `kind` is "pass", and a slow swing's aim limit."""
+    aim_limit_m = min(settings.aim_limit_m, SLOW_SWING_AIM_LIMIT_M) if swing_s > SLOW_SWING_S else settings.aim_limit_m
     if kind == "pass":
-        return replace(settings, swing_s=swing_s, swing_x_m=PASS_SWING_M[0], swing_z_m=PASS_SWING_M[1])
-    return replace(settings, swing_s=swing_s)
+        return replace(settings, swing_s=swing_s, swing_x_m=PASS_SWING_M[0], swing_z_m=PASS_SWING_M[1],
+                       aim_limit_m=aim_limit_m)
+    return replace(settings, swing_s=swing_s, aim_limit_m=aim_limit_m)
 
 
 def _min_jerk(u: float) -> float:

@@ -210,22 +210,22 @@ def test_a_walk_up_kick_stays_upright_and_sends_the_ball_at_the_target(ball, tar
     assert squad.falls == 0
 
 
-@pytest.mark.parametrize("outward_m", [0.03, 0.04])
-def test_a_pass_at_a_ball_outward_of_the_foot_stays_upright(outward_m):
+@pytest.mark.parametrize("outward_m, strength_m", [(0.03, 2.0), (0.04, 1.2), (0.04, 3.5)])
+def test_a_slow_kick_at_a_ball_outward_of_the_foot_stays_upright(outward_m, strength_m):
     """A pass's slow swing held 3 cm or more outward of the support foot rolled the robot over, every time: the
-    foot aims out at most kick.aim_limit_m, and a ball farther out is stepped up to."""
+    foot aims out at most kick.SLOW_SWING_AIM_LIMIT_M, and a ball farther out is stepped up to."""
     squad = Squad(1, balls=1)
     ctrl = squad.controllers[0]
     squad.place_ball_before_foot(0, 0, left=True, outward_m=outward_m)
     ball0 = squad.ball_xy(0)
-    squad.kick_at_ball(0, 0, strength_m=2.0)
+    squad.kick_at_ball(0, 0, strength_m=strength_m)
     check, hops = bounded_hopping(-WALK_UP_COP_TOLERANCE_M, WALK_UP_TILT_BOUND_RAD)
     while ctrl.kick_outcome is None:
         run(squad, squad.time_s + 0.1, check)
         assert squad.time_s < 12.0, "no kick in 12 s"
     run(squad, squad.time_s + 2.0, check)
     assert ctrl.kick_outcome == "kicked"
-    assert np.linalg.norm(squad.ball_xy(0) - ball0) > 1.0
+    assert np.linalg.norm(squad.ball_xy(0) - ball0) > 0.6 * strength_m  # passes roll 15-19% short
     assert hops["ticks"] <= WALK_UP_AIRBORNE_TICKS
     assert squad.falls == 0
 
