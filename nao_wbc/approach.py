@@ -41,7 +41,9 @@ class ApproachSettings:
     lined_up_yaw_rad: float = 0.06
     kick_facing_tolerance_rad: float = 0.09  # stopped, the support foot faces the kick line within this, or re-align
     position_gain_per_s: float = 1.6  # walking speed per metre of distance to the pose
-    heading_gain_per_s: float = 2.5  # turn rate per radian of heading error
+    # Turn rate per radian of heading error: 2.5 turned past the pose once side-stepping turns were planned in
+    # full (the controller's _configure_planner), 1.2 converged slower.
+    heading_gain_per_s: float = 1.6
     max_forward_mps: float = 0.25  # a walk that turns (max_curve_speed_mps)
     max_backward_mps: float = 0.15
     max_sideways_mps: float = 0.12

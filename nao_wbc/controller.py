@@ -44,6 +44,8 @@ STAND_POSE_ITERATIONS = 100
 # last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
 CLOSING_STEPS = 1
 GRAVITY_MPS2 = 9.81
+PLANNER_PROBE_STEPS = 8  # footsteps planned to measure how far a side step's plan turns
+PLANNER_TURN_ITERATIONS = 12  # bisection steps for the configured turn (1e-4 of its range)
 CURVE_TURN_RATE_RADPS = 0.05  # a WALK turning faster than this walks a curve, at most max_curve_speed_mps
 
 
@@ -556,7 +558,7 @@ class WholeBodyController:
 
     # ----------------------------------------------------------------- walking
     def _start_walk(self, step: tuple[float, float, float]) -> None:
-        self.planner.configure(*step, self.settings.planned_steps)
+        self._configure_planner(step, self.settings.planned_steps)
         self._walk_config = step
         # The leading foot first: the one on the side the robot steps or turns to.
         right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0)
@@ -569,6 +571,18 @@ class WholeBodyController:
         self._t_last_replan = self.t
         self.stats.replans += 1
         self.mode = "walk"
+
+    def _configure_planner(self, step: tuple[float, float, float], n_steps: int) -> None:
+        """Configure PlaCo's repetitive planner for a step (dx, dy, dtheta), turning as asked while side-stepping.
+
+        It gives every footstep the same (dx, dy, dtheta) from the foot before, and shrinks a step whose foot would
+        overlap the standing one, turn included. In a side step the following foot's step is shrunk to a few
+        per cent, so a side step that turned planned 53-62% of the asked turn. The configured turn is raised until
+        the planned footsteps turn as asked (on average per step), within max_step_dtheta_rad."""
+        dx, dy, dth = step
+        if abs(dy) > 1e-6 and abs(dth) > 1e-6:
+            dth = _planner_turn_for(self.planner, self.params, dx, dy, dth, self.settings.max_step_dtheta_rad)
+        self.planner.configure(dx, dy, dth, n_steps)
 
     def _walk_tick(self, wanted, sensors: SensorReading) -> None:
         s = self.settings
@@ -634,7 +648,7 @@ class WholeBodyController:
         if step is None:
             self.planner.configure(0.0, 0.0, 0.0, CLOSING_STEPS)
         else:
-            self.planner.configure(*step, self.settings.planned_steps)
+            self._configure_planner(step, self.settings.planned_steps)
         supports = self.walk.replan_supports(self.planner, self.trajectory, self.t, self._t_last_replan)
         if offset_m is not None:
             for later in list(supports)[1:]:
@@ -835,6 +849,29 @@ def check_velocity(s: WalkSettings, command: Command) -> None:
             raise ValueError(f"WALK velocity: {name} {value:g} {unit} is outside [{lo:.2f}, {hi:.2f}] {unit}")
     if vx == vy == wz == 0.0:
         raise ValueError("WALK velocity (0, 0, 0) does not move: command STAY to stand")
+
+
+def _planned_turn_per_step(planner, params, dx: float, dy: float, dth: float) -> float:
+    """Mean yaw [rad] per footstep PlaCo's repetitive planner plans for (dx, dy, dth), from feet side by side."""
+    planner.configure(dx, dy, dth, PLANNER_PROBE_STEPS)
+    T_left, T_right = np.eye(4), np.eye(4)
+    T_right[1, 3] = -params.feet_spacing
+    leading = placo.HumanoidRobot_Side.right if dy < 0 else placo.HumanoidRobot_Side.left
+    yaws = [yaw_rad(f.frame) for f in planner.plan(leading, T_left, T_right)]
+    return (yaws[-2] - yaws[1]) / (len(yaws) - 3)  # the last footstep closes the plan
+
+
+def _planner_turn_for(planner, params, dx: float, dy: float, dth: float, max_dth: float) -> float:
+    """The configured turn [rad] whose side-stepping plan turns `dth` per step on average (bisection; at most
+    max_dth)."""
+    sign, want = math.copysign(1.0, dth), abs(dth)
+    lo, hi = want, max_dth
+    if abs(_planned_turn_per_step(planner, params, dx, dy, sign * hi)) <= want:
+        return sign * hi
+    for _ in range(PLANNER_TURN_ITERATIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if abs(_planned_turn_per_step(planner, params, dx, dy, sign * mid)) < want else (lo, mid)
+    return sign * hi
 
 
 def _ball_from_toe(ball_xy: np.ndarray, T_kick: np.ndarray, T_support: np.ndarray) -> tuple[float, float]:

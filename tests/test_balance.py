@@ -184,6 +184,25 @@ def test_side_steps_and_curves_keep_the_cop_inside_and_go_the_commanded_way(velo
     assert squad.falls == 0
 
 
+@pytest.mark.parametrize("velocity", [(0.0, -0.03, 0.75), (0.0, 0.06, -0.4)],
+                         ids=["right-turn-left", "left-turn-right"])
+def test_side_stepping_while_turning_turns_as_asked(velocity):
+    """PlaCo's planner shrinks the following foot's step, turn included, to clear the standing foot: a side step
+    that turned planned (and walked) about 60% of the asked turn. The controller configures it to plan it all."""
+    squad = Squad(1)
+    nao = squad.robots[0]
+    squad.set_command(0, Command(Primitive.WALK, velocity=velocity))
+    check, _ = bounded(FAST_TURN_COP_MARGIN_M, TILT_BOUND_RAD)
+    run(squad, 1.0, check)  # the walk's start
+    yaw, turned = nao.yaw_rad(), 0.0
+    while squad.time_s < 7.0 - 1e-9:
+        run(squad, squad.time_s + 0.01, check)
+        turned += wrap_rad(nao.yaw_rad() - yaw)
+        yaw = nao.yaw_rad()
+    assert turned / 6.0 == pytest.approx(velocity[2], rel=0.15)
+    assert squad.falls == 0
+
+
 @pytest.mark.parametrize("ball, target_deg", [((0.35, 0.1), 30.0), ((0.45, -0.2), -45.0), ((0.2, 0.0), 0.0)])
 def test_a_walk_up_kick_stays_upright_and_sends_the_ball_at_the_target(ball, target_deg):
     squad = Squad(1, balls=1)

@@ -323,3 +323,13 @@ def test_a_pass_swings_shorter_than_the_long_kick():
     assert (pass_.swing_x_m, pass_.swing_z_m) == PASS_SWING_M
     assert pass_.swing_x_m < long_kick.swing_x_m and pass_.swing_s > long_kick.swing_s
     assert settings_for_strength(KickSettings(), None) == KickSettings()
+
+
+@pytest.mark.parametrize("dy, dtheta", [(-0.018, 0.225), (-0.065, 0.1), (0.04, -0.3)])
+def test_a_side_step_that_turns_is_planned_to_turn_as_asked(wbc, dy, dtheta):
+    planned = controller_module._planned_turn_per_step(wbc.planner, wbc.params, 0.0, dy, dtheta)
+    assert abs(planned) < 0.75 * abs(dtheta)  # what PlaCo's planner makes of it as asked
+    configured = controller_module._planner_turn_for(wbc.planner, wbc.params, 0.0, dy, dtheta,
+                                                     wbc.settings.max_step_dtheta_rad)
+    assert controller_module._planned_turn_per_step(wbc.planner, wbc.params, 0.0, dy, configured) == pytest.approx(
+        dtheta, rel=0.01)
