@@ -819,12 +819,17 @@ class WholeBodyController:
         return {n: self.robot.get_joint(n) for n in self.desc.joint_names}
 
 
+def kick_target_ahead(command: Command) -> bool:
+    """A KICK's target lies at most MAX_KICK_OFF_FACING_RAD off the robot's facing, seen from the ball."""
+    dx, dy = (t - b for t, b in zip(command.target_xy_m, command.ball_xy_m, strict=True))
+    return abs(math.atan2(dy, dx)) <= MAX_KICK_OFF_FACING_RAD
+
+
 def check_kick_direction(command: Command) -> None:
     """A clear error for a new kick whose target lies behind the robot (more than 90 degrees off its facing)."""
     if command.target_xy_m is None:
         return
-    dx, dy = (t - b for t, b in zip(command.target_xy_m, command.ball_xy_m, strict=True))
-    if abs(math.atan2(dy, dx)) > MAX_KICK_OFF_FACING_RAD:
+    if not kick_target_ahead(command):
         raise ValueError(f"KICK target_xy_m {command.target_xy_m} is behind the robot, seen from the ball "
                          f"{command.ball_xy_m}: a kick goes at most 90 degrees off the robot's facing")
 

@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from .controller import CONTROL_DT_S
+from .controller import CONTROL_DT_S, kick_target_ahead
 from .kick import KickSettings
 from .planar import in_frame, wrap_rad
-from .primitives import MAX_KICK_OFF_FACING_RAD, Command, Primitive
+from .primitives import Command, Primitive
 from .squad import Squad, getup_figures
 
 PRIMITIVES = [*Primitive.choices(), "kick_at", "random"]
@@ -125,13 +125,6 @@ def _kick_at_command(squad: Squad, i: int, track: KickAtTrack, strength_m: float
                    strength_m=strength_m)
 
 
-def _target_ahead(command: Command) -> bool:
-    """A new KICK may aim there: the target at most MAX_KICK_OFF_FACING_RAD off the robot's facing, seen from
-    the ball."""
-    d = np.subtract(command.target_xy_m, command.ball_xy_m)
-    return abs(math.atan2(d[1], d[0])) <= MAX_KICK_OFF_FACING_RAD
-
-
 def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Generator,
                   strength_m: float | None) -> None:
     ctrl = squad.controllers[i]
@@ -152,7 +145,7 @@ def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Gener
         elif (not ctrl.busy and track.contact_s is None
               and round(track.timer_s / CONTROL_DT_S) % round(SIGHTING_PERIOD_S / CONTROL_DT_S) == 0):
             command = _kick_at_command(squad, i, track, strength_m)
-            if ctrl.walking_up or _target_ahead(command):
+            if ctrl.walking_up or kick_target_ahead(command):
                 squad.set_command(i, command)
             else:  # the walk-up ended in a fall, and the robot now faces away from the target: place anew
                 track.phase, track.roll_s = "rolling", 0.0
