@@ -1,7 +1,10 @@
 """Getting up after a fall: keyframed motions on the robot's own joints and motors, from the front and the back.
 
 A fallen robot first lies still (its gyro quiet for `STILL_S`, or `STILL_MAX_S` at most: a motion started while
-it still rolls meets the floor somewhere else), reads from its IMU which way it lies, and plays that motion.
+it still rolls meets the floor somewhere else), holding its joints where they were as it fell; then lets its
+servos go slack where the joints now are for `RELAX_S` (pressed into the floor by its own servos, a robot got
+up from its chest at the first try 52% of the time in the push trial, seeds 0-1, against 63%), reads from its
+IMU which way it lies, and plays that motion.
 Between keyframes each joint target follows a minimum-jerk curve from where the last keyframe left it; the
 first keyframe starts from the joints as the encoders read them. After the last keyframe (the walk's stand
 pose) it holds still for `CHECK_S` and checks: torso upright and both feet loaded is a get-up; anything else
@@ -33,6 +36,7 @@ from .nao_v5 import nao_v5
 STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still ...
 STILL_S = 0.2  # ... once it has for this long [s]
 STILL_MAX_S = 1.5  # a robot that never lies quite still (rocking on a limb) starts after this anyway [s]
+RELAX_S = 0.2  # lying still, it first lets its servos go slack where the joints are this long [s]
 # after a motion that ends lying (roll, tip) the robot lies this long, then goes on (0.2 s failed 6 of 32) [s]
 LIE_SETTLE_S = 0.25
 CHECK_S = 0.15  # after the motion, it stands still this long before the check [s]
@@ -41,6 +45,11 @@ STAND_FOOT_FORCE_N = 5.0  # ... and both feet carrying at least this
 # Lying on the chest: the torso's forward (x) axis points down more steeply than this (sine of the angle under
 # the horizontal); on the back, up. Between the two the robot lies on its side, and rolls onto its chest first.
 LYING_FACE_SIN = 0.5
+# A fallen robot on its chest but rolled onto a shoulder more steeply than this (sine of the torso's sideways axis
+# under the horizontal) starts as if on its side: the front motion got up from none of 52 real falls rolled past
+# 17 deg, the tip and what follows it from 42. (After the roll the robot still leans so as it comes onto its
+# chest, and the motion after it is made for that.)
+FALLEN_ROLL_SIN = 0.3
 
 # Joints a keyframe names by their left-side name (without the L); the right side is the mirror image: its roll
 # and yaw joints turn the other way. HipYawPitch is one motor for both legs; the head is not mirrored.
@@ -94,15 +103,18 @@ FRONT = (
     _frame(0.11, ShoulderPitch=-90.0, ShoulderRoll=76.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
     _frame(0.14, ShoulderPitch=-90.0, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),  # arms overhead
     # push up, tuck the knees under the hips; from here on the arms' angles and the durations were refined by a
-    # cross-entropy search on 40 real falls (see ROLL), which took the first try from 68% to 86% of 292 falls
-    _frame(0.10, ShoulderPitch=12.4, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
-    _frame(0.36, ShoulderPitch=-68.2, ShoulderRoll=5.0, **_ARMS_STRAIGHT, HipPitch=-68.2, KneePitch=117.3,
-           AnklePitch=0.0),
-    _frame(0.11, ShoulderPitch=-30.1, ShoulderRoll=5.0, **_ARMS_STRAIGHT, HipPitch=-68.2, KneePitch=117.3,
-           AnklePitch=0.0),
-    replace(FROG_PUSH, duration_s=0.25, angles_deg={**FROG_PUSH.angles_deg, "ShoulderPitch": -18.8}),
-    replace(FROG_LET_GO, duration_s=0.51, angles_deg={**FROG_LET_GO.angles_deg, "ShoulderPitch": 55.0}),
-    replace(SQUAT, duration_s=0.10, angles_deg={**SQUAT.angles_deg, "ShoulderPitch": 56.7}),
+    # cross-entropy search on real falls (see ROLL), first cold (68% to 86% of 292 falls at the first try), then
+    # again with each fall's motors as warm as they were (after minutes of walking and falls): 61% to 75% of 290
+    _frame(0.06, ShoulderPitch=15.7, ShoulderRoll=5.0, **_ARMS_STRAIGHT, **_LEGS_STRAIGHT),
+    _frame(0.43, ShoulderPitch=-73.3, ShoulderRoll=3.6, ElbowYaw=0.0, ElbowRoll=-3.0, HipPitch=-65.8,
+           KneePitch=116.3, AnklePitch=0.0),
+    _frame(0.10, ShoulderPitch=-27.2, ShoulderRoll=3.6, ElbowYaw=0.0, ElbowRoll=-3.0, HipPitch=-65.8,
+           KneePitch=116.3, AnklePitch=0.0),
+    replace(FROG_PUSH, duration_s=0.27, angles_deg={**FROG_PUSH.angles_deg, "ShoulderPitch": -26.8,
+                                                     "ElbowRoll": -8.8, "AnklePitch": -42.3, "AnkleRoll": -25.5}),
+    replace(FROG_LET_GO, duration_s=0.60, angles_deg={**FROG_LET_GO.angles_deg, "ShoulderPitch": 64.1,
+                                                       "ElbowRoll": -8.8, "AnklePitch": -31.2, "AnkleRoll": -15.3}),
+    replace(SQUAT, duration_s=0.13, angles_deg={**SQUAT.angles_deg, "ShoulderPitch": 44.9}),
     *RISE,
 )
 
@@ -180,11 +192,12 @@ def min_jerk(s: float) -> float:
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def lying_of(imu_quat: np.ndarray) -> Lying:
-    """How a robot lies, from its torso's attitude (w, x, y, z): on its chest, its back or its side."""
-    forward_z = quat_to_matrix(imu_quat)[2, 0]  # world z of the torso's x axis
+def lying_of(imu_quat: np.ndarray, shoulder_roll_sin: float = 1.0) -> Lying:
+    """How a robot lies, from its torso's attitude (w, x, y, z): on its chest, its back or its side. On its chest
+    but rolled onto a shoulder more steeply than `shoulder_roll_sin` counts as on its side."""
+    forward_z, left_z = quat_to_matrix(imu_quat)[2, :2]  # world z of the torso's x and y axes
     if forward_z < -LYING_FACE_SIN:
-        return Lying.FRONT
+        return Lying.FRONT if abs(left_z) < shoulder_roll_sin else Lying.SIDE
     if forward_z > LYING_FACE_SIN:
         return Lying.BACK
     return Lying.SIDE
@@ -259,6 +272,7 @@ class GetUp:
     def _lie_down(self, joints_rad: np.ndarray) -> None:
         self.phase = Phase.LYING
         self._still_s = self._waited_s = 0.0
+        self._relaxed_s = -1.0  # not yet lying still
         self._hold = np.asarray(joints_rad, dtype=float).copy()
 
     def _fail(self, joints_rad: np.ndarray) -> None:
@@ -281,7 +295,12 @@ class GetUp:
         else:
             if self._still_s < STILL_S - 1e-9 and self._waited_s < STILL_MAX_S - 1e-9:
                 return self._hold
-            self.lying, self.try_s, self._in_try = lying_of(sensors.imu_quat), 0.0, True
+            if self._relaxed_s < 0.0:  # lying still: let go of the pose it fell in, where the joints are now
+                self._hold, self._relaxed_s = np.asarray(joints_rad, dtype=float).copy(), 0.0
+            self._relaxed_s += CONTROL_DT_S
+            if self._relaxed_s < RELAX_S - 1e-9:
+                return self._hold
+            self.lying, self.try_s, self._in_try = lying_of(sensors.imu_quat, FALLEN_ROLL_SIN), 0.0, True
             name = FIRST_MOTION[self.lying]
         self._motion_name, self._motion = name, self._motions[name]
         self.phase, self._keyframe, self._in_keyframe_s = Phase.MOVING, 0, 0.0

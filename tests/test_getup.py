@@ -3,7 +3,8 @@ failed try, and the referee stands in only after `GETUP_TRIES` failed tries.
 
 Stated bounds: a get-up ends standing (torso tilt under `STAND_TILT_RAD`, both feet loaded); from the squat on
 (`GetUp.rising`) the tilt stays under RISE_TILT_BOUND_RAD; SETTLE_S after the walk took over, the centre of
-pressure is inside the loaded soles' hull by at least COP_MARGIN_M (79-80 mm measured). The rise is dynamic: it
+pressure is inside the loaded soles' hull by at least COP_MARGIN_M (73-80 mm measured; the back get-up rocks
+for up to 0.35 s after it). The rise is dynamic: it
 comes into the squat with the torso pitched up to 48 deg, not the 30 deg it was designed for, and through the
 rise and the check the centre of pressure rides a sole's edge (margin under 1 mm).
 """
@@ -19,10 +20,13 @@ import pytest
 from nao_wbc.balance import LOADED_FOOT_N, foot_contact_forces, measure_balance
 from nao_wbc.controller import CONTROL_DT_S, SensorReading
 from nao_wbc.getup import (
+    FALLEN_ROLL_SIN,
     FRONT,
+    RELAX_S,
     RISE,
     SQUAT,
     STAND_TILT_RAD,
+    STILL_S,
     GetUp,
     Lying,
     lying_of,
@@ -36,7 +40,7 @@ from nao_wbc.squad import GETUP_TRIES, Squad
 
 RISE_TILT_BOUND_RAD = 1.0  # measured 0.49-0.83
 COP_MARGIN_M = 0.005
-SETTLE_S = 0.3
+SETTLE_S = 0.5
 SOLE_LEVEL_DEG = 2.0  # the designed squat and rise keep the soles flat within this
 GETUP_WITHIN_S = 16.0  # a fall, lying still, one try (front or back) and the check, with room for a second try
 
@@ -52,6 +56,11 @@ def _ry(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+def _rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def _rx(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
@@ -62,6 +71,10 @@ def test_the_robot_knows_how_it_lies_from_its_imu():
     assert lying_of(_quat(_ry(-math.pi / 2))) is Lying.BACK
     assert lying_of(_quat(_rx(math.pi / 2) @ _ry(math.pi / 2))) is Lying.SIDE
     assert lying_of(_quat(np.eye(3))) is Lying.SIDE  # upright is neither: nothing to choose by
+    on_a_shoulder = _ry(math.pi / 2) @ _rz(math.radians(25.0))  # on its chest, rolled 25 deg onto a shoulder
+    assert lying_of(_quat(on_a_shoulder)) is Lying.FRONT
+    assert lying_of(_quat(on_a_shoulder), FALLEN_ROLL_SIN) is Lying.SIDE
+    assert lying_of(_quat(_ry(math.pi / 2) @ _rz(math.radians(-10.0))), FALLEN_ROLL_SIN) is Lying.FRONT
 
 
 def test_keyframes_mirror_the_right_side_and_end_in_the_stand_pose():
@@ -111,6 +124,41 @@ def test_the_squat_and_the_rise_keep_the_soles_flat_and_the_com_over_them(index)
     tilt_deg, com_ahead_m = _soles_flat_com_over_them(targets)
     assert tilt_deg < SOLE_LEVEL_DEG
     assert abs(com_ahead_m) < 0.02  # the sole is 0.16 m long: well inside
+
+
+# Two real falls from the push trial (`--primitive walk --push-n 5`), each as the robot lay still: on its chest,
+# rolled onto its left (right) shoulder by 30 (33) deg, the other arm and the legs propping it. The front motion
+# got up from neither; the tip, then the motion for how it then lay, from both.
+ROLLED_FALLS = {
+    "onto the left shoulder": ((0.08, -0.448, 0.723, -0.146, -0.506), dict(
+        HeadPitch=-0.6, LHipYawPitch=0.7, LHipRoll=-0.3, LHipPitch=-12.0, LKneePitch=60.8, LAnklePitch=-51.3,
+        LAnkleRoll=-0.4, RHipYawPitch=0.7, RHipRoll=-2.3, RHipPitch=-46.0, RKneePitch=62.2, RAnklePitch=-8.3,
+        RAnkleRoll=-12.4, LShoulderPitch=98.7, LShoulderRoll=3.2, LElbowYaw=-68.3, LElbowRoll=-25.2,
+        RShoulderPitch=88.5, RShoulderRoll=-6.6, RElbowYaw=68.7, RElbowRoll=25.9)),
+    "onto the right shoulder": ((0.087, 0.543, 0.696, 0.265, -0.388), dict(
+        HeadPitch=0.2, LHipYawPitch=0.1, LHipRoll=-0.8, LHipPitch=-32.3, LKneePitch=67.4, LAnklePitch=-37.2,
+        RHipYawPitch=0.1, RHipRoll=-0.1, RHipPitch=-29.0, RKneePitch=69.2, RAnklePitch=-36.7, RAnkleRoll=0.1,
+        LShoulderPitch=49.0, LShoulderRoll=9.5, LElbowYaw=-69.3, LElbowRoll=-25.3, LWristYaw=-0.1,
+        RShoulderPitch=96.4, RShoulderRoll=-1.3, RElbowYaw=68.4, RElbowRoll=25.4)),
+}
+
+
+@pytest.mark.parametrize("fall", ROLLED_FALLS, ids=list(ROLLED_FALLS))
+def test_a_robot_on_its_chest_rolled_onto_a_shoulder_gets_up_at_the_first_try(fall):
+    (height_m, *quat), angles_deg = ROLLED_FALLS[fall]
+    squad = Squad(1)
+    nao = squad.robots[0]
+    squad.data.qpos[nao.root_qpos] = [0.0, 0.0, height_m, *(np.array(quat) / np.linalg.norm(quat))]
+    for name, qpos in zip(nao.desc.joint_names, nao.joint_qpos, strict=True):
+        squad.data.qpos[qpos] = math.radians(angles_deg.get(name, 0.0))
+    mujoco.mj_forward(squad.model, squad.data)
+    squad.records[0].down = True
+    squad.getups[0].start(nao.joint_positions())
+    while squad.records[0].down and squad.time_s < GETUP_WITHIN_S:
+        squad.tick()
+    rec = squad.records[0]
+    assert rec.getups == 1 and rec.failed_getups == 0
+    assert list(rec.getup_times_s) == ["side"]  # it started as if on its side
 
 
 def _fall(push_ns: tuple[float, float]) -> Squad:
@@ -174,18 +222,23 @@ def test_a_robot_that_cannot_get_up_tries_again_then_the_referee_stands_it_up():
     assert not rec.down and squad.robots[0].tilt_rad() < 0.1
 
 
-def test_the_getup_holds_still_until_the_robot_lies_still():
+def test_the_getup_holds_still_until_the_robot_lies_still_then_lets_go():
     desc = nao_v5()
     getup = GetUp(np.zeros(len(desc.motor_names)), desc.motor_names)
-    lying = np.full(len(desc.motor_names), 0.1)
-    getup.start(lying)
+    as_it_fell = np.full(len(desc.motor_names), 0.1)
+    getup.start(as_it_fell)
     rolling = SensorReading(_quat(_ry(math.pi / 2)), np.array([0.0, 2.0, 0.0]), 0.0, 0.0)
     for _ in range(10):
-        np.testing.assert_array_equal(getup.step(rolling, lying), lying)  # still rolling: hold the joints
+        np.testing.assert_array_equal(getup.step(rolling, as_it_fell), as_it_fell)  # still rolling: hold the joints
     assert getup.phase.value == "lying"
     still = SensorReading(_quat(_ry(math.pi / 2)), np.zeros(3), 0.0, 0.0)
-    for _ in range(25):
-        getup.step(still, lying)
+    lying_now = np.full(len(desc.motor_names), 0.3)  # pressed into the floor, the joints are not where they fell
+    for _ in range(round(STILL_S / CONTROL_DT_S) - 1):
+        np.testing.assert_array_equal(getup.step(still, lying_now), as_it_fell)
+    for _ in range(round(RELAX_S / CONTROL_DT_S) - 1):  # lying still: the servos let go, where the joints are
+        np.testing.assert_array_equal(getup.step(still, lying_now), lying_now)
+    assert getup.phase.value == "lying"
+    getup.step(still, lying_now)
     assert getup.phase.value == "moving" and getup.lying is Lying.FRONT
 
 
