@@ -37,6 +37,12 @@ STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still 
 STILL_S = 0.2  # ... once it has for this long [s]
 STILL_MAX_S = 1.5  # a robot that never lies quite still (rocking on a limb) starts after this anyway [s]
 RELAX_S = 0.2  # lying still, it first lets its servos go slack where the joints are this long [s]
+# A joint warmer than this (its temperature rise over ambient, of the rated rise) reaches the rated rise mid-motion
+# and is held to its nominal torque (`actuators`): every back try that failed on real falls stood with the motors
+# cold. So a warm robot lies on, slack, while its windings cool (in seconds; the motor bodies take minutes), at
+# most COOL_MAX_S: on 376 real tries 324 stood, and 360 with the wait (1.4 s on average, p90 the full 4 s).
+COOL_RISE = 0.8
+COOL_MAX_S = 4.0  # [s]
 # after a motion that ends lying (roll, tip) the robot lies this long, then goes on (0.2 s failed 6 of 32) [s]
 LIE_SETTLE_S = 0.25
 CHECK_S = 0.15  # after the motion, it stands still this long before the check [s]
@@ -257,12 +263,15 @@ class GetUp:
         self.reset()
         self._lie_down(joints_rad)
 
-    def step(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
-        """Joint targets [rad] for this tick, from the IMU, the feet and the encoders' joint angles."""
+    def step(self, sensors: SensorReading, joints_rad: np.ndarray,
+             temperature_rise: np.ndarray | None = None) -> np.ndarray:
+        """Joint targets [rad] for this tick, from the IMU, the feet, the encoders' joint angles and (if given) the
+        joints' temperature rise over ambient, as a fraction of the rated rise (NAO reads a temperature per joint)."""
         if self._in_try:
             self.try_s += CONTROL_DT_S
         if self.phase is Phase.LYING:
-            return self._wait_still(sensors, joints_rad)
+            warm = temperature_rise is not None and float(np.max(temperature_rise)) >= COOL_RISE
+            return self._wait_still(sensors, joints_rad, warm)
         if self.phase is Phase.MOVING:
             return self._move()
         if self.phase is Phase.CHECKING:
@@ -280,7 +289,7 @@ class GetUp:
         self._in_try = self._settling = False
         self._lie_down(joints_rad)
 
-    def _wait_still(self, sensors: SensorReading, joints_rad: np.ndarray) -> np.ndarray:
+    def _wait_still(self, sensors: SensorReading, joints_rad: np.ndarray, warm: bool = False) -> np.ndarray:
         self._waited_s += CONTROL_DT_S
         quiet = float(np.linalg.norm(sensors.gyro_radps)) < STILL_GYRO_RADPS
         self._still_s = self._still_s + CONTROL_DT_S if quiet else 0.0
@@ -298,7 +307,7 @@ class GetUp:
             if self._relaxed_s < 0.0:  # lying still: let go of the pose it fell in, where the joints are now
                 self._hold, self._relaxed_s = np.asarray(joints_rad, dtype=float).copy(), 0.0
             self._relaxed_s += CONTROL_DT_S
-            if self._relaxed_s < RELAX_S - 1e-9:
+            if self._relaxed_s < RELAX_S - 1e-9 or (warm and self._relaxed_s < RELAX_S + COOL_MAX_S - 1e-9):
                 return self._hold
             self.lying, self.try_s, self._in_try = lying_of(sensors.imu_quat, FALLEN_ROLL_SIN), 0.0, True
             name = FIRST_MOTION[self.lying]

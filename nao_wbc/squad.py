@@ -111,7 +111,7 @@ class Squad:
         self._seeing = seeing
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
             if self.records[i].down:
-                nao.apply(self.getups[i].step(nao.read_sensors(), nao.joint_positions()))
+                nao.apply(self.getups[i].step(nao.read_sensors(), nao.joint_positions(), nao.motors.temperature_rise))
                 continue
             if seeing:
                 others = points[self._others_of[i]]  # the balls ride along in one transform

@@ -20,6 +20,8 @@ import pytest
 from nao_wbc.balance import LOADED_FOOT_N, foot_contact_forces, measure_balance
 from nao_wbc.controller import CONTROL_DT_S, SensorReading
 from nao_wbc.getup import (
+    COOL_MAX_S,
+    COOL_RISE,
     FALLEN_ROLL_SIN,
     FRONT,
     RELAX_S,
@@ -206,6 +208,16 @@ def test_a_fallen_robot_gets_up_by_itself_and_stands_within_bounds(push_ns, lyin
     assert (squad.robots[0].position_xy() - x0) @ [math.cos(heading), math.sin(heading)] > 0.3
 
 
+@pytest.mark.parametrize("push_ns", [(9.0, 0.0), (-9.0, 0.0)], ids=["forward", "backward"])
+def test_a_robot_with_warm_motors_waits_for_them_to_cool_and_gets_up_at_the_first_try(push_ns):
+    squad = _fall(push_ns)
+    motors = squad.robots[0].motors
+    motors.winding_rise[:], motors.body_rise[:] = 0.3, 0.55  # as after minutes of walking and falls
+    _run_until_walking(squad, GETUP_WITHIN_S)
+    rec = squad.records[0]
+    assert rec.getups == 1 and rec.failed_getups == 0
+
+
 def _soles_carry_all(squad: Squad) -> bool:
     per_foot, _, total = foot_contact_forces(squad.robots[0])
     return min(per_foot.values()) > LOADED_FOOT_N and sum(per_foot.values()) > total - 1e-6
@@ -240,6 +252,29 @@ def test_the_getup_holds_still_until_the_robot_lies_still_then_lets_go():
     assert getup.phase.value == "lying"
     getup.step(still, lying_now)
     assert getup.phase.value == "moving" and getup.lying is Lying.FRONT
+
+
+def test_a_warm_robot_lies_on_while_its_motors_cool_at_most_cool_max_s():
+    desc = nao_v5()
+    n = len(desc.motor_names)
+    still = SensorReading(_quat(_ry(math.pi / 2)), np.zeros(3), 0.0, 0.0)
+    lying = np.zeros(n)
+
+    def ticks_to_move(temperature_rise) -> int:
+        getup = GetUp(np.zeros(n), desc.motor_names)
+        getup.start(lying)
+        for k in range(1, 1000):
+            getup.step(still, lying, temperature_rise() if callable(temperature_rise) else temperature_rise)
+            if getup.phase.value == "moving":
+                return k
+        raise AssertionError("never moved")
+
+    cool = ticks_to_move(np.full(n, COOL_RISE - 0.01))
+    assert cool == ticks_to_move(None)  # no temperatures: no wait
+    assert ticks_to_move(np.full(n, COOL_RISE)) == cool + round(COOL_MAX_S / CONTROL_DT_S)  # stays warm: the most
+    cooling = iter(np.linspace(1.0, 0.5, 1000))  # one joint cools, in 0.5 s below COOL_RISE
+    hot_knee = lambda: np.where(np.arange(n) == 3, next(cooling), 0.0)  # noqa: E731
+    assert cool < ticks_to_move(hot_knee) < cool + round(COOL_MAX_S / CONTROL_DT_S)
 
 
 def _physics_squad(team_size: int = 1) -> tuple[Squad, object]:
