@@ -39,8 +39,9 @@ STILL_MAX_S = 1.5  # a robot that never lies quite still (rocking on a limb) sta
 RELAX_S = 0.2  # lying still, it first lets its servos go slack where the joints are this long [s]
 # A joint warmer than this (its temperature rise over ambient, of the rated rise) reaches the rated rise mid-motion
 # and is held to its nominal torque (`actuators`): every back try that failed on real falls stood with the motors
-# cold. So a warm robot lies on, slack, while its windings cool (in seconds; the motor bodies take minutes), at
-# most COOL_MAX_S: on 376 real tries 324 stood, and 360 with the wait (1.4 s on average, p90 the full 4 s).
+# cold. So a warm robot lies on, slack (its servos following the joints, so they carry no load), while its
+# windings cool (in seconds; the motor bodies take minutes), at most COOL_MAX_S. On 405 real tries (the push
+# trial, seeds 0-1) 353 stood without the wait; with it 382 (holding the pose instead of going slack: 366).
 COOL_RISE = 0.8
 COOL_MAX_S = 4.0  # [s]
 # after a motion that ends lying (roll, tip) the robot lies this long, then goes on (0.2 s failed 6 of 32) [s]
@@ -307,7 +308,10 @@ class GetUp:
             if self._relaxed_s < 0.0:  # lying still: let go of the pose it fell in, where the joints are now
                 self._hold, self._relaxed_s = np.asarray(joints_rad, dtype=float).copy(), 0.0
             self._relaxed_s += CONTROL_DT_S
-            if self._relaxed_s < RELAX_S - 1e-9 or (warm and self._relaxed_s < RELAX_S + COOL_MAX_S - 1e-9):
+            if self._relaxed_s < RELAX_S - 1e-9:
+                return self._hold
+            if warm and self._relaxed_s < RELAX_S + COOL_MAX_S - 1e-9:  # slack: the servos follow the joints
+                self._hold = np.asarray(joints_rad, dtype=float).copy()
                 return self._hold
             self.lying, self.try_s, self._in_try = lying_of(sensors.imu_quat, FALLEN_ROLL_SIN), 0.0, True
             name = FIRST_MOTION[self.lying]
