@@ -54,9 +54,11 @@ STAND_FOOT_FORCE_N = 5.0  # ... and both feet carrying at least this
 LYING_FACE_SIN = 0.5
 # A fallen robot on its chest but rolled onto a shoulder more steeply than this (sine of the torso's sideways axis
 # under the horizontal) starts as if on its side: the front motion got up from none of 52 real falls rolled past
-# 17 deg, the tip and what follows it from 42. (After the roll the robot still leans so as it comes onto its
+# 17 deg, and from fewer the more it lay rolled past 6 deg; the tip and what follows it get up from nearly all. On
+# 456 real tries from the chest or the side (push trial, walking and turning) 420 stood with the line at 17 deg,
+# 450 at 9 deg (the mean try 3.05 s and 3.23 s). (After the roll the robot still leans so as it comes onto its
 # chest, and the motion after it is made for that.)
-FALLEN_ROLL_SIN = 0.3
+FALLEN_ROLL_SIN = 0.15
 
 # Joints a keyframe names by their left-side name (without the L); the right side is the mirror image: its roll
 # and yaw joints turn the other way. HipYawPitch is one motor for both legs; the head is not mirrored.

@@ -76,7 +76,7 @@ def test_the_robot_knows_how_it_lies_from_its_imu():
     on_a_shoulder = _ry(math.pi / 2) @ _rz(math.radians(25.0))  # on its chest, rolled 25 deg onto a shoulder
     assert lying_of(_quat(on_a_shoulder)) is Lying.FRONT
     assert lying_of(_quat(on_a_shoulder), FALLEN_ROLL_SIN) is Lying.SIDE
-    assert lying_of(_quat(_ry(math.pi / 2) @ _rz(math.radians(-10.0))), FALLEN_ROLL_SIN) is Lying.FRONT
+    assert lying_of(_quat(_ry(math.pi / 2) @ _rz(math.radians(-5.0))), FALLEN_ROLL_SIN) is Lying.FRONT
 
 
 def test_keyframes_mirror_the_right_side_and_end_in_the_stand_pose():
