@@ -3,8 +3,9 @@
 A fallen robot first lies still (its gyro quiet for `STILL_S`, or `STILL_MAX_S` at most: a motion started while
 it still rolls meets the floor somewhere else), holding its joints where they were as it fell; then lets its
 servos go slack where the joints now are for `RELAX_S` (pressed into the floor by its own servos, a robot got
-up from its chest at the first try 52% of the time in the push trial, seeds 0-1, against 63%), reads from its
-IMU which way it lies, and plays that motion.
+up from its chest at the first try 52% of the time in the push trial, seeds 0-1, against 63%); if a joint is
+warm (`COOL_RISE`), lies on, slack, while its motors cool; reads from its IMU which way it lies, and plays that
+motion.
 Between keyframes each joint target follows a minimum-jerk curve from where the last keyframe left it; the
 first keyframe starts from the joints as the encoders read them. After the last keyframe (the walk's stand
 pose) it holds still for `CHECK_S` and checks: torso upright and both feet loaded is a get-up; anything else
@@ -17,8 +18,8 @@ hands push the body back over the feet, then rise with the centre of mass kept o
 the rise the ankles were solved so the soles lie flat on the floor and the centre of mass stays over them
 (`tests/test_getup.py` checks both on the model). From the back the robot does not sit up (on this model the
 torso never got past a V-sit on the pelvis): it rolls onto its chest, settles, and goes on from the frog. On
-its side it tucks its legs, which tips it over, and goes on by how it then lies. The joints between the
-keyframes are the servos' business.
+its side, or on its chest rolled onto a shoulder (`FALLEN_ROLL_SIN`), it tucks its legs, which tips it over, and
+goes on by how it then lies. The joints between the keyframes are the servos' business.
 """
 
 from __future__ import annotations
