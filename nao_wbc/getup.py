@@ -150,16 +150,19 @@ ROLL = (
 )
 # Rolled onto the chest with the arms overhead, the hands lie far ahead of the head, and the front motion's push-up
 # left the robot bridged between hands and feet on a grippy floor; these two keyframes (a second search, from the
-# rolled robot) bring the hands in and tuck the legs, then the front motion goes on from the frog.
+# rolled robot) bring the hands in and tuck the legs, then the front motion goes on from the frog. The roll leaves
+# the robot lying much the same way every time, so from here it goes a little faster than from a fall on the chest:
+# of 411 real back falls (push trial) 408 stood, in 3.93 s (the front's tail at its own pace: 408 in 4.07 s; the
+# after-roll motion before, its own slower tail: 407 in 4.25 s; the push and let-go faster still, 0.18 s and
+# 0.45 s: 249).
 AFTER_ROLL = (
-    _frame(0.13, ShoulderPitch=10.4, ShoulderRoll=16.7, ElbowYaw=0.0, ElbowRoll=-2.0, HipPitch=-7.8,
+    _frame(0.06, ShoulderPitch=10.4, ShoulderRoll=16.7, ElbowYaw=0.0, ElbowRoll=-2.0, HipPitch=-7.8,
            KneePitch=43.7, AnklePitch=39.2),
     _frame(0.46, ShoulderPitch=54.0, ShoulderRoll=24.7, ElbowYaw=0.0, ElbowRoll=-2.0, HipPitch=-88.0,
            KneePitch=120.9, AnklePitch=13.1),
-    FROG_PUSH,
-    replace(FROG_LET_GO, duration_s=0.6),  # from here the front's faster let-go failed 15 of 48 tries
-    SQUAT,
-    *RISE,
+    replace(FRONT[-6], duration_s=0.24),  # the push
+    replace(FRONT[-5], duration_s=0.56),  # the let-go
+    *FRONT[-4:],  # the squat, the rise
 )
 
 # On its side the robot tucks its legs as after the roll, which tips it onto its back (10 of 11 real side falls),
