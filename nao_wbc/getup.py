@@ -172,9 +172,10 @@ TIP = (AFTER_ROLL[1],)
 MOTIONS: dict[str, tuple[Keyframe, ...]] = {"front": FRONT, "roll": ROLL, "after roll": AFTER_ROLL, "tip": TIP}
 FIRST_MOTION = {Lying.FRONT: "front", Lying.BACK: "roll", Lying.SIDE: "tip"}  # a try's first, by how it lies
 # The motions that end lying, not standing, and what follows each, by how the robot then lies; a way of lying
-# not named there (the roll leaving it on its back) fails the try.
+# not named there (the roll leaving it on its back) fails the try. A tip that leaves the robot on its side (its head
+# against a board, in a crowd) rolls it on: the tip again would fail again.
 THEN: dict[str, dict[Lying, str]] = {"roll": {Lying.FRONT: "after roll", Lying.SIDE: "front"},
-                                     "tip": {Lying.BACK: "roll", Lying.FRONT: "front"}}
+                                     "tip": {Lying.BACK: "roll", Lying.FRONT: "front", Lying.SIDE: "roll"}}
 FINAL_KEYFRAME_S = 0.17  # the last keyframe of a get-up, the stand pose itself, is reached over this [s]
 
 

@@ -145,17 +145,23 @@ ROLLED_FALLS = {
 }
 
 
+def _lay(squad: Squad, i: int, xyz_m, quat, angles_deg: dict) -> None:
+    """Robot i lying still at xyz_m [m] (its torso), turned by quat, its joints at angles_deg [deg]; fallen."""
+    nao = squad.robots[i]
+    squad.data.qpos[nao.root_qpos] = [*xyz_m, *(np.array(quat) / np.linalg.norm(quat))]
+    squad.data.qvel[nao.root_dof] = 0.0
+    for name, qpos in zip(nao.desc.joint_names, nao.joint_qpos, strict=True):
+        squad.data.qpos[qpos] = math.radians(angles_deg.get(name, 0.0))
+    mujoco.mj_forward(squad.model, squad.data)
+    squad.records[i].down = True
+    squad.getups[i].start(nao.joint_positions())
+
+
 @pytest.mark.parametrize("fall", ROLLED_FALLS, ids=list(ROLLED_FALLS))
 def test_a_robot_on_its_chest_rolled_onto_a_shoulder_gets_up_at_the_first_try(fall):
     (height_m, *quat), angles_deg = ROLLED_FALLS[fall]
     squad = Squad(1)
-    nao = squad.robots[0]
-    squad.data.qpos[nao.root_qpos] = [0.0, 0.0, height_m, *(np.array(quat) / np.linalg.norm(quat))]
-    for name, qpos in zip(nao.desc.joint_names, nao.joint_qpos, strict=True):
-        squad.data.qpos[qpos] = math.radians(angles_deg.get(name, 0.0))
-    mujoco.mj_forward(squad.model, squad.data)
-    squad.records[0].down = True
-    squad.getups[0].start(nao.joint_positions())
+    _lay(squad, 0, (0.0, 0.0, height_m), quat, angles_deg)
     while squad.records[0].down and squad.time_s < GETUP_WITHIN_S:
         squad.tick()
     rec = squad.records[0]
@@ -304,6 +310,27 @@ def test_a_robot_that_falls_into_the_goal_net_gets_up_or_is_placed_clear():
     rec = squad.records[0]
     assert rec.falls >= 1 and not rec.down and rec.getups + rec.placements >= 1
     assert squad.robots[0].position_xy()[0] < net_x  # in front of the net's back, not through it
+
+
+# A real fall from `bench/crowd.py --seed 0`: knocked over in a scrum at the touch line, on its side with its head
+# against the board, 0.18 m from it (the torso). The tip left it there, on its side, every time (the referee stood it
+# up after three tries); rolled on after the tip it stands.
+ON_THE_SIDE_AT_THE_BOARD = ((0.18, 0.117, 0.746, 0.6, 0.183, 0.225), dict(
+    LHipYawPitch=0.2, LHipRoll=5.7, LHipPitch=-30.8, LKneePitch=67.9, LAnklePitch=-37.1, LAnkleRoll=6.8,
+    RHipYawPitch=0.2, RHipRoll=9.4, RHipPitch=-31.1, RKneePitch=68.3, RAnklePitch=-37.6, RAnkleRoll=7.1,
+    LShoulderPitch=88.9, LShoulderRoll=6.4, LElbowYaw=-68.7, LElbowRoll=-25.8, RShoulderPitch=89.0,
+    RShoulderRoll=9.9, RElbowYaw=68.9, RElbowRoll=25.7))
+
+
+def test_a_robot_on_its_side_with_its_head_against_the_board_gets_up_at_the_first_try():
+    squad, field = _physics_squad()
+    squad.stand_robot(1, -1.0, 0.0, 0.0)
+    squad.records[1].falls = 1  # robot 1 only stands by
+    (gap_m, height_m, *quat), angles_deg = ON_THE_SIDE_AT_THE_BOARD
+    _lay(squad, 0, (0.0, -(field.half_width_m + field.border_strip_m) + gap_m, height_m), quat, angles_deg)
+    _until_all_stand(squad, GETUP_WITHIN_S)
+    rec = squad.records[0]
+    assert rec.getups == 1 and rec.failed_getups == 0 and rec.placements == 0
 
 
 def test_a_robot_that_falls_onto_another_gets_up_or_is_placed_clear():
