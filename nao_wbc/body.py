@@ -52,27 +52,30 @@ class NoisySensors:
         self.gyro_scale = rng.uniform(1.0 - noise.gyro_scale_spread, 1.0 + noise.gyro_scale_spread, 3)
 
     def read(self, truth: SensorReading) -> SensorReading:
-        n, rng = self.noise, self.rng
-        tilt = np.zeros(3)
-        tilt[:2] = self.attitude_bias_rad + rng.normal(0.0, n.attitude_sd_rad, 2)
+        n = self.noise
+        # one draw for the tick's white noise, in the order the IMU, the FSRs and the gyro read (attitude 2, feet
+        # 2, gyro 3): the same numbers as a draw for each
+        white = self.rng.standard_normal(7)
+        tilt_x, tilt_y = (float(x) for x in self.attitude_bias_rad + n.attitude_sd_rad * white[:2])
         quat = np.zeros(4)
-        mujoco.mju_mulQuat(quat, truth.imu_quat, _quat_of_rotation_vector(tilt))
-        forces = np.maximum(0.0, np.array([truth.left_foot_force_n, truth.right_foot_force_n])
-                            + rng.normal(0.0, n.foot_force_sd_n, 2))
-        return SensorReading(imu_quat=quat, gyro_radps=truth.gyro_radps * self.gyro_scale
-                             + rng.normal(0.0, n.gyro_sd_radps, 3),
-                             left_foot_force_n=float(forces[0]), right_foot_force_n=float(forces[1]))
+        mujoco.mju_mulQuat(quat, truth.imu_quat, _quat_of_tilt(tilt_x, tilt_y))
+        left_n = max(0.0, truth.left_foot_force_n + float(n.foot_force_sd_n * white[2]))
+        right_n = max(0.0, truth.right_foot_force_n + float(n.foot_force_sd_n * white[3]))
+        return SensorReading(imu_quat=quat, gyro_radps=truth.gyro_radps * self.gyro_scale + n.gyro_sd_radps * white[4:],
+                             left_foot_force_n=left_n, right_foot_force_n=right_n)
 
     def encoders(self, angles_rad: np.ndarray) -> np.ndarray:
         step = self.noise.encoder_step_rad
         return np.round(angles_rad / step) * step
 
 
-def _quat_of_rotation_vector(v: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(v))
+def _quat_of_tilt(x_rad: float, y_rad: float) -> np.ndarray:
+    """The rotation by the vector (x, y, 0) [rad], as a quaternion (w, x, y, z)."""
+    angle = math.sqrt(x_rad * x_rad + y_rad * y_rad)
     if angle == 0.0:
         return np.array([1.0, 0.0, 0.0, 0.0])
-    return np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * v / angle])
+    half_sin = math.sin(angle / 2)
+    return np.array([math.cos(angle / 2), half_sin * x_rad / angle, half_sin * y_rad / angle, 0.0])
 
 
 class SimulatedNao:
@@ -97,7 +100,8 @@ class SimulatedNao:
         self._motor_qpos = np.array([model.jnt_qposadr[model.joint(p + n).id] for n in self.desc.motor_names])
         self._quat = _sensor_slice(model, p + "imu_quat")
         self._gyro = _sensor_slice(model, p + "imu_gyro")
-        self._fsr = {side: [_sensor_slice(model, f"{p}{side}Fsr{n}") for n in FSR_NAMES] for side in "LR"}
+        self._fsr = {side: np.array([_sensor_slice(model, f"{p}{side}Fsr{n}").start for n in FSR_NAMES])
+                     for side in "LR"}  # each foot's four force sensors (their normal force)
         self.foot_geoms = {side: model.geom(f"{p}{side}AnkleRoll_geom0").id for side in "LR"}
         first, count = model.body_geomadr, model.body_geomnum
         self.body_ids = np.array([b for b in range(model.nbody) if _under(model, b, self.torso_id)])
@@ -110,8 +114,8 @@ class SimulatedNao:
         s = self.data.sensordata
         truth = SensorReading(
             imu_quat=s[self._quat].copy(), gyro_radps=s[self._gyro].copy(),
-            left_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["L"])),
-            right_foot_force_n=float(sum(s[sl][0] for sl in self._fsr["R"])),
+            left_foot_force_n=float(s[self._fsr["L"]].sum()),
+            right_foot_force_n=float(s[self._fsr["R"]].sum()),
         )
         return truth if self.sensors is None else self.sensors.read(truth)
 

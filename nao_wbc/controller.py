@@ -230,6 +230,7 @@ class WholeBodyController:
         self.desc = validate(desc) if desc is not None else nao_v5()
         self.motor_names = self.desc.motor_names
         self.robot = placo.HumanoidRobot(str(urdf_file(self.desc)))
+        self._motor_q = np.array([self.robot.get_joint_offset(n) for n in self.motor_names])  # where in PlaCo's q
         self.params = self._humanoid_parameters(s)
         self.stats = ControllerStats()
         self._build_solver()
@@ -318,7 +319,9 @@ class WholeBodyController:
         self._stand_s = self.settings.stand_settle_s
         self._stand_targets()
         self._offsets = np.zeros(len(self.motor_names))
-        self._motor_index = {n: i for i, n in enumerate(self.motor_names)}
+        index = {n: i for i, n in enumerate(self.motor_names)}
+        self._balance_joints = [tuple(index[f"{side}{joint}"] for joint in ("AnklePitch", "AnkleRoll", "HipRoll"))
+                                for side in "LR"]  # the joints the IMU feedback moves, left leg then right
         # The left sole's centre in the frame between the soles: where the approach puts a kicking foot.
         self._foot_in_stance = np.array([0.0, 0.5 * self.settings.feet_spacing_m])
 
@@ -516,7 +519,7 @@ class WholeBodyController:
 
     def joint_positions(self) -> np.ndarray:
         """The QP's current joint angles [rad] in `motor_names` order (no feedback offsets)."""
-        return np.array([self.robot.get_joint(n) for n in self.motor_names])
+        return self.robot.state.q[self._motor_q]
 
     def _solve(self) -> None:
         self.robot.update_kinematics()
@@ -785,17 +788,15 @@ class WholeBodyController:
         e_roll, e_pitch = self._tilt_error(sensors)
         wx, wy = float(sensors.gyro_radps[0]), float(sensors.gyro_radps[1])
         lim = s.feedback_limit_rad
-        d_ankle_pitch = float(np.clip(s.ankle_pitch_kp * e_pitch + s.ankle_pitch_kd * wy, -lim, lim))
-        d_ankle_roll = float(np.clip(s.ankle_roll_kp * e_roll + s.ankle_roll_kd * wx, -lim, lim))
-        d_hip_roll = float(np.clip(s.hip_roll_kp * e_roll + s.hip_roll_kd * wx, -lim, lim))
+        d_ankle_pitch = min(max(s.ankle_pitch_kp * e_pitch + s.ankle_pitch_kd * wy, -lim), lim)
+        d_ankle_roll = min(max(s.ankle_roll_kp * e_roll + s.ankle_roll_kd * wx, -lim), lim)
+        d_hip_roll = min(max(s.hip_roll_kp * e_roll + s.hip_roll_kd * wx, -lim), lim)
         out = np.zeros(len(self.motor_names))
-        idx = self._motor_index
-        for side, on in zip("LR", self.support_sides(), strict=True):
-            if not on:
-                continue
-            out[idx[f"{side}AnklePitch"]] += d_ankle_pitch
-            out[idx[f"{side}AnkleRoll"]] += d_ankle_roll
-            out[idx[f"{side}HipRoll"]] += d_hip_roll
+        for (ankle_pitch, ankle_roll, hip_roll), on in zip(self._balance_joints, self.support_sides(), strict=True):
+            if on:
+                out[ankle_pitch] += d_ankle_pitch
+                out[ankle_roll] += d_ankle_roll
+                out[hip_roll] += d_hip_roll
         return out
 
     def _tilt_error(self, sensors: SensorReading) -> tuple[float, float]:

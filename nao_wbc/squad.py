@@ -23,7 +23,6 @@ from .getup import GetUp
 from .kick import STRENGTH_TOE_GAP_M, KickSettings
 from .mujoco_model import BALL_RADIUS_M, floor_scene
 from .nao_v5 import FOOT_LENGTH_M
-from .planar import in_frame
 from .primitives import Command, Primitive
 
 GETUP_TRIES = 3  # failed get-up tries after which the referee stands a robot up
@@ -109,15 +108,15 @@ class Squad:
             for ctrl in self.controllers:
                 ctrl.see_robots(np.empty((0, 2)))
         self._seeing = seeing
+        if seeing:  # every robot's view at once: all bodies and balls in each robot's frame
+            seen = self._in_each_frame(points if balls is None else np.concatenate([points, balls]))
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
             if self.records[i].down:
                 nao.apply(self.getups[i].step(nao.read_sensors(), nao.joint_positions(), nao.motors.temperature_rise))
                 continue
             if seeing:
-                others = points[self._others_of[i]]  # the balls ride along in one transform
-                seen = in_frame((*nao.position_xy(), nao.yaw_rad()),
-                                (others if balls is None else np.concatenate([others, balls])).T).T
-                ctrl.see_robots(seen[:len(others)], None if balls is None else _nearest(seen[len(others):]))
+                ctrl.see_robots(seen[i, self._others_of[i]],
+                                None if balls is None else _nearest(seen[i, len(points):]))
             nao.apply(ctrl.step(nao.read_sensors()))
         for nao in self.robots:
             nao.update_motors()
@@ -134,6 +133,14 @@ class Squad:
                 rec.down = True
                 self.getups[i].start(nao.joint_positions())
         self._end_getups()
+
+    def _in_each_frame(self, points_xy: np.ndarray) -> np.ndarray:
+        """(robots, K, 2) [m]: the points (K, 2) in each robot's frame (forward, left), as `planar.in_frame`."""
+        pose = np.array([(*nao.position_xy(), nao.yaw_rad()) for nao in self.robots])
+        c = np.array([math.cos(yaw) for yaw in pose[:, 2]])[:, None]
+        s = np.array([math.sin(yaw) for yaw in pose[:, 2]])[:, None]
+        dx, dy = points_xy[None, :, 0] - pose[:, :1], points_xy[None, :, 1] - pose[:, 1:2]
+        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1)
 
     def push(self, i: int, impulse_xy_ns) -> None:
         """Push robot i's torso with a horizontal impulse (x, y) [N s] in the world frame, as a constant force
@@ -251,6 +258,8 @@ def getup_figures(records: Sequence[RobotRecord]) -> dict:
 
 def _nearest(points_xy: np.ndarray) -> np.ndarray:
     """The point (K, 2) nearest the origin."""
+    if len(points_xy) == 1:  # one ball on the pitch
+        return points_xy[0]
     return points_xy[int(np.argmin(points_xy[:, 0] ** 2 + points_xy[:, 1] ** 2))]
 
 
