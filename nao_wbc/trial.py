@@ -24,6 +24,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -240,10 +241,11 @@ def _check_trial(primitive: str, seconds: float, robots: int, velocity, strength
 
 def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: bool = False,
               spacing_m: float = 10.0, velocity: tuple[float, float, float] | None = None,
-              strength_m: float | None = None, kick: KickSettings | None = None, push_ns: float | None = None) -> dict:
+              strength_m: float | None = None, kick: KickSettings | None = None, push_ns: float | None = None,
+              watch: Callable[[Squad], None] | None = None) -> dict:
     """Run the trial and return the summary (see the module docstring for the keys). `kick` replaces the
     default kick settings (bench/kick_strength.py measures the strength table with it); push_ns [N s] pushes
-    every robot every 2-4 s."""
+    every robot every 2-4 s; `watch` sees the squad after every tick (bench/getup_replay.py saves the falls)."""
     _check_trial(primitive, seconds, robots, velocity, strength_m, push_ns)
     rng = np.random.default_rng(seed)
     kicking = primitive == "kick"
@@ -278,6 +280,8 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         if pushes is not None:
             pushes.tick(squad)
         squad.tick()
+        if watch is not None:
+            watch(squad)
         for i, nao in enumerate(squad.robots):
             y = nao.yaw_rad()
             yaw_total[i] += wrap_rad(y - prev_yaw[i])

@@ -11,7 +11,11 @@ rise and the check the centre of pressure rides a sole's edge (margin under 1 mm
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -347,3 +351,27 @@ def test_a_robot_that_falls_onto_another_gets_up_or_is_placed_clear():
     assert not any(r.down for r in squad.records)
     gaps = np.linalg.norm(squad.robots[0].body_points_xy()[:, None] - squad.robots[1].body_points_xy()[None], axis=2)
     assert gaps.min() > 0.05  # standing apart, not inside each other
+
+
+def _replay_bench(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(Path(__file__).parents[1] / "bench" / "getup_replay.py"), *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_the_replay_bench_gets_up_from_saved_falls_as_the_trial_did(tmp_path):
+    falls = tmp_path / "falls.npz"
+    run = _replay_bench("--seconds", "30", "--robots", "2", "--seed", "1", "--save", str(falls), "--json")
+    assert run.returncode == 0, run.stderr
+    saved = json.loads(run.stdout.splitlines()[-1])["all"]
+    assert saved["falls"] >= 3 and saved["agree_with_live"] == saved["falls"]
+    again = _replay_bench("--load", str(falls), "--json")  # the same falls, replayed from the file
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.splitlines()[-1])["all"] == saved
+
+
+def test_the_replay_bench_names_a_file_that_is_not_saved_falls(tmp_path):
+    not_falls = tmp_path / "other.npz"
+    np.savez(not_falls, qpos=np.zeros((1, 33)))
+    for path, words in ((not_falls, "lacks"), (tmp_path / "missing.npz", "no such file")):
+        run = _replay_bench("--load", str(path))
+        assert run.returncode != 0 and words in run.stderr and str(path) in run.stderr
