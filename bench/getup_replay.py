@@ -176,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--load", type=Path, help="replay these saved falls instead of running a trial")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     a = p.parse_args(argv)
+    if a.save is not None and (a.save.suffix != ".npz" or not a.save.parent.is_dir()):
+        p.error(f"--save {a.save}: give a .npz file in a folder that exists (checked before the trial runs)")
     try:
         falls = Falls.load(a.load) if a.load is not None else _trial_falls(a)
     except (OSError, ValueError) as e:  # a bad file or trial argument: say which, before any replay

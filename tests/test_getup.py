@@ -369,9 +369,12 @@ def test_the_replay_bench_gets_up_from_saved_falls_as_the_trial_did(tmp_path):
     assert json.loads(again.stdout.splitlines()[-1])["all"] == saved
 
 
-def test_the_replay_bench_names_a_file_that_is_not_saved_falls(tmp_path):
+def test_the_replay_bench_names_a_file_it_cannot_load_or_save(tmp_path):
     not_falls = tmp_path / "other.npz"
     np.savez(not_falls, qpos=np.zeros((1, 33)))
     for path, words in ((not_falls, "lacks"), (tmp_path / "missing.npz", "no such file")):
         run = _replay_bench("--load", str(path))
         assert run.returncode != 0 and words in run.stderr and str(path) in run.stderr
+    for bad_save in (tmp_path / "no_folder" / "falls.npz", tmp_path / "falls.txt"):  # refused before the trial
+        run = _replay_bench("--save", str(bad_save), "--seconds", "300")
+        assert run.returncode != 0 and str(bad_save) in run.stderr and "before the trial" in run.stderr
