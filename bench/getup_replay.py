@@ -33,7 +33,6 @@ from tqdm import tqdm  # noqa: E402
 from nao_wbc.squad import GETUP_TRIES, RobotRecord, Squad  # noqa: E402
 from nao_wbc.trial import run_trial  # noqa: E402
 
-FALL_FIELDS = ("qpos", "qvel", "ctrl", "winding_rise", "body_rise", "warmstart")
 REPLAY_LIMIT_S = 30.0  # a replay that neither stands nor is placed by then counts as not got up [s]
 
 
@@ -103,7 +102,7 @@ class FallRecorder:
 
     def falls(self) -> Falls:
         done = [r for r in self.rows if "live_first_try" in r]  # a fall still down at the end has no outcome
-        columns = {k: np.array([r[k] for r in done]) for k in (*FALL_FIELDS, "live_first_try", "live_time_s")}
+        columns = {k: np.array([r[k] for r in done]) for k in Falls.__dataclass_fields__}
         return Falls(**columns)
 
 
@@ -126,9 +125,7 @@ def replay(squad: Squad, falls: Falls, k: int) -> Replay:
     dofs = _dofs(nao)
     squad.data.qvel[dofs], squad.data.qacc_warmstart[dofs] = falls.qvel[k], falls.warmstart[k]
     squad.data.ctrl[nao.actuators] = falls.ctrl[k]
-    nao.motors.reset()
-    nao.motors.winding_rise[:], nao.motors.body_rise[:] = falls.winding_rise[k], falls.body_rise[k]
-    squad.model.actuator_forcerange[nao.actuators] = np.stack(nao.motors.force_range(np.zeros(len(nao.actuators))), 1)
+    nao.warm_motors(falls.winding_rise[k], falls.body_rise[k])
     mujoco.mj_forward(squad.model, squad.data)
     squad.records[0] = rec = RobotRecord(falls=1, down=True)
     getup.start(nao.joint_positions())

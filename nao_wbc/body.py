@@ -133,6 +133,14 @@ class SimulatedNao:
         changed = self.motors.heat(self.data.actuator_force[self.actuators], dt_s)
         if not (changed or self.motors.torque_speed_line):
             return  # the range the model holds (stall, as built, or the last one written) still stands
+        self._set_torque_limits()
+
+    def warm_motors(self, winding_rise: np.ndarray, body_rise: np.ndarray) -> None:
+        """The motors as warm as given (a saved state's, in units of the rated rise), and the torque each may give."""
+        self.motors.winding_rise[:], self.motors.body_rise[:] = winding_rise, body_rise
+        self._set_torque_limits()
+
+    def _set_torque_limits(self) -> None:
         lo, hi = self.motors.force_range(self.data.qvel[self._motor_dof])
         self.model.actuator_forcerange[self.actuators, 0] = lo
         self.model.actuator_forcerange[self.actuators, 1] = hi
