@@ -152,7 +152,7 @@ class BallApproach:
         err = in_frame(stance, goal[:2])
         dist = float(np.hypot(*err))
         # Far: face where the robot walks; near: face along the kick line.
-        w = float(np.clip((dist - s.face_pose_within_m) / (s.face_travel_beyond_m - s.face_pose_within_m), 0, 1))
+        w = min(max((dist - s.face_pose_within_m) / (s.face_travel_beyond_m - s.face_pose_within_m), 0.0), 1.0)
         heading_err = wrap_rad(goal[2] - stance[2])
         if w > 0:
             travel_err = math.atan2(err[1], err[0])
@@ -174,4 +174,4 @@ def _braked(v: float, error: float, decel: float, top: float, top_back: float | 
     stoppable = math.sqrt(2.0 * decel * abs(error)) if math.isfinite(decel) else math.inf
     hi = min(top, stoppable)
     lo = min(top if top_back is None else top_back, stoppable)
-    return float(np.clip(v, -lo, hi))
+    return float(min(max(v, -lo), hi))

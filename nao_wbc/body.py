@@ -56,11 +56,12 @@ class NoisySensors:
         # one draw for the tick's white noise, in the order the IMU, the FSRs and the gyro read (attitude 2, feet
         # 2, gyro 3): the same numbers as a draw for each
         white = self.rng.standard_normal(7)
-        tilt_x, tilt_y = (float(x) for x in self.attitude_bias_rad + n.attitude_sd_rad * white[:2])
+        tilt_x, tilt_y = (self.attitude_bias_rad + n.attitude_sd_rad * white[:2]).tolist()
         quat = np.zeros(4)
         mujoco.mju_mulQuat(quat, truth.imu_quat, _quat_of_tilt(tilt_x, tilt_y))
-        left_n = max(0.0, truth.left_foot_force_n + float(n.foot_force_sd_n * white[2]))
-        right_n = max(0.0, truth.right_foot_force_n + float(n.foot_force_sd_n * white[3]))
+        _, _, left_white, right_white, *_ = white.tolist()
+        left_n = max(0.0, truth.left_foot_force_n + n.foot_force_sd_n * left_white)
+        right_n = max(0.0, truth.right_foot_force_n + n.foot_force_sd_n * right_white)
         return SensorReading(imu_quat=quat, gyro_radps=truth.gyro_radps * self.gyro_scale + n.gyro_sd_radps * white[4:],
                              left_foot_force_n=left_n, right_foot_force_n=right_n)
 
@@ -100,8 +101,8 @@ class SimulatedNao:
         self._motor_qpos = np.array([model.jnt_qposadr[model.joint(p + n).id] for n in self.desc.motor_names])
         self._quat = _sensor_slice(model, p + "imu_quat")
         self._gyro = _sensor_slice(model, p + "imu_gyro")
-        self._fsr = {side: np.array([_sensor_slice(model, f"{p}{side}Fsr{n}").start for n in FSR_NAMES])
-                     for side in "LR"}  # each foot's four force sensors (their normal force)
+        self._fsr = np.array([[_sensor_slice(model, f"{p}{side}Fsr{n}").start for n in FSR_NAMES]
+                              for side in "LR"])  # each foot's four force sensors (their normal force)
         self.foot_geoms = {side: model.geom(f"{p}{side}AnkleRoll_geom0").id for side in "LR"}
         first, count = model.body_geomadr, model.body_geomnum
         self.body_ids = np.array([b for b in range(model.nbody) if _under(model, b, self.torso_id)])
@@ -112,11 +113,9 @@ class SimulatedNao:
     # --------------------------------------------------------------- sensors and servos
     def read_sensors(self) -> SensorReading:
         s = self.data.sensordata
-        truth = SensorReading(
-            imu_quat=s[self._quat].copy(), gyro_radps=s[self._gyro].copy(),
-            left_foot_force_n=float(s[self._fsr["L"]].sum()),
-            right_foot_force_n=float(s[self._fsr["R"]].sum()),
-        )
+        left_n, right_n = s[self._fsr].sum(axis=1).tolist()
+        truth = SensorReading(imu_quat=s[self._quat].copy(), gyro_radps=s[self._gyro].copy(),
+                              left_foot_force_n=left_n, right_foot_force_n=right_n)
         return truth if self.sensors is None else self.sensors.read(truth)
 
     def joint_positions(self) -> np.ndarray:

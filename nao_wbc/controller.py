@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import placo
@@ -182,6 +183,12 @@ class SensorReading:
     left_foot_force_n: float
     right_foot_force_n: float
 
+    @cached_property
+    def roll_pitch_rad(self) -> tuple[float, float]:
+        """The torso's measured roll and pitch [rad] (ZYX), worked out once per reading (the balance feedback
+        and the capture point both use them)."""
+        return _roll_pitch_of(*vertical_row(self.imu_quat))
+
 
 @dataclass
 class ControllerStats:
@@ -206,17 +213,20 @@ ARM_POSTURE = {  # arms down along the body, elbows slightly bent [rad]
 
 
 def _roll_pitch(R: np.ndarray) -> tuple[float, float]:
-    """Roll and pitch [rad] of a rotation matrix (ZYX convention)."""
-    return math.atan2(R[2, 1], R[2, 2]), math.asin(-max(-1.0, min(1.0, R[2, 0])))
+    """Roll and pitch [rad] of a rotation matrix (ZYX convention; a 4x4 pose will do)."""
+    return _roll_pitch_of(R[2, 0], R[2, 1], R[2, 2])
 
 
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+def _roll_pitch_of(r20: float, r21: float, r22: float) -> tuple[float, float]:
+    """Roll and pitch [rad] (ZYX) from a rotation matrix's bottom row."""
+    return math.atan2(r21, r22), math.asin(-max(-1.0, min(1.0, r20)))
+
+
+def vertical_row(q: np.ndarray) -> tuple[float, float, float]:
+    """The bottom row of the rotation matrix of the quaternion (w, x, y, z): the world z of the body's x, y and
+    z axes (what tilt needs, without the other six entries)."""
+    w, x, y, z = q.tolist()
+    return 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
 
 
 class WholeBodyController:
@@ -441,8 +451,9 @@ class WholeBodyController:
     def step(self, sensors: SensorReading) -> np.ndarray:
         """One 100 Hz tick: joint position targets [rad] in `motor_names` order."""
         t0 = time.perf_counter()
-        self._follow_approach()
-        wanted = self._wanted_step()
+        pose = self.stance_pose() if self.walking_up else None  # once: the tick's steps so far leave it as is
+        self._follow_approach(pose)
+        wanted = self._wanted_step(pose)
         if self.mode == "stand":
             self._stand_s += CONTROL_DT_S
         if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling ...
@@ -470,13 +481,12 @@ class WholeBodyController:
         self.stats.solve_s += self.stats.last_tick_s
         return targets
 
-    def _follow_approach(self) -> None:
-        """Walking up to a ball: give up, or commit to the kick once lined up."""
+    def _follow_approach(self, pose: np.ndarray | None) -> None:
+        """Walking up to a ball (the stance `pose` given): give up, or commit to the kick once lined up."""
         approach = self._approach
         if approach is None or approach.committed:
             return
         approach.elapsed_s += CONTROL_DT_S
-        pose = self.stance_pose()
         reason = approach.give_up_reason(pose)
         if reason:
             self._give_up(reason)
@@ -503,12 +513,12 @@ class WholeBodyController:
         self._robots_near = np.asarray(points_xy, dtype=float).reshape(-1, 2)
         self._ball_seen = None if ball_xy is None else np.asarray(ball_xy, dtype=float).reshape(2)
 
-    def _wanted_step(self) -> tuple[float, float, float] | None:
-        """The step the walk should take now: toward the ball's kick pose, the command's, or None (stand); a
-        forward step slows and side-steps for a robot in the way (`avoidance`)."""
+    def _wanted_step(self, pose: np.ndarray | None) -> tuple[float, float, float] | None:
+        """The step the walk should take now: toward the ball's kick pose (from the stance `pose`), the command's,
+        or None (stand); a forward step slows and side-steps for a robot in the way (`avoidance`)."""
         s = self.settings
-        if self._approach is not None and not self._approach.committed:
-            step = step_for_velocity(s, *self._approach.velocity(self.stance_pose(), s.ramp_decel))
+        if self.walking_up:
+            step = step_for_velocity(s, *self._approach.velocity(pose, s.ramp_decel))
         elif self._kick_request is not None:
             return None
         else:
@@ -801,8 +811,8 @@ class WholeBodyController:
 
     def _tilt_error(self, sensors: SensorReading) -> tuple[float, float]:
         """Measured minus planned torso (roll, pitch) [rad]."""
-        roll_m, pitch_m = _roll_pitch(quat_to_matrix(sensors.imu_quat))
-        roll_p, pitch_p = _roll_pitch(self.robot.get_T_world_frame("trunk")[:3, :3])
+        roll_m, pitch_m = sensors.roll_pitch_rad
+        roll_p, pitch_p = _roll_pitch(self.robot.get_T_world_frame("trunk"))
         return roll_m - roll_p, pitch_m - pitch_p
 
     # ----------------------------------------------------------------- geometry
@@ -840,7 +850,7 @@ def step_for_velocity(s: WalkSettings, vx: float, vy: float, wz: float) -> tuple
     leading foot steps out, the other follows), so dy is twice the distance covered in one step."""
     t = s.single_support_duration_s
     if abs(wz) > CURVE_TURN_RATE_RADPS:
-        vx = float(np.clip(vx, -s.max_curve_speed_mps, s.max_curve_speed_mps))
+        vx = float(min(max(vx, -s.max_curve_speed_mps), s.max_curve_speed_mps))
     return (vx * t, 2.0 * vy * t, wz * t)
 
 

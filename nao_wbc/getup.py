@@ -31,7 +31,7 @@ from enum import Enum
 
 import numpy as np
 
-from .controller import CONTROL_DT_S, SensorReading, quat_to_matrix
+from .controller import CONTROL_DT_S, SensorReading, vertical_row
 from .nao_v5 import nao_v5
 
 STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still ...
@@ -209,7 +209,7 @@ def min_jerk(s: float) -> float:
 def lying_of(imu_quat: np.ndarray, shoulder_roll_sin: float = 1.0) -> Lying:
     """How a robot lies, from its torso's attitude (w, x, y, z): on its chest, its back or its side. On its chest
     but rolled onto a shoulder more steeply than `shoulder_roll_sin` counts as on its side."""
-    forward_z, left_z = quat_to_matrix(imu_quat)[2, :2]  # world z of the torso's x and y axes
+    forward_z, left_z, _ = vertical_row(imu_quat)  # world z of the torso's x and y axes
     if forward_z < -LYING_FACE_SIN:
         return Lying.FRONT if abs(left_z) < shoulder_roll_sin else Lying.SIDE
     if forward_z > LYING_FACE_SIN:
@@ -219,7 +219,7 @@ def lying_of(imu_quat: np.ndarray, shoulder_roll_sin: float = 1.0) -> Lying:
 
 def upright_tilt_rad(imu_quat: np.ndarray) -> float:
     """Angle between the torso's z axis and the vertical [rad]."""
-    return math.acos(max(-1.0, min(1.0, float(quat_to_matrix(imu_quat)[2, 2]))))
+    return math.acos(max(-1.0, min(1.0, vertical_row(imu_quat)[2])))
 
 
 class Phase(Enum):
