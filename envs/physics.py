@@ -81,35 +81,35 @@ def _add_lines(world: mujoco.MjsBody, f: Field) -> None:
         g.contype = g.conaffinity = 0
 
 
-def _add_goal(world: mujoco.MjsBody, f: Field, side: int) -> None:
+def _add_goal(body: mujoco.MjsBody, f: Field, side: int) -> None:
     """Posts and crossbar on the goal line, back and side walls (the net) that stop the ball."""
     x = side * f.half_length_m
     gy = f.goal_half_width_m + POST_RADIUS_M
-    name = "goal_pos" if side > 0 else "goal_neg"
+    name = body.name
     for k, y in enumerate((gy, -gy)):
-        g = world.add_geom(name=f"{name}_post{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        g = body.add_geom(name=f"{name}_post{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                            pos=np.array([x + side * POST_RADIUS_M, y, GOAL_HEIGHT_M / 2]),
                            size=np.array([POST_RADIUS_M, GOAL_HEIGHT_M / 2, 0]), rgba=np.asarray(GOAL_RGBA))
         g.contype, g.conaffinity = FLOOR_BIT, FLOOR_BIT
     d, t = f.goal_depth_m, NET_THICKNESS_M / 2
     h = GOAL_HEIGHT_M / 2
-    _box(world, f"{name}_bar", (x + side * POST_RADIUS_M, 0, GOAL_HEIGHT_M + POST_RADIUS_M),
+    _box(body, f"{name}_bar", (x + side * POST_RADIUS_M, 0, GOAL_HEIGHT_M + POST_RADIUS_M),
          (POST_RADIUS_M, gy + POST_RADIUS_M, POST_RADIUS_M), GOAL_RGBA, solid=True)
     net = (0.85, 0.85, 0.85, 0.35)
-    _box(world, f"{name}_back", (x + side * (d + t), 0, h), (t, gy, h), net, solid=True)
+    _box(body, f"{name}_back", (x + side * (d + t), 0, h), (t, gy, h), net, solid=True)
     for k, y in enumerate((gy, -gy)):
-        _box(world, f"{name}_side{k}", (x + side * d / 2, y, h), (d / 2, t, h), net, solid=True)
+        _box(body, f"{name}_side{k}", (x + side * d / 2, y, h), (d / 2, t, h), net, solid=True)
 
 
-def _add_boards(world: mujoco.MjsBody, f: Field) -> None:
+def _add_boards(body: mujoco.MjsBody, f: Field) -> None:
     """Low boards at the carpet's edge: a ball the referee has not yet put back cannot roll away forever."""
     hx, hy = f.half_length_m + f.border_strip_m, f.half_width_m + f.border_strip_m
     t, h = NET_THICKNESS_M / 2, BOARD_HEIGHT_M / 2
     rgba = (0.3, 0.3, 0.3, 1.0)
-    _box(world, "board_px", (hx + t, 0, h), (t, hy, h), rgba, solid=True)
-    _box(world, "board_nx", (-hx - t, 0, h), (t, hy, h), rgba, solid=True)
-    _box(world, "board_py", (0, hy + t, h), (hx, t, h), rgba, solid=True)
-    _box(world, "board_ny", (0, -hy - t, h), (hx, t, h), rgba, solid=True)
+    _box(body, "board_px", (hx + t, 0, h), (t, hy, h), rgba, solid=True)
+    _box(body, "board_nx", (-hx - t, 0, h), (t, hy, h), rgba, solid=True)
+    _box(body, "board_py", (0, hy + t, h), (hx, t, h), rgba, solid=True)
+    _box(body, "board_ny", (0, -hy - t, h), (hx, t, h), rgba, solid=True)
 
 
 def pitch_scene(team_size: int, field: Field | None = None) -> mujoco.MjSpec:
@@ -122,9 +122,11 @@ def pitch_scene(team_size: int, field: Field | None = None) -> mujoco.MjSpec:
     spec.geom("floor").rgba = np.asarray(GRASS_RGBA)
     world = spec.worldbody
     _add_lines(world, f)
+    # The goals and boards are static bodies of their own: on the world body, beside the floor's endless plane,
+    # MuJoCo's midphase tested every robot limb against their boxes every step (a tenth of the physics step).
     for side in (1, -1):
-        _add_goal(world, f, side)
-    _add_boards(world, f)
+        _add_goal(world.add_body(name="goal_pos" if side > 0 else "goal_neg"), f, side)
+    _add_boards(world.add_body(name="boards"), f)
     for i in range(2 * team_size):
         rgba = np.asarray(TEAM_RGBA[0 if i < team_size else 1])
         for g in spec.geoms:
