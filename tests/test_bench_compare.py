@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -16,9 +18,13 @@ def _compare(*args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=300)
 
 
-def test_a_checkout_compared_with_itself_plays_each_round_on_both_sides():
-    core = min(os.sched_getaffinity(0))
-    run = _compare(str(REPO), "--seconds", "0.5", "--rounds", "2", "--core", str(core), "--json")
+@pytest.mark.parametrize("how", ["one at a time", "together"])
+def test_a_checkout_compared_with_itself_plays_each_round_on_both_sides(how):
+    cores = sorted(os.sched_getaffinity(0))
+    if how == "together" and len(cores) < 2:
+        pytest.skip("--together needs two cores")
+    where = ["--together"] if how == "together" else ["--core", str(cores[0])]
+    run = _compare(str(REPO), "--seconds", "0.5", "--rounds", "2", *where, "--json")
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout.splitlines()[-1])
     for side in ("this", "other"):
