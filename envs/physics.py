@@ -82,7 +82,8 @@ def _add_lines(world: mujoco.MjsBody, f: Field) -> None:
 
 
 def _add_goal(body: mujoco.MjsBody, f: Field, side: int) -> None:
-    """Posts and crossbar on the goal line, back and side walls (the net) that stop the ball."""
+    """Posts and crossbar on the goal line, back and side walls (the net) that stop the ball, as geoms of `body`
+    (a static body; its name prefixes theirs)."""
     x = side * f.half_length_m
     gy = f.goal_half_width_m + POST_RADIUS_M
     name = body.name

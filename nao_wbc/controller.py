@@ -451,7 +451,7 @@ class WholeBodyController:
     def step(self, sensors: SensorReading) -> np.ndarray:
         """One 100 Hz tick: joint position targets [rad] in `motor_names` order."""
         t0 = time.perf_counter()
-        pose = self.stance_pose() if self.walking_up else None  # once: the tick's steps so far leave it as is
+        pose = self.stance_pose() if self.walking_up else None  # once a tick: nothing before the solve moves the feet
         self._follow_approach(pose)
         wanted = self._wanted_step(pose)
         if self.mode == "stand":
