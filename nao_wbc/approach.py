@@ -49,7 +49,7 @@ class ApproachSettings:
     # Side-stepping at 0.12 m/s, turning as well, the last steps before the ball swayed the torso past push
     # recovery's threshold: 75-83 walks stopped for a push in a kick_at trial (4 robots x 700 s), and each stop and
     # capture step moved the feet off the line: 90-95% of the kicks aimed within 10 deg; at 0.10: 21-27 stops,
-    # 95.6-96.4% (seeds 0-2), the median command to contact the same.
+    # 95.6-97.6% (seeds 0-3), the median command to contact the same.
     max_sideways_mps: float = 0.10
     max_turn_radps: float = 1.8
     face_travel_beyond_m: float = 0.35  # farther than this the robot faces where it walks ...
