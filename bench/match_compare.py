@@ -1,4 +1,4 @@
-"""The whole match's real-time factor of this checkout against another, alternated on one core.
+"""The whole match's real-time factor of this checkout against another's, alternated on one core or played at once.
 
     python bench/match_compare.py OTHER_CHECKOUT [--seconds 60] [--rounds 6] [--core 0] [--together] [--json]
 

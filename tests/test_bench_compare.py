@@ -1,4 +1,4 @@
-"""bench/match_compare.py: the whole match of this checkout against another, alternated on one core."""
+"""bench/match_compare.py: the whole match of this checkout against another, alternated or played at once."""
 
 from __future__ import annotations
 
