@@ -77,6 +77,7 @@ class Squad:
         self._body_ids = np.concatenate([nao.body_ids for nao in self.robots])
         owner = np.repeat(np.arange(n_robots), [len(nao.body_ids) for nao in self.robots])
         self._others_of = [np.flatnonzero(owner != i) for i in range(n_robots)]
+        self._owner_of_others = [owner[others] for others in self._others_of]
         self.ball_qpos = [self.model.jnt_qposadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
         self.ball_dof = [self.model.jnt_dofadr[self.model.joint(f"ball{k}").id] for k in range(balls)]
         self._ball_xy_qpos = np.add.outer(np.array(self.ball_qpos, dtype=int), [0, 1])  # (balls, 2) x, y in qpos
@@ -108,15 +109,17 @@ class Squad:
             for ctrl in self.controllers:
                 ctrl.see_robots(np.empty((0, 2)))
         self._seeing = seeing
-        if seeing:  # every robot's view at once: all bodies and balls in each robot's frame
+        if seeing:  # every robot's view at once: all bodies and balls in each robot's frame, and who lies fallen
             seen = self._in_each_frame(points if balls is None else np.concatenate([points, balls]))
+            down = np.array([rec.down for rec in self.records])
         for i, (nao, ctrl) in enumerate(zip(self.robots, self.controllers, strict=True)):
             if self.records[i].down:
                 nao.apply(self.getups[i].step(nao.read_sensors(), nao.joint_positions(), nao.motors.temperature_rise))
                 continue
             if seeing:
                 ctrl.see_robots(seen[i, self._others_of[i]],
-                                None if balls is None else _nearest(seen[i, len(points):]))
+                                None if balls is None else _nearest(seen[i, len(points):]),
+                                down[self._owner_of_others[i]])
             nao.apply(ctrl.step(nao.read_sensors()))
         for nao in self.robots:
             nao.update_motors()
