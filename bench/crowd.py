@@ -6,9 +6,9 @@ Prints falls per robot-minute, the get-ups (a fallen robot gets up by itself: `n
 share of finished falls got up from at the first try, the median try time from the front and from the back; the
 referee's placements (after `nao_wbc.squad.GETUP_TRIES` failed tries, clear of the others) and how far one had to
 move a robot, ball contacts per minute (a robot's contact with the ball that was not touching it the control tick
-before) and the real-time factor. --no-avoidance turns off walking round other robots (`nao_wbc.avoidance`), for
-the same match without it. A seed varies the kick-off's coin toss and placement, the sensors, the servos and the
-ball (`envs.variation`), so every seed plays its own match.
+before) and the real-time factor. --no-avoidance turns off walking round other robots and keeping off fallen
+ones (`nao_wbc.avoidance`), for the same match without them. A seed varies the kick-off's coin toss and
+placement, the sensors, the servos and the ball (`envs.variation`), so every seed plays its own match.
 """
 
 from __future__ import annotations
@@ -82,7 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="the match's seed")
     p.add_argument("--home", default="chaser", choices=list(SCRIPTED_TEAMS), help="blue team")
     p.add_argument("--away", default="chaser", choices=list(SCRIPTED_TEAMS), help="red team")
-    p.add_argument("--no-avoidance", action="store_true", help="robots do not walk round each other")
+    p.add_argument("--no-avoidance", action="store_true",
+                   help="robots do not walk round each other or keep off fallen ones")
     p.add_argument("--json", action="store_true", help="print the figures as JSON on the last line")
     a = p.parse_args(argv)
     if not a.seconds > 0:
