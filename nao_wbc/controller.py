@@ -524,7 +524,8 @@ class WholeBodyController:
 
     def _wanted_step(self, pose: np.ndarray | None) -> tuple[float, float, float] | None:
         """The step the walk should take now: toward the ball's kick pose (from the stance `pose`), the command's,
-        or None (stand); a forward step slows and side-steps for a robot in the way (`avoidance`)."""
+        or None (stand); a forward step slows and side-steps for a robot in the way, and a robot not committed to
+        a kick steps off a fallen one whatever it was told (`avoidance`)."""
         s = self.settings
         if len(self._fallen_near) and not self.busy and self._kick_request is None:
             away = keep_off_step(self._fallen_near, self._standing_near, s.max_step_dx_backward_m, s.max_side_step_m)
