@@ -40,8 +40,6 @@ TARGET_RESOLUTION_DECIMALS = 6
 # Solver iterations that bring the QP robot from its bent-knee start onto the stand tasks (PlaCo's
 # reach_initial_pose runs as many).
 STAND_POSE_ITERATIONS = 100
-_NO_POINTS = np.empty((0, 2))  # no robot points seen
-_NO_POINTS.flags.writeable = False
 # A stop finishes the step in the air, then one closing step sets the other foot beside it. A stop with no
 # closing step (PlaCo's 0 steps) snaps the swing foot onto its landing spot (40-130 mm in one tick), and from the
 # last third of a step PlaCo finds no CoM plan for it: the replan fails and hands back the old plan.
@@ -324,8 +322,7 @@ class WholeBodyController:
         self._walk_config: tuple[float, float, float] | None = None
         self._robots_near = np.empty((0, 2))  # other robots' body points in this robot's frame [m] (`see_robots`)
         self._ball_seen: np.ndarray | None = None  # and the ball
-        self._fallen_near = _NO_POINTS  # and the points of those that lie fallen, and of those standing
-        self._standing_near = _NO_POINTS
+        self._fallen: np.ndarray | None = None  # which of those points are a fallen robot's (None: nobody's)
         self._t_last_replan = 0.0
         self._touchdown_wait = 0.0
         self._captured_support_t = -1.0  # the support whose next footstep was last moved toward the capture point
@@ -518,17 +515,16 @@ class WholeBodyController:
         every tick."""
         self._robots_near = np.asarray(points_xy, dtype=float).reshape(-1, 2)
         self._ball_seen = None if ball_xy is None else np.asarray(ball_xy, dtype=float).reshape(2)
-        someone_down = fallen is not None and fallen.any()
-        self._fallen_near = self._robots_near[fallen] if someone_down else _NO_POINTS
-        self._standing_near = self._robots_near[~fallen] if someone_down else self._robots_near
+        self._fallen = fallen if fallen is not None and fallen.any() else None
 
     def _wanted_step(self, pose: np.ndarray | None) -> tuple[float, float, float] | None:
         """The step the walk should take now: toward the ball's kick pose (from the stance `pose`), the command's,
         or None (stand); a forward step slows and side-steps for a robot in the way, and a robot not committed to
         a kick steps off a fallen one whatever it was told (`avoidance`)."""
         s = self.settings
-        if len(self._fallen_near) and not self.busy and self._kick_request is None:
-            away = keep_off_step(self._fallen_near, self._standing_near, s.max_step_dx_backward_m, s.max_side_step_m)
+        if self._fallen is not None and not self.busy and self._kick_request is None:
+            near, fallen = self._robots_near, self._fallen
+            away = keep_off_step(near[fallen], near[~fallen], s.max_step_dx_backward_m, s.max_side_step_m)
             if away is not None:
                 return away if any(away) else None
         if self.walking_up:

@@ -24,6 +24,8 @@ from nao_wbc.squad import Squad
 
 WALK = (0.1, 0.0, 0.0)
 SIDE_M = 0.08
+BACK_M = 0.08
+NOBODY = np.empty((0, 2))
 
 
 def test_a_clear_corridor_changes_nothing():
@@ -84,12 +86,6 @@ def test_two_robots_walking_head_on_pass_each_other():
     assert squad.falls == 0
     assert squad.robots[0].position_xy()[0] > 0.75 and squad.robots[1].position_xy()[0] < -0.75  # past each other
     assert _head_on(avoid=False).falls > 0  # without looking, the same walk falls: the test provokes a collision
-
-
-BACK_M = 0.08
-
-
-NOBODY = np.empty((0, 2))
 
 
 def test_a_fallen_robot_within_reach_is_stepped_straight_away_from():
@@ -155,5 +151,5 @@ def test_a_standing_robot_backs_off_a_fallen_one_before_it():
     squad, nearest = _beside_a_fallen_robot(avoid=True)
     assert squad.records[0].falls == 0
     assert nearest > KEEP_OFF_M - 0.05
-    squad_blind, nearest_blind = _beside_a_fallen_robot(avoid=False)
+    _, nearest_blind = _beside_a_fallen_robot(avoid=False)
     assert nearest_blind < KEEP_OFF_M - 0.1  # not looking, it stays where the fallen robot reaches it
