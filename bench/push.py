@@ -1,6 +1,6 @@
 """Push recovery: the largest push the body survives 95% of the time, standing and walking.
 
-    python bench/push.py [--impulses 0.5,1,1.5,2,2.5,3,3.5] [--primitives stay,walk] [--seconds 120] [--robots 4]
+    python bench/push.py [--impulses 0.5,1,1.5,2,2.5,2.75,3,3.5] [--primitives stay,walk] [--seconds 120] [--robots 4]
                          [--seed 0] [--json]
 
 For each primitive and impulse, a push trial (`python -m nao_wbc.trial --primitive P --push-n N`): every robot
@@ -41,7 +41,7 @@ def sweep(primitive: str, impulses: list[float], seconds: float, robots: int, se
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python bench/push.py", description=__doc__.splitlines()[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--impulses", default="0.5,1,1.5,2,2.5,3,3.5", help="impulses to try, ascending [N s]")
+    p.add_argument("--impulses", default="0.5,1,1.5,2,2.5,2.75,3,3.5", help="impulses to try, ascending [N s]")
     p.add_argument("--primitives", default="stay,walk", help="what the robots do while pushed")
     p.add_argument("--seconds", type=float, default=120.0, help="simulated time per trial [s]")
     p.add_argument("--robots", type=int, default=4)

@@ -25,6 +25,7 @@ import placo
 
 from .approach import ApproachSettings, BallApproach
 from .avoidance import avoiding_step, keep_off_step
+from .catch_step import CatchSettings, CatchStep, catch_swing
 from .kick import KickMotion, KickSettings, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
@@ -200,6 +201,7 @@ class ControllerStats:
     failed_replans: int = 0  # PlaCo found no CoM plan; the old plan went on and the replan was retried
     pushes_felt: int = 0  # walks stopped by a push (the capture point ran capture_error_m ahead of the plan's)
     capture_steps: int = 0  # ... and the replans that moved their footsteps toward it
+    catch_steps: int = 0  # steps a standing robot took toward the capture point when pushed (`catch_step`)
     kick_realignments: int = 0  # walk-up kicks that stopped off the line and stepped up again
     kicks_given_up: int = 0  # walk-up kicks abandoned (ball out of reach, moved away, not lined up in time)
     last_tick_s: float = field(default=0.0)
@@ -236,6 +238,9 @@ class WholeBodyController:
                  desc: RobotDescription | None = None, approach: ApproachSettings | None = None) -> None:
         self.settings = s = settings or WalkSettings()
         self.kick_settings = kick or KickSettings()
+        self.catch_settings = CatchSettings()
+        self.catch: CatchStep | None = None
+        self._catch_settle_s = 0.0  # a catch step landed: no other for this long yet [s]
         self.approach_settings = approach or ApproachSettings()
         self.desc = validate(desc) if desc is not None else nao_v5()
         self.motor_names = self.desc.motor_names
@@ -457,6 +462,8 @@ class WholeBodyController:
         wanted = self._wanted_step(pose)
         if self.mode == "stand":
             self._stand_s += CONTROL_DT_S
+            if not self.busy:
+                self._catch_if_pushed(sensors)
         if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling ...
             if not self._ball_in_kick_window():  # the stop carried the feet off the line: step up again
                 self._approach.committed = False
@@ -473,6 +480,8 @@ class WholeBodyController:
             self._walk_tick(wanted, sensors)
         elif self.mode == "kick":
             self._kick_tick()
+        elif self.mode == "catch":
+            self._catch_tick(sensors)
         else:
             self._solve()
         self._offsets = self._balance_offsets(sensors)
@@ -792,6 +801,52 @@ class WholeBodyController:
             if self.command.primitive is Primitive.KICK:
                 self.command = Command(Primitive.STAY)
 
+    # ----------------------------------------------------------------- the catch step
+    def _catch_if_pushed(self, sensors: SensorReading) -> None:
+        """Standing and pushed forward or back beyond what the soles hold: step toward the capture point
+        (`catch_step`), unless another robot's body lies that way."""
+        if self._catch_settle_s > 0.0:
+            self._catch_settle_s -= CONTROL_DT_S
+            return
+        error = self.capture_point_error(sensors)
+        T_left, T_right = self._feet_on_floor()
+        mid = _mid_pose(T_left, T_right)
+        feet = np.array([in_frame(mid, T[:2, 3]) for T in (T_left, T_right)])
+        swing_left = catch_swing(self.catch_settings, error, feet,
+                                 (sensors.left_foot_force_n, sensors.right_foot_force_n))
+        if swing_left is None or self._robot_toward(np.array([error[0], 0.0])):
+            return
+        T_swing, T_stance = (T_left, T_right) if swing_left else (T_right, T_left)
+        self.catch = CatchStep(T_stance, T_swing, self.robot.com_world(), swing_left, self.catch_settings)
+        self.catch_t = 0.0
+        self.robot.update_support_side("right" if swing_left else "left")
+        self.mode = "catch"
+        self.stats.catch_steps += 1
+        self._aim_catch(sensors)
+
+    def _aim_catch(self, sensors: SensorReading) -> None:
+        """Aim the catch step at the capture point, seen from the stance sole (the plan's CoM plus the error)."""
+        catch = self.catch
+        stance = np.array([*catch.T_stance[:2, 3], yaw_rad(catch.T_stance)])
+        yaw = stance[2]
+        error = self.capture_point_error(sensors)
+        error_world = np.array([math.cos(yaw) * error[0] - math.sin(yaw) * error[1],
+                                math.sin(yaw) * error[0] + math.cos(yaw) * error[1]])
+        catch.aim(self.catch_t, in_frame(stance, catch.com[:2] + error_world))
+
+    def _catch_tick(self, sensors: SensorReading) -> None:
+        catch = self.catch
+        self._aim_catch(sensors)
+        T_swing = catch.swing_pose(self.catch_t)
+        T_left, T_right = (T_swing, catch.T_stance) if catch.swing_left else (catch.T_stance, T_swing)
+        self.tasks.update_tasks(T_left, T_right, catch.com, rot_z(yaw_rad(catch.T_stance)))
+        self._solve()
+        self.robot.ensure_on_floor()
+        self.catch_t += CONTROL_DT_S
+        if self.catch_t > catch.duration_s:
+            self._enter_stand()
+            self._catch_settle_s = catch.settings.settle_s
+
     # ----------------------------------------------------------------- balance
     def support_sides(self) -> tuple[bool, bool]:
         """(left, right): which feet the plan stands on now."""
@@ -800,6 +855,8 @@ class WholeBodyController:
             return left, not left
         if self.mode == "kick" and self.kick.single_support(self.kick_t):
             return (not self.kick.kick_left), self.kick.kick_left
+        if self.mode == "catch":
+            return (not self.catch.swing_left), self.catch.swing_left
         return True, True
 
     def _balance_offsets(self, sensors: SensorReading) -> np.ndarray:

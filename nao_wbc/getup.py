@@ -33,6 +33,7 @@ import numpy as np
 
 from .controller import CONTROL_DT_S, SensorReading, vertical_row
 from .nao_v5 import nao_v5
+from .planar import min_jerk
 
 STILL_GYRO_RADPS = 0.5  # a robot whose torso turns slower than this lies still ...
 STILL_S = 0.2  # ... once it has for this long [s]
@@ -198,12 +199,6 @@ def _targets(angles_deg: Mapping[str, float], stand_rad: np.ndarray, motor_names
             sign = -1.0 if side == "R" and short in _MIRRORED else 1.0
             q[i] = math.radians(sign * angles_deg[short])
     return q
-
-
-def min_jerk(s: float) -> float:
-    """Minimum-jerk progress (0 to 1, zero speed and acceleration at both ends) at phase s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
 def lying_of(imu_quat: np.ndarray, shoulder_roll_sin: float = 1.0) -> Lying:

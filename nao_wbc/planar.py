@@ -1,5 +1,5 @@
 """Headings on the floor: the yaw of a pose, an angle wrapped to [-pi, pi), a rotation about z, and points
-seen from a planar pose (x, y, yaw)."""
+seen from a planar pose (x, y, yaw); and the minimum-jerk blend the keyframed motions move by."""
 
 from __future__ import annotations
 
@@ -35,3 +35,9 @@ def rot_z(yaw: float) -> np.ndarray:
     """The 3x3 rotation by yaw [rad] about the vertical."""
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk progress (0 to 1, zero speed and acceleration at both ends) at phase s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)

@@ -315,6 +315,7 @@ def run_trial(primitive: str, seconds: float, robots: int, seed: int, progress: 
         "min_robot_distance_m": closest_m if robots > 1 else None,
         "solve_ms": 1e3 * sum(s.solve_s for s in stats) / max(1, sum(s.ticks for s in stats)),
         "pushes_felt": sum(s.pushes_felt for s in stats), "capture_steps": sum(s.capture_steps for s in stats),
+        "catch_steps": sum(s.catch_steps for s in stats),
         "kick_realignments": sum(s.kick_realignments for s in stats),
         "rtf": sim_s / wall,
         "kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
@@ -404,6 +405,8 @@ def _print_summary(r: dict) -> None:
     if r["pushes_felt"]:
         print(f"  walks stopped by a push    {r['pushes_felt']} ({r['capture_steps']} replans toward the capture "
               "point)")
+    if r["catch_steps"]:
+        print(f"  catch steps from a stand   {r['catch_steps']}")
     print(f"  closest two robots came    {fmt(r['min_robot_distance_m'], ' m')}")
     print(f"  controller tick (QP)       {fmt(r['solve_ms'], ' ms')}")
     print(f"  real-time factor           {fmt(r['rtf'], 'x')}")

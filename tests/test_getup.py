@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from nao_wbc.balance import LOADED_FOOT_N, foot_contact_forces, measure_balance
+from nao_wbc.catch_step import CatchSettings
 from nao_wbc.controller import CONTROL_DT_S, SensorReading
 from nao_wbc.getup import (
     COOL_MAX_S,
@@ -36,11 +37,11 @@ from nao_wbc.getup import (
     GetUp,
     Lying,
     lying_of,
-    min_jerk,
     motion_targets,
 )
 from nao_wbc.mujoco_model import floor_scene
 from nao_wbc.nao_v5 import nao_v5
+from nao_wbc.planar import min_jerk
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import GETUP_TRIES, Squad
 
@@ -174,7 +175,10 @@ def test_a_robot_on_its_chest_rolled_onto_a_shoulder_gets_up_at_the_first_try(fa
 
 
 def _fall(push_ns: tuple[float, float]) -> Squad:
+    """A stand pushed over. No stand holds 9 N s; without its catch step it falls the way it was pushed (with
+    it, a step turned a fall forward into one onto the side)."""
     squad = Squad(1)
+    squad.controllers[0].catch_settings = CatchSettings(trigger_m=math.inf)
     for _ in range(30):
         squad.tick()
     squad.push(0, push_ns)
