@@ -7,7 +7,8 @@ on the robot's own sensors:
     offsets of the supporting leg(s) (a PD "ankle and hip strategy"), so a lean is pushed back
     before it grows;
   - IMU again, for pushes: the capture point the tilt and gyro imply, against the plan's; a walk pushed
-    beyond its own sway moves its next footsteps toward it and stops (`_react_to_push`);
+    beyond its own sway moves its next footsteps toward it and stops (`_react_to_push`), and a stand pushed
+    forward or back beyond its soles steps toward it (`catch_step`);
   - foot pressure (FSR): the plan's clock waits, up to a bound, while the foot the plan is about to
     stand on has not landed, so a late touchdown does not start a single support on a foot in the air.
 The controller never sees the simulator: it gets a `SensorReading`, as it would on a robot.
