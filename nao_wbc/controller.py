@@ -810,6 +810,8 @@ class WholeBodyController:
             self._catch_settle_s -= CONTROL_DT_S
             return
         error = self.capture_point_error(sensors)
+        if abs(error[0]) < self.catch_settings.trigger_m:  # held whatever the stance: spare the feet every tick
+            return
         T_left, T_right = self._feet_on_floor()
         mid = _mid_pose(T_left, T_right)
         feet = np.array([in_frame(mid, T[:2, 3]) for T in (T_left, T_right)])
@@ -829,10 +831,7 @@ class WholeBodyController:
         """Aim the catch step at the capture point, seen from the stance sole (the plan's CoM plus the error)."""
         catch = self.catch
         stance = np.array([*catch.T_stance[:2, 3], yaw_rad(catch.T_stance)])
-        yaw = stance[2]
-        error = self.capture_point_error(sensors)
-        error_world = np.array([math.cos(yaw) * error[0] - math.sin(yaw) * error[1],
-                                math.sin(yaw) * error[0] + math.cos(yaw) * error[1]])
+        error_world = rot_z(stance[2])[:2, :2] @ self.capture_point_error(sensors)
         catch.aim(self.catch_t, in_frame(stance, catch.com[:2] + error_world))
 
     def _catch_tick(self, sensors: SensorReading) -> None:
