@@ -1,5 +1,5 @@
 """Headings on the floor: the yaw of a pose, an angle wrapped to [-pi, pi), a rotation about z, and points
-seen from a planar pose (x, y, yaw); and the minimum-jerk blend the keyframed motions move by."""
+seen from a planar pose (x, y, yaw); and the minimum-jerk blend the get-up and the catch step move by."""
 
 from __future__ import annotations
 
