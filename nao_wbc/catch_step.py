@@ -27,7 +27,7 @@ class CatchSettings:
     # The sagittal capture point error [m] that starts a step: beyond the stand's own sway after a walk or a
     # kick, within what the soles hold.
     trigger_m: float = 0.05
-    gain: float = 1.0  # the step is gain x the capture point error ...
+    gain: float = 1.0  # the foot lands at gain x the capture point, seen from the standing sole ...
     max_forward_m: float = 0.10  # ... at most this far ahead of the stance foot (the walk's longest step)
     max_backward_m: float = 0.08  # ... or behind it (a walk's longest backward step)
     max_outward_m: float = 0.04  # a diagonal push also widens the stance, by at most this much

@@ -240,8 +240,6 @@ class WholeBodyController:
         self.settings = s = settings or WalkSettings()
         self.kick_settings = kick or KickSettings()
         self.catch_settings = CatchSettings()
-        self.catch: CatchStep | None = None
-        self._catch_settle_s = 0.0  # a catch step landed: no other for this long yet [s]
         self.approach_settings = approach or ApproachSettings()
         self.desc = validate(desc) if desc is not None else nao_v5()
         self.motor_names = self.desc.motor_names
@@ -320,6 +318,9 @@ class WholeBodyController:
         self.trajectory = None
         self.kick: KickMotion | None = None
         self.kick_t = 0.0
+        self.catch: CatchStep | None = None
+        self.catch_t = 0.0
+        self._catch_settle_s = 0.0  # a catch step landed: no other for this long yet [s]
         self.command = Command(Primitive.STAY)
         self._kick_request: Command | None = None
         self._kick_strength_m: float | None = None  # how far the next kick should roll the ball (None: strongest)
