@@ -75,6 +75,7 @@ class CatchStep:
         self._yaw = yaw_rad(T_swing)
         self._R = rot_z(yaw_rad(T_stance))
         self._start = T_swing[:3, 3].copy()
+        self._start_seen = self._R.T @ (self._start - self.T_stance[:3, 3])  # from the stance sole
         self._goal = self._start.copy()
         self._reach_m = 0.0  # the farthest capture point aimed at yet, along the step
 
@@ -89,7 +90,7 @@ class CatchStep:
         s = self.settings
         if t > s.lift_s:
             return
-        start = self._R.T @ (self._start - self.T_stance[:3, 3])
+        start = self._start_seen
         x = float(np.clip(s.gain * capture_xy[0], -s.max_backward_m, s.max_forward_m))
         reach = abs(x - start[0])
         if reach <= self._reach_m:
