@@ -37,6 +37,10 @@ class CatchSettings:
     # After a catch step, stand this long before another: the first step caught a push back, but the tilt it
     # landed with read as a capture point still beyond the heels, and a second step went on to fall forward.
     settle_s: float = 0.2
+    # ... and this long after a kick: a slow long kick (3.5 m) ends pitched 0.2 rad forward and settles on its
+    # soles, but the capture point read beyond the toes, and the step it took tipped the robot over (3 falls in
+    # about 50 walk-up kicks, seeds 0 and 2; none before the catch step).
+    after_kick_s: float = 1.0
 
     @property
     def duration_s(self) -> float:

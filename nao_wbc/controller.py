@@ -797,6 +797,7 @@ class WholeBodyController:
         self.kick_t += CONTROL_DT_S
         if self.kick_t > kick.duration_s:
             self._enter_stand()
+            self._catch_settle_s = self.catch_settings.after_kick_s
             if self._approach is not None:
                 self.kick_outcome = "kicked"
                 self._approach = None

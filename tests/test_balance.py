@@ -268,6 +268,27 @@ def test_a_kick_rolls_the_ball_as_far_as_asked_and_stays_upright(strength_m):
     assert squad.falls == 0
 
 
+def test_a_slow_long_kick_settles_without_a_catch_step():
+    """The 3.5 m kick (the long swing at 0.40 s) ends pitched 0.2 rad forward and settles on its soles. With a
+    catch step allowed at once after it, this one took a step, and in kick_at trials the steps fell 3 times in
+    about 50 such kicks (`CatchSettings.after_kick_s`)."""
+    squad = Squad(1, balls=1)
+    nao, ctrl = squad.robots[0], squad.controllers[0]
+    squad.place_ball(0, *(nao.position_xy() + np.array([0.35, -0.1])))
+    aim = squad.ball_xy(0) + np.array([3.0, 0.5])
+    check, _ = bounded_hopping(-WALK_UP_COP_TOLERANCE_M, WALK_UP_TILT_BOUND_RAD)
+    while ctrl.kick_outcome is None:
+        pose = np.array([*nao.position_xy(), nao.yaw_rad()])
+        if not ctrl.busy:
+            squad.set_command(0, Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, squad.ball_xy(0))),
+                                         target_xy_m=tuple(in_frame(pose, aim)), strength_m=3.5))
+        run(squad, squad.time_s + 0.1, check)
+        assert squad.time_s < 12.0, "no kick in 12 s"
+    run(squad, squad.time_s + 3.0, check)
+    assert ctrl.kick_outcome == "kicked" and squad.falls == 0
+    assert ctrl.stats.catch_steps == 0
+
+
 def test_switching_at_any_tick_never_falls():
     """A command sequence that switches mid-step, reverses turns, and kicks out of a walk."""
     squad = Squad(1, balls=0)
