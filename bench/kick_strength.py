@@ -1,13 +1,18 @@
-"""How well a kick's strength sets the ball's roll-out: standing kicks asked for each distance, measured.
+"""How well a kick's strength sets the ball's roll-out: kicks asked for each distance, measured.
 
     taskset -c 1 python bench/kick_strength.py [--strengths 0.8,1.2,1.6,2,2.5,3,3.5] [--seconds 40] [--json]
-    taskset -c 1 python bench/kick_strength.py --measure-table    (the table itself, measured afresh)
+    taskset -c 1 python bench/kick_strength.py --walk-up [--strengths 1,1.5,2,2.5,3,3.5,4] [--seconds 300]
+    taskset -c 1 python bench/kick_strength.py --measure-table [--walk-up --seeds 0,1]   (the table, afresh)
 
-For each asked roll-out it runs `python -m nao_wbc.trial --primitive kick --strength-m S` (a ball boy puts the
-ball at the toe, alternating feet) and prints the mean roll-out, its ratio to the asked one, and the swing time
-and kind of kick it chose (`nao_wbc.kick.KICK_ROLL_OUT`). The issue's target: within +-15% of the asked 1-6 m.
-With --measure-table it kicks with each of the table's swing times instead and prints the table as measured,
-to paste into kick.py after a change to the kick.
+Standing kicks (the default): for each asked roll-out it runs `python -m nao_wbc.trial --primitive kick
+--strength-m S` (a ball boy puts the ball at the toe, alternating feet). With --walk-up it runs `--primitive
+kick_at --robots 2 --strength-m S` instead (walk-up kicks at balls within 0.6 m, toward targets up to 90 degrees
+off: the kick every match plays). It prints the mean roll-out, its ratio to the asked one, and the swing time
+and kind of kick it chose (`nao_wbc.kick.KICK_ROLL_OUT`, or `WALK_UP_ROLL_OUT` after a walk-up), and how far a
+kick's roll-out is off the asked one on average (mean |roll-out - asked| / asked). The issue's target: within
++-15% of the asked 1-6 m. With --measure-table it kicks with each of the table's swing times
+instead and prints the table as measured (the mean over --seeds), to paste into kick.py after a change to the
+kick.
 """
 
 from __future__ import annotations
@@ -15,48 +20,86 @@ from __future__ import annotations
 import argparse
 import json
 
-from nao_wbc.kick import KICK_ROLL_OUT, KickSettings, kick_for_strength, settings_for_kick
+import numpy as np
+
+from nao_wbc.kick import KickSettings, kick_for_strength, roll_out_table, settings_for_kick
 from nao_wbc.trial import run_trial
+
+WALK_UP_ROBOTS = 2  # walk-up kicks: robots per trial (each with its own ball)
+
+
+def _trial(walk_up: bool, seconds: float, seed: int, **kwargs) -> dict:
+    if walk_up:
+        return run_trial("kick_at", seconds, WALK_UP_ROBOTS, seed, **kwargs)
+    return run_trial("kick", seconds, 1, seed, **kwargs)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--strengths", default="0.8,1.2,1.6,2,2.5,3,3.5", help="asked roll-outs [m], comma-separated")
-    p.add_argument("--seconds", type=float, default=40.0, help="simulated time per strength [s] (about 10 s a kick)")
+    p.add_argument("--strengths", default=None,
+                   help="asked roll-outs [m], comma-separated (default 0.8,...,3.5 standing; 1,...,4 walking up)")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="simulated time per strength and seed [s] (default 40 standing, about 10 s a kick; "
+                        "300 walking up, about 25 kicks a robot)")
+    p.add_argument("--walk-up", action="store_true", help="kicks at the end of a walk-up (kick_at trials)")
+    p.add_argument("--seeds", default="0", help="trial seeds, comma-separated: each strength or swing runs once a seed")
     p.add_argument("--measure-table", action="store_true", help="measure the roll-out of each table swing time")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
+    try:
+        seeds = [int(v) for v in a.seeds.split(",")]
+    except ValueError:
+        p.error(f"--seeds must be integers, comma-separated, got {a.seeds!r}")
+    seconds = a.seconds if a.seconds is not None else (300.0 if a.walk_up else 40.0)
+    if not seconds > 0:
+        p.error(f"--seconds must be positive, got {seconds}")
     if a.measure_table:
-        return measure_table(a.seconds, a.json)
-    strengths = [float(v) for v in a.strengths.split(",")]
+        return measure_table(a.walk_up, seconds, seeds, a.json)
+    default = "1,1.5,2,2.5,3,3.5,4" if a.walk_up else "0.8,1.2,1.6,2,2.5,3,3.5"
+    strengths = [float(v) for v in (a.strengths or default).split(",")]
     if any(not s > 0 for s in strengths):
         p.error(f"--strengths must be positive distances [m], got {a.strengths}")
     rows = []
     for asked in strengths:
-        r = run_trial("kick", a.seconds, 1, 0, strength_m=asked)
-        swing_s, kind = kick_for_strength(asked)
-        rows.append({"asked_m": asked, "swing_s": swing_s, "kick": kind, "kicks": r["kicks"],
-                     "roll_out_m": r["ball_travel_m"], "ratio": r["ball_travel_m"] / asked, "falls": r["falls"]})
-        print(f"asked {asked:4.2f} m: {kind} {swing_s:.2f} s, roll-out {r['ball_travel_m']:.2f} m "
-              f"({rows[-1]['ratio']:.2f}x) over {r['kicks']} kicks, {r['falls']} falls", flush=True)
+        runs = [_trial(a.walk_up, seconds, seed, strength_m=asked) for seed in seeds]
+        roll_out, kicks, falls = _pooled(runs)
+        error = _pooled_mean(runs, "ball_travel_error_rel")
+        swing_s, kind = kick_for_strength(asked, a.walk_up)
+        rows.append({"asked_m": asked, "swing_s": swing_s, "kick": kind, "kicks": kicks, "roll_out_m": roll_out,
+                     "ratio": roll_out / asked, "mean_abs_error_rel": error, "falls": falls})
+        print(f"asked {asked:4.2f} m: {kind} {swing_s:.2f} s, roll-out {roll_out:.2f} m ({rows[-1]['ratio']:.2f}x, "
+              f"a kick off by {error:.1%} on average) over {kicks} kicks, {falls} falls", flush=True)
     worst = max(abs(row["ratio"] - 1.0) for row in rows)
-    reach = f"{KICK_ROLL_OUT[-1][0]:.2f}-{KICK_ROLL_OUT[0][0]:.2f} m"
-    print(f"worst roll-out error {worst:.1%}; the table reaches {reach}")
+    table = roll_out_table(a.walk_up)
+    print(f"worst roll-out error {worst:.1%}; the table reaches {table[-1][0]:.2f}-{table[0][0]:.2f} m")
     if a.json:
-        print(json.dumps({"rows": rows, "worst_error_rel": worst}))
+        print(json.dumps({"walk_up": a.walk_up, "rows": rows, "worst_error_rel": worst}))
     return 0
 
 
-def measure_table(seconds: float, as_json: bool) -> int:
+def _pooled_mean(runs: list[dict], key: str) -> float:
+    """The per-kick mean `key` over every kick of the runs."""
+    kicks = [r["kicks"] for r in runs]
+    return float(np.average([r[key] for r in runs], weights=kicks)) if sum(kicks) else float("nan")
+
+
+def _pooled(runs: list[dict]) -> tuple[float, int, int]:
+    """(mean roll-out over every kick of the runs [m], kicks, falls)."""
+    return _pooled_mean(runs, "ball_travel_m"), sum(r["kicks"] for r in runs), sum(r["falls"] for r in runs)
+
+
+def measure_table(walk_up: bool, seconds: float, seeds: list[int], as_json: bool) -> int:
     rows = []
-    for listed_m, swing_s, kind in KICK_ROLL_OUT:
-        r = run_trial("kick", seconds, 1, 0, kick=settings_for_kick(KickSettings(), swing_s, kind))
-        rows.append((round(r["ball_travel_m"], 2), swing_s, kind))
-        print(f"{kind} {swing_s:.2f} s: roll-out {r['ball_travel_m']:.2f} m (table {listed_m:.2f}), "
-              f"{r['kicks']} kicks, {r['falls']} falls", flush=True)
-    print("KICK_ROLL_OUT = (" + ", ".join(f'({m:.2f}, {t}, "{k}")' for m, t, k in rows) + ")")
+    name = "WALK_UP_ROLL_OUT" if walk_up else "KICK_ROLL_OUT"
+    for listed_m, swing_s, kind in roll_out_table(walk_up):
+        kick = settings_for_kick(KickSettings(), swing_s, kind)
+        roll_out, kicks, falls = _pooled([_trial(walk_up, seconds, seed, kick=kick) for seed in seeds])
+        rows.append((round(roll_out, 2), swing_s, kind))
+        print(f"{kind} {swing_s:.2f} s: roll-out {roll_out:.2f} m (table {listed_m:.2f}), "
+              f"{kicks} kicks, {falls} falls", flush=True)
+    print(f"{name} = (" + ", ".join(f'({m:.2f}, {t}, "{k}")' for m, t, k in rows) + ")")
     if as_json:
-        print(json.dumps({"table": rows}))
+        print(json.dumps({"table": rows, "walk_up": walk_up, "seeds": seeds}))
     return 0
 
 

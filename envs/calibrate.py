@@ -443,7 +443,7 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         "kick_contact_s": "measured: mean time from lined up to the ball's first motion",
         "kick_reach_m": f"measured: farthest of the ball positions {REACH_GAPS_M} m ahead of the toe still kicked",
         "kick_cone_rad": f"measured: widest bearing of the ball positions {CONE_OFFSETS_M} m outward still kicked",
-        "strongest_kick_m": "nao_wbc.kick.KICK_ROLL_OUT: the strongest kick's roll-out, what SHOOT asks for",
+        "strongest_kick_m": "nao_wbc.kick.WALK_UP_ROLL_OUT: the strongest walk-up kick's roll-out, what SHOOT asks for",
         "kick_roll_ratio": (f"measured: mean roll-out / asked strength over {len(good)} walk-up kicks at "
                             f"{WALK_UP_STRENGTHS_M} m (None: the strongest)"),
         "kick_roll_ratio_std": "measured: sample std of roll-out / asked strength",

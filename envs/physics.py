@@ -21,7 +21,7 @@ import numpy as np
 from nao_wbc.approach import ApproachSettings
 from nao_wbc.body import NoisySensors
 from nao_wbc.controller import CONTROL_DT_S
-from nao_wbc.kick import KICK_ROLL_OUT
+from nao_wbc.kick import WALK_UP_ROLL_OUT
 from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
 from nao_wbc.primitives import MIN_KICK_DISTANCE_M, Command, Primitive
 from nao_wbc.squad import Squad
@@ -34,7 +34,7 @@ from .tactical import DECISION_TICK_S
 from .variation import PhysicsVariation
 from .world import WorldEvents
 
-STRONGEST_KICK_M = KICK_ROLL_OUT[0][0]  # the body's strongest kick rolls the ball this far [m]
+STRONGEST_KICK_M = WALK_UP_ROLL_OUT[0][0]  # the body's strongest walk-up kick rolls the ball this far [m]
 WALK_UP_REACH_M = ApproachSettings().reach_m  # the body walks up to a ball no farther than this [m]
 AIM_FROM_BALL_M = 10 * MIN_KICK_DISTANCE_M  # a KICK's target lies at least this far from the ball (`_away_from_ball`)
 SEEDED = PhysicsVariation()  # the variation a physics match draws from its seed unless told otherwise

@@ -91,6 +91,7 @@ class BallApproach:
         self.elapsed_s = 0.0
         self.kick_left: bool | None = None
         self.committed = False  # lined up: the robot stops and kicks, whatever it is told
+        self.walked = False  # it stepped toward the ball: the kick's strength comes from the walk-up table
         self.sight(ball_xy, target_xy, stance)
 
     # ------------------------------------------------------------------ what it aims for

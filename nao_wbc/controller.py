@@ -499,6 +499,7 @@ class WholeBodyController:
         if approach is None or approach.committed:
             return
         approach.elapsed_s += CONTROL_DT_S
+        approach.walked |= self.mode == "walk"
         reason = approach.give_up_reason(pose)
         if reason:
             self._give_up(reason)
@@ -508,9 +509,13 @@ class WholeBodyController:
             approach.committed = True
             self._kick_request = Command(Primitive.KICK)  # the kick takes the ball from the approach
 
+    def _walked_up(self) -> bool:
+        """The kick about to start follows steps toward the ball (not a ball at the foot kicked at once)."""
+        return self._approach is not None and self._approach.walked
+
     def _ball_in_kick_window(self) -> bool:
         """Standing after a walk-up: does the kicking foot's swing meet the ball, along the kick line?"""
-        a, k = self._approach, settings_for_strength(self.kick_settings, self._kick_strength_m)
+        a, k = self._approach, settings_for_strength(self.kick_settings, self._kick_strength_m, self._walked_up())
         T_kick, T_support = self._kick_and_support_feet(a.kick_left)
         toe_gap, foot_to_ball_y = _ball_from_toe(a.ball_xy, T_kick, T_support)
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
@@ -779,7 +784,7 @@ class WholeBodyController:
         toe_gap = aim = None
         if ball_xy is not None:  # the ball seen from the kicking foot's toe, along the support foot
             toe_gap, aim = _ball_from_toe(ball_xy, T_kick, T_support)
-        settings = settings_for_strength(self.kick_settings, self._kick_strength_m)
+        settings = settings_for_strength(self.kick_settings, self._kick_strength_m, self._walked_up())
         self.kick = KickMotion(T_support, T_kick, self.robot.com_world(), kick_left, aim or 0.0, settings, toe_gap)
         self.kick_t = 0.0
         self._kick_request = None

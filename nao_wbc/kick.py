@@ -70,27 +70,44 @@ SLOW_SWING_AIM_LIMIT_M = 0.025
 KICK_ROLL_OUT = ((4.39, 0.12, "long"), (3.50, 0.40, "long"), (3.20, 0.35, "pass"), (2.66, 0.45, "pass"),
                  (2.30, 0.5, "pass"), (1.71, 0.6, "pass"), (1.31, 0.7, "pass"), (1.11, 0.8, "pass"),
                  (0.81, 1.0, "pass"), (0.63, 1.2, "pass"))
+# The same swings kicked after walking up to the ball (`approach`), the kick every match plays: the ball rolls
+# 6-26% less than after a standing kick (the most at 0.45-0.6 s), so passes asked from the standing table rolled
+# 19-26% short at 1-2.5 m. The approach lines the toe up 5 cm behind the ball, within 3 cm, and a standing 2 m
+# pass with the ball 1, 3, 5 and 7 cm off the toe rolled 0.98, 0.94, 0.90 and 0.78 of the table's distance: the
+# gap is part of it (the rest, the walk just stopped or the ball off the foot's centre, is not taken apart).
+# Measured with `python bench/kick_strength.py --measure-table --walk-up --seeds 0,1` (kick_at trials, 2 robots
+# x 300 s a seed: about 100 kicks a swing).
+WALK_UP_ROLL_OUT = ((4.11, 0.12, "long"), (3.31, 0.40, "long"), (2.97, 0.35, "pass"), (2.04, 0.45, "pass"),
+                    (1.71, 0.5, "pass"), (1.35, 0.6, "pass"), (1.11, 0.7, "pass"), (0.92, 0.8, "pass"),
+                    (0.69, 1.0, "pass"), (0.56, 1.2, "pass"))
 
 
-def kick_for_strength(strength_m: float | None) -> tuple[float, str]:
+def roll_out_table(walk_up: bool) -> tuple[tuple[float, float, str], ...]:
+    """(roll-out [m], swing time [s], kind) of each measured kick, strongest first: after a walk-up, or standing."""
+    return WALK_UP_ROLL_OUT if walk_up else KICK_ROLL_OUT
+
+
+def kick_for_strength(strength_m: float | None, walk_up: bool = False) -> tuple[float, str]:
     """(swing time [s], "long" or "pass") of the kick whose roll-out is nearest `strength_m` [m] (None: the
-    strongest). Between passes it interpolates; above them the nearest measured kick serves, and a strength
-    outside the table gets its strongest or weakest kick."""
-    if strength_m is None or strength_m >= KICK_ROLL_OUT[0][0]:
-        return KICK_ROLL_OUT[0][1], KICK_ROLL_OUT[0][2]
-    passes = [row for row in KICK_ROLL_OUT if row[2] == "pass"]
+    strongest), from the table for a kick after a walk-up or a standing one. Between passes it interpolates;
+    above them the nearest measured kick serves, and a strength outside the table gets its strongest or weakest
+    kick."""
+    table = roll_out_table(walk_up)
+    if strength_m is None or strength_m >= table[0][0]:
+        return table[0][1], table[0][2]
+    passes = [row for row in table if row[2] == "pass"]
     if strength_m <= passes[0][0]:
         roll_outs, times = zip(*[(r, t) for r, t, _ in reversed(passes)], strict=True)
         return float(np.interp(strength_m, roll_outs, times)), "pass"
-    _, swing_s, kind = min(KICK_ROLL_OUT, key=lambda row: abs(row[0] - strength_m))
+    _, swing_s, kind = min(table, key=lambda row: abs(row[0] - strength_m))
     return swing_s, kind
 
 
-def settings_for_strength(settings: KickSettings, strength_m: float | None) -> KickSettings:
-    """The kick that rolls the ball `strength_m` [m] (None: the settings as they are)."""
+def settings_for_strength(settings: KickSettings, strength_m: float | None, walk_up: bool = False) -> KickSettings:
+    """The kick that rolls the ball `strength_m` [m] (None: the settings as they are), after a walk-up or not."""
     if strength_m is None:
         return settings
-    return settings_for_kick(settings, *kick_for_strength(strength_m))
+    return settings_for_kick(settings, *kick_for_strength(strength_m, walk_up))
 
 
 def settings_for_kick(settings: KickSettings, swing_s: float, kind: str) -> KickSettings:

@@ -23,8 +23,10 @@ import math
 import numpy as np
 import pytest
 
+from nao_wbc import kick
 from nao_wbc.balance import com_over_feet_margin, measure_balance
 from nao_wbc.controller import WalkSettings
+from nao_wbc.kick import kick_for_strength
 from nao_wbc.planar import in_frame, wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import Squad
@@ -268,25 +270,52 @@ def test_a_kick_rolls_the_ball_as_far_as_asked_and_stays_upright(strength_m):
     assert squad.falls == 0
 
 
-def test_a_slow_long_kick_settles_without_a_catch_step():
-    """The 3.5 m kick (the long swing at 0.40 s) ends pitched 0.2 rad forward and settles on its soles. With a
-    catch step allowed at once after it, this one took a step, and in kick_at trials the steps fell 3 times in
-    about 50 such kicks (`CatchSettings.after_kick_s`)."""
+def _walk_up_pass(strength_m: float, ball: tuple[float, float] = (0.45, 0.05),
+                  target: tuple[float, float] = (3.0, 0.0)) -> tuple[float, float, int]:
+    """A walk-up kick at a ball `ball` [m] off the robot toward a target `target` [m] past the ball, watched in every
+    tick until the ball stops (3 s at least): (the kick's swing time [s], the roll-out [m], catch steps taken)."""
     squad = Squad(1, balls=1)
     nao, ctrl = squad.robots[0], squad.controllers[0]
-    squad.place_ball(0, *(nao.position_xy() + np.array([0.35, -0.1])))
-    aim = squad.ball_xy(0) + np.array([3.0, 0.5])
+    squad.place_ball(0, *(nao.position_xy() + np.array(ball)))
+    ball0 = squad.ball_xy(0)
+    aim = ball0 + np.array(target)
     check, _ = bounded_hopping(-WALK_UP_COP_TOLERANCE_M, WALK_UP_TILT_BOUND_RAD)
+    swing_s = None
     while ctrl.kick_outcome is None:
         pose = np.array([*nao.position_xy(), nao.yaw_rad()])
         if not ctrl.busy:
             squad.set_command(0, Command(Primitive.KICK, ball_xy_m=tuple(in_frame(pose, squad.ball_xy(0))),
-                                         target_xy_m=tuple(in_frame(pose, aim)), strength_m=3.5))
+                                         target_xy_m=tuple(in_frame(pose, aim)), strength_m=strength_m))
         run(squad, squad.time_s + 0.1, check)
+        swing_s = ctrl.kick.settings.swing_s if ctrl.mode == "kick" else swing_s
         assert squad.time_s < 12.0, "no kick in 12 s"
-    run(squad, squad.time_s + 3.0, check)
+    kicked_s = squad.time_s
+    while squad.ball_speed_mps(0) > 0.01 or squad.time_s < kicked_s + 3.0:
+        run(squad, squad.time_s + 0.1, check)
+        assert squad.time_s < 25.0, "the ball is still rolling"
     assert ctrl.kick_outcome == "kicked" and squad.falls == 0
-    assert ctrl.stats.catch_steps == 0
+    return swing_s, float(np.linalg.norm(squad.ball_xy(0) - ball0)), ctrl.stats.catch_steps
+
+
+def test_a_pass_after_a_walk_up_swings_from_the_walk_up_table(monkeypatch):
+    """Walking up to the ball, the kick takes its swing from `kick.WALK_UP_ROLL_OUT`, a quicker one than the
+    standing table's, and the ball rolls farther than with the standing table's swing (walk-up passes asked
+    from the standing table rolled 19-26% short on average at 1-2.5 m)."""
+    swing_s, rolled_m, _ = _walk_up_pass(2.0)
+    assert swing_s == pytest.approx(kick_for_strength(2.0, walk_up=True)[0])
+    monkeypatch.setattr(kick, "WALK_UP_ROLL_OUT", kick.KICK_ROLL_OUT)
+    standing_swing_s, standing_rolled_m, _ = _walk_up_pass(2.0)
+    assert standing_swing_s == pytest.approx(kick_for_strength(2.0)[0]) and standing_swing_s > swing_s
+    assert rolled_m > 1.1 * standing_rolled_m
+
+
+def test_a_slow_long_kick_settles_without_a_catch_step():
+    """The 3.5 m kick (the long swing at 0.40 s) ends pitched 0.2 rad forward and settles on its soles. With a
+    catch step allowed at once after it, this one took a step, and in kick_at trials the steps fell 3 times in
+    about 50 such kicks (`CatchSettings.after_kick_s`)."""
+    swing_s, _, catch_steps = _walk_up_pass(3.5, ball=(0.35, -0.1), target=(3.0, 0.5))
+    assert swing_s == pytest.approx(kick_for_strength(3.5, walk_up=True)[0]) == 0.40
+    assert catch_steps == 0
 
 
 def test_switching_at_any_tick_never_falls():

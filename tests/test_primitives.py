@@ -14,7 +14,15 @@ import pytest
 
 from nao_wbc import controller as controller_module
 from nao_wbc.controller import CONTROL_DT_S, WalkSettings, WholeBodyController
-from nao_wbc.kick import KICK_ROLL_OUT, PASS_SWING_M, KickSettings, kick_for_strength, settings_for_strength
+from nao_wbc.kick import (
+    KICK_ROLL_OUT,
+    PASS_SWING_M,
+    WALK_UP_ROLL_OUT,
+    KickSettings,
+    kick_for_strength,
+    roll_out_table,
+    settings_for_strength,
+)
 from nao_wbc.nao_v5 import DescriptionError, nao_v5
 from nao_wbc.primitives import Command, Primitive
 
@@ -306,16 +314,28 @@ def test_a_replan_placo_raises_on_is_retried_on_the_next_tick():
     assert ctrl.mode == "walk" and ctrl._walk_config[2] < 0  # it went on, and turned the new way
 
 
-def test_a_stronger_pass_never_swings_slower_and_each_measured_kick_asks_for_itself():
-    weakest_pass, strongest_pass = KICK_ROLL_OUT[-1][0], max(r for r, _, kind in KICK_ROLL_OUT if kind == "pass")
+@pytest.mark.parametrize("walk_up", [False, True])
+def test_a_stronger_pass_never_swings_slower_and_each_measured_kick_asks_for_itself(walk_up):
+    table = roll_out_table(walk_up)
+    weakest_pass, strongest_pass = table[-1][0], max(r for r, _, kind in table if kind == "pass")
     asked = np.linspace(0.1, strongest_pass, 200)
-    swings = [kick_for_strength(m) for m in asked]
+    swings = [kick_for_strength(m, walk_up) for m in asked]
     assert all(kind == "pass" for _, kind in swings)
     assert all(a >= b for (a, _), (b, _) in zip(swings[:-1], swings[1:], strict=True))
-    assert kick_for_strength(None) == kick_for_strength(50.0) == KICK_ROLL_OUT[0][1:]
-    assert kick_for_strength(0.01) == (KICK_ROLL_OUT[-1][1], "pass") and weakest_pass < 1.0
-    for roll_out_m, swing_s, kind in KICK_ROLL_OUT:
-        assert kick_for_strength(roll_out_m) == (pytest.approx(swing_s), kind)
+    assert kick_for_strength(None, walk_up) == kick_for_strength(50.0, walk_up) == table[0][1:]
+    assert kick_for_strength(0.01, walk_up) == (table[-1][1], "pass") and weakest_pass < 1.0
+    for roll_out_m, swing_s, kind in table:
+        assert kick_for_strength(roll_out_m, walk_up) == (pytest.approx(swing_s), kind)
+
+
+def test_a_pass_after_a_walk_up_swings_quicker_for_the_same_distance():
+    """The walk-up table holds the standing table's swings, each measured to roll less: so the same asked pass
+    takes a quicker swing after walking up to the ball."""
+    assert [row[1:] for row in WALK_UP_ROLL_OUT] == [row[1:] for row in KICK_ROLL_OUT]
+    assert all(w[0] < s[0] for w, s in zip(WALK_UP_ROLL_OUT, KICK_ROLL_OUT, strict=True))
+    for asked in (1.0, 1.5, 2.0, 2.5):
+        assert kick_for_strength(asked, walk_up=True)[0] < kick_for_strength(asked)[0]
+    assert settings_for_strength(KickSettings(), 2.0, walk_up=True).swing_s == kick_for_strength(2.0, True)[0]
 
 
 def test_a_pass_swings_shorter_than_the_long_kick():
