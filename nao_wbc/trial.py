@@ -143,8 +143,7 @@ def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Gener
             track.contact_s = track.timer_s
         if ctrl.kick_outcome is not None and not ctrl.busy or track.timer_s > KICK_AT_GIVE_UP_S:
             track.phase, track.roll_s = "rolling", 0.0
-        elif (not ctrl.busy and track.contact_s is None
-              and round(track.timer_s / CONTROL_DT_S) % round(SIGHTING_PERIOD_S / CONTROL_DT_S) == 0):
+        elif not ctrl.busy and round(track.timer_s / CONTROL_DT_S) % round(SIGHTING_PERIOD_S / CONTROL_DT_S) == 0:
             command = _kick_at_command(squad, i, track, strength_m)
             if ctrl.walking_up or kick_target_ahead(command):
                 squad.set_command(i, command)

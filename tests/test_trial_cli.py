@@ -8,10 +8,13 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+from nao_wbc.controller import CONTROL_DT_S
 from nao_wbc.primitives import Primitive
-from nao_wbc.trial import PRIMITIVES, main, run_trial
+from nao_wbc.squad import Squad
+from nao_wbc.trial import PRIMITIVES, KickAtTrack, _kick_at_tick, main, run_trial
 
 SUMMARY_KEYS = {"falls", "max_tilt_rad", "forward_speed_mps", "yaw_rate_radps", "ball_travel_m",
                 "kick_direction_error_rad", "solve_ms", "rtf", "sideways_speed_mps", "kick_success_rate",
@@ -144,6 +147,21 @@ def test_kick_at_walks_up_and_kicks_toward_the_target():
     assert r["kicks"] >= 2
     assert r["kick_success_rate"] >= 0.5
     assert r["time_to_contact_s"]["median"] < 8.0
+
+
+def test_kick_at_keeps_seeing_a_ball_the_walk_up_touched():
+    """The robot sees the ball every SIGHTING_PERIOD_S until it commits, a ball it nudged on the way too (as the
+    physics world sends it every tick): sightings that stopped at the first touch left it to line up on where
+    the ball had been and kick the air."""
+    squad = Squad(1, balls=1)
+    track = KickAtTrack(phase="approach", timer_s=0.5 - CONTROL_DT_S, contact_s=0.3)
+    squad.place_ball(0, *(squad.robots[0].position_xy() + np.array([0.4, 0.0])))
+    track.start_xy = squad.ball_xy(0) - np.array([0.05, 0.0])  # it has been pushed 5 cm since it was placed
+    sent = []
+    squad.set_command = lambda i, command: sent.append(command)
+    _kick_at_tick(squad, 0, track, np.random.default_rng(0), None)
+    assert len(sent) == 1 and sent[0].primitive is Primitive.KICK
+    assert sent[0].ball_xy_m[0] == pytest.approx(0.4, abs=0.01)  # where the ball lies now
 
 
 def test_a_push_trial_counts_the_pushes_survived_and_a_hard_one_fells():
