@@ -78,9 +78,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _pooled_mean(runs: list[dict], key: str) -> float:
-    """The per-kick mean `key` over every kick of the runs."""
-    kicks = [r["kicks"] for r in runs]
-    return float(np.average([r[key] for r in runs], weights=kicks)) if sum(kicks) else float("nan")
+    """The per-kick mean `key` over every kick of the runs (NaN without a kick; a run without one has None)."""
+    kicked = [r for r in runs if r["kicks"]]
+    if not kicked:
+        return float("nan")
+    return float(np.average([r[key] for r in kicked], weights=[r["kicks"] for r in kicked]))
 
 
 def _pooled(runs: list[dict]) -> tuple[float, int, int]:
