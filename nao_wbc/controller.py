@@ -56,12 +56,12 @@ CURVE_TURN_RATE_RADPS = 0.05  # a WALK turning faster than this walks a curve, a
 class WalkSettings:
     """PlaCo walk parameters (units in the comments) and our feedback gains."""
 
-    single_support_duration_s: float = 0.30
+    single_support_duration_s: float = 0.22
     single_support_timesteps: int = 10
     double_support_ratio: float = 0.0  # [-] of single support
     startend_double_support_ratio: float = 1.5  # [-] of single support, at start and end of a walk
     planned_timesteps: int = 48  # preview horizon [ticks of single_support_duration / timesteps]
-    # Footsteps in a walking plan (1.8 s, replanned every replan_period_s). PlaCo's CoM QP grows with the plan: a
+    # Footsteps in a walking plan (1.3 s, replanned every replan_period_s). PlaCo's CoM QP grows with the plan: a
     # replan took 12.5 ms with 12 steps, 4.5 with 6; with 5 the plan's end stop pulled the CoP to the sole edge.
     planned_steps: int = 6
     # 0.26 veered and rocked once the pitch joints had their real torque-speed line: a lower CoM bends the
@@ -76,22 +76,25 @@ class WalkSettings:
     zmp_margin_m: float = 0.015
     # WALK's default forward speed: 0.32 walks 0.31-0.316 m/s (0.30 walked 0.291), veering 3 cm/s in 120 s.
     walk_speed_mps: float = 0.32
-    # Side steps of more than 0.13 m/s slipped and rocked (tilt 0.2 rad at 0.15): the hip and ankle roll
-    # motors are at the slow end of their torque-speed line.
-    max_sideways_speed_mps: float = 0.13
+    # With 0.30 s steps, side steps of more than 0.13 m/s slipped and rocked (tilt 0.2 rad at 0.15) and set off push
+    # recovery every few steps; 0.22 s steps side-step 0.20 m/s at a tilt of 0.02 rad (0.25 s: 0.18 m/s, 0.07 rad).
+    max_sideways_speed_mps: float = 0.20
     # Turning at full speed fell (0.30 m/s with 0.3 rad/s); 0.25 m/s curved cleanly at 0.3-0.5 rad/s.
     max_curve_speed_mps: float = 0.25
-    max_step_dx_m: float = 0.10  # longest step; max speed = max_step_dx_m / single_support_duration_s
-    max_step_dx_backward_m: float = 0.08  # longest backward step (WBC notes: -0.08 walked, -0.11 fell)
+    # The longest steps, for the swing's joint speeds of 0.30 s steps 0.10, -0.08 m and 0.8 rad long (WBC notes:
+    # -0.08 walked, -0.11 fell). Longer ones, the same speeds in longer capture steps and turns, fell 3-6 times in
+    # the 10 min random soak (seeds 0, 1) where these fell none. max speed = max step / single_support_duration_s
+    max_step_dx_m: float = 0.075
+    max_step_dx_backward_m: float = 0.06
     # The sideways cap also clips a turn's feet spread: at 0.03 turns were held to 0.22 rad a step (WBC notes).
     max_step_dy_m: float = 0.2
-    turn_step_rad: float = 0.60  # yaw per step for TURN_LEFT / TURN_RIGHT: 1.8 rad/s
-    max_step_dtheta_rad: float = 0.8
+    turn_step_rad: float = 0.45  # yaw per step for TURN_LEFT / TURN_RIGHT: 2.0 rad/s
+    max_step_dtheta_rad: float = 0.6
     # The footstep planner shrinks any step whose foot would overlap the other one; turning in place
     # rotates the heel into the support foot, and with no lateral room the turn was capped at
     # 0.40 rad/s. This spreads the feet by dtheta_spacing x |dtheta| during turns.
     dtheta_spacing_m_per_rad: float = 0.10
-    replan_period_s: float = 0.6  # replanning costs ~5 ms; the plan's horizon is 1.44 s
+    replan_period_s: float = 0.6  # replanning costs ~5 ms; the plan's horizon is 1.06 s
     # A new step is reached over several steps, at most this much change per step: reversing a
     # turn or turning out of a full-speed walk in one step tipped the robot over.
     ramp_dx_m: float = 0.05

@@ -278,7 +278,7 @@ def test_no_replan_is_tried_on_the_tick_a_support_ends():
     sensors = _upright_feet_loaded()
     for primitive, new_step in ((Primitive.TURN_LEFT, (0.0, 0.0, 0.3)), (Primitive.WALK, (0.05, 0.0, 0.0))):
         ctrl = WholeBodyController()
-        _run(ctrl, primitive, 150, sensors)
+        _run(ctrl, primitive, 200, sensors)  # 2 s in: PlaCo raises there (after 1 or 1.5 s it does not)
         while not ctrl.walk.can_replan_supports(ctrl.trajectory, ctrl.t):
             ctrl.t += CONTROL_DT_S
         ctrl.t = ctrl.trajectory.get_part_t_end(ctrl.t)  # exactly the support's end
@@ -345,7 +345,7 @@ def test_a_pass_swings_shorter_than_the_long_kick():
     assert settings_for_strength(KickSettings(), None) == KickSettings()
 
 
-@pytest.mark.parametrize("dy, dtheta", [(-0.018, 0.225), (-0.065, 0.1), (0.04, -0.3)])
+@pytest.mark.parametrize("dy, dtheta", [(-0.018, 0.225), (-0.065, 0.1), (0.04, -0.2)])
 def test_a_side_step_that_turns_is_planned_to_turn_as_asked(wbc, dy, dtheta):
     planned = controller_module._planned_turn_per_step(wbc.planner, wbc.params, 0.0, dy, dtheta)
     assert abs(planned) < 0.75 * abs(dtheta)  # what PlaCo's planner makes of it as asked

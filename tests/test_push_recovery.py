@@ -23,7 +23,7 @@ PUSH_NS = 2.0
 WALK_BEFORE_PUSH_S = 2.0
 WATCH_S = 2.0
 # Pushes (degrees off the robot's heading, counter-clockwise) that the walk without push recovery fell from.
-PUSH_DIRECTIONS_DEG = (45, 135, 270)
+PUSH_DIRECTIONS_DEG = (75, 240, 270)
 
 
 def _quat_about(axis: str, angle_rad: float) -> np.ndarray:

@@ -23,6 +23,15 @@ def test_each_primitive_for_a_minute_without_falling(primitive):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("vy", [0.2, -0.2])
+def test_side_steps_at_full_speed_for_a_minute_without_falling(vy):
+    result = run_trial("walk", 60.0, robots=1, seed=0, velocity=(0.0, vy, 0.0))
+    assert result["falls"] == 0
+    # The heading drifts 0.014-0.019 rad/s, so the sideways speed is measured in the robot's first frame.
+    assert abs(result["sideways_speed_mps"]) >= 0.16
+
+
+@pytest.mark.slow
 def test_random_switching_for_ten_minutes_on_four_robots():
     result = run_trial("random", 600.0, robots=4, seed=0)
     assert result["min_robot_distance_m"] > 1.0, "robots met: a fall could be a collision, not the body"

@@ -134,10 +134,11 @@ def test_bad_skill_input_names_the_field(capsys, args, named):
     assert named in capsys.readouterr().err
 
 
-def test_omnidirectional_walk_goes_sideways():
-    r = run_trial("walk", 6.0, 1, 0, velocity=(0.0, 0.12, 0.0))
-    assert r["falls"] == 0
-    assert r["sideways_speed_mps"] > 0.08
+@pytest.mark.parametrize("vy", [0.2, -0.2])
+def test_omnidirectional_walk_goes_sideways_at_full_speed(vy):
+    r = run_trial("walk", 6.0, 1, 0, velocity=(0.0, vy, 0.0))
+    assert r["falls"] == 0 and r["pushes_felt"] == 0  # its own sway is not taken for a push
+    assert r["sideways_speed_mps"] * math.copysign(1.0, vy) > 0.18  # measured: 0.200 each way
     assert abs(r["forward_speed_mps"]) < 0.03
 
 
