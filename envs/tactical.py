@@ -236,15 +236,19 @@ class TacticalWorld:
         return told
 
     def _walk_up_waypoint(self, xy: np.ndarray, ball: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """(K, 2) where a robot walking up goes next: its kick pose, or, while it is not yet behind the ball, a
-        point beside and behind the ball on its own side (the body walks round a ball in its way)."""
+        """(K, 2) where a robot walking up goes next: its kick pose, or, while the ball is in its way (not yet
+        behind it, and near the kick line: the body's rule, `nao_wbc.approach.BallApproach`), a point beside the
+        ball on its own side, `beside_back_m` farther back than "behind", so that reaching it counts as behind (at
+        exactly `behind_m` back, rounding could hold a robot there until the walk-up timed out)."""
         rel = xy - ball
         along = rel[:, 0] * u[:, 0] + rel[:, 1] * u[:, 1]
-        side = np.where(u[:, 0] * rel[:, 1] - u[:, 1] * rel[:, 0] >= 0.0, 1.0, -1.0)
+        across = u[:, 0] * rel[:, 1] - u[:, 1] * rel[:, 0]
+        side = np.where(across >= 0.0, 1.0, -1.0)
         perp = np.stack([-u[:, 1], u[:, 0]], axis=1) * side[:, None]
-        around = ball - u * _APPROACH.behind_m + perp * _APPROACH.detour_m
+        around = ball - u * (_APPROACH.behind_m + _APPROACH.beside_back_m) + perp * _APPROACH.detour_m
         pose = ball - u * self._kick_pose_gap_m
-        return np.where((along > -_APPROACH.behind_m)[:, None], around, pose)
+        in_the_way = (along > -_APPROACH.behind_m) & (np.abs(across) < _APPROACH.detour_m + _APPROACH.behind_m)
+        return np.where(in_the_way[:, None], around, pose)
 
     def _separate_robots(self) -> np.ndarray:
         """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed.

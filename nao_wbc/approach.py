@@ -56,6 +56,7 @@ class ApproachSettings:
     face_pose_within_m: float = 0.15  # ... nearer than this it faces along the kick line; blended between
     detour_m: float = 0.22  # a ball in the way is passed this far to its side (robot radius + ball + margin)
     behind_m: float = 0.12  # the robot is behind the ball once this far back along the kick line
+    beside_back_m: float = 0.05  # the point beside the ball lies this much farther back, so reaching it is behind
     ball_moved_m: float = 0.15  # a sighting this far from the last one: the ball has moved away
     timeout_s: float = 10.0  # not lined up by then: give up
     switch_foot_m: float = 0.05  # the other foot takes over only if its pose is this much nearer
@@ -140,7 +141,7 @@ class BallApproach:
             side = math.copysign(1.0, rel[1]) if abs(rel[1]) > 1e-3 else (1.0 if not self.kick_left else -1.0)
             fwd = np.array([math.cos(self.direction_rad), math.sin(self.direction_rad)])
             left = np.array([-fwd[1], fwd[0]])
-            beside = self.ball_xy - (s.behind_m + 0.05) * fwd + side * s.detour_m * left
+            beside = self.ball_xy - (s.behind_m + s.beside_back_m) * fwd + side * s.detour_m * left
             return np.array([beside[0], beside[1], pose[2]])
         return pose
 

@@ -93,13 +93,15 @@ def test_pass_rolls_to_the_receiver():
     w.place_robots(np.ones(1, bool), np.array([[[-0.5, 0.0], [1.5, 1.5], [3.0, -2.0], [3.0, 2.0]]]),
                    np.zeros((1, 4)))
     w.place_ball(np.ones(1, bool), np.array([[-0.2, 0.0]]))
-    kicked = False
+    kicked, closest = False, math.inf
     for _ in range(200):
         kicked |= bool(w.step(np.array([[PASS, STAY, STAY, STAY]])).kicker[0] == 0)
+        closest = min(closest, math.dist(w.ball_xy_m[0], (1.5, 1.5)))
         if kicked and np.hypot(*w.ball_velocity_mps[0]) < 0.01:
             break
     assert kicked
-    assert math.dist(w.ball_xy_m[0], (1.5, 1.5)) < 0.6  # reached the receiver (it bounced off its feet)
+    # It reaches the receiver's feet (footprint and ball radius: 0.19 m), rolling, and bounces off them.
+    assert closest < CAL.robot_radius_m + CAL.ball_radius_m + 0.02
 
 
 def test_footprints_never_overlap():
@@ -172,3 +174,24 @@ def test_get_up_times_are_drawn_with_their_spread():
 def test_num_matches_checked():
     with pytest.raises(ValueError, match="num_matches"):
         TacticalWorld(0, 4)
+
+
+# Ball, and the robot's offset from it toward the attacked goal. Before the point beside the ball lay farther back
+# than "behind", rounding held the robot at that point until the walk-up timed out in 3 of these 6 (and in 22
+# of 60 such tries at random).
+GOAL_SIDE = [((0.94, 0.99), (0.52, 0.16)), ((1.09, 0.1), (0.31, -0.05)), ((-1.09, 0.53), (0.47, -0.13)),
+             ((-0.33, 0.94), (0.26, 0.09)), ((-0.15, 0.71), (0.26, -0.31)), ((-0.7, 0.09), (0.41, 0.3))]
+
+
+@pytest.mark.parametrize("ball, offset", GOAL_SIDE)
+def test_a_robot_on_the_goal_side_walks_round_the_ball_and_kicks(ball, offset):
+    w = TacticalWorld(1, 1, field=field_for_team_size(4), seed=0)
+    robot = np.add(ball, offset)
+    w.place_robots(np.ones(1, bool), np.array([[robot, [-2.5, -1.5]]]), np.full((1, 2), math.pi))
+    w.place_ball(np.ones(1, bool), np.array([ball]))
+    kicked = [w.step(np.array([[SHOOT, STAY]])).kicker[0] == 0]
+    while w.robot_busy[0, 0]:
+        kicked.append(w.step(np.array([[STAY, STAY]])).kicker[0] == 0)
+        assert len(kicked) < 100
+    assert any(kicked)
+    assert w.ball_velocity_mps[0, 0] > 0.5  # toward the attacked goal
