@@ -74,7 +74,8 @@ class WalkSettings:
     foot_length_m: float = FOOT_LENGTH_M
     foot_width_m: float = 0.075  # ZMP support width [m] (the sole is 0.088; the rest is margin)
     zmp_margin_m: float = 0.015
-    # WALK's default forward speed: 0.32 walks 0.31-0.316 m/s (0.30 walked 0.291), veering 3 cm/s in 120 s.
+    # WALK's default forward speed: 0.32 walks 0.318 m/s over 20 s, 0.322 over 120 s veering 2.5 cm/s (with 0.30 s
+    # steps 0.31-0.316, and 0.30 walked 0.291).
     walk_speed_mps: float = 0.32
     # With 0.30 s steps, side steps of more than 0.13 m/s slipped and rocked (tilt 0.2 rad at 0.15) and set off push
     # recovery every few steps; 0.22 s steps side-step 0.20 m/s at a tilt of 0.02 rad (0.25 s: 0.18 m/s, 0.07 rad).
