@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from nao_wbc.approach import ApproachSettings
+from nao_wbc.approach import ApproachSettings, ball_in_the_way
 
 from .actions import Action, kick_targets, team_sign, within_kick_cone
 from .calibration import Calibration, load_calibration, validate_calibration
@@ -247,8 +247,7 @@ class TacticalWorld:
         perp = np.stack([-u[:, 1], u[:, 0]], axis=1) * side[:, None]
         around = ball - u * (_APPROACH.behind_m + _APPROACH.beside_back_m) + perp * _APPROACH.detour_m
         pose = ball - u * self._kick_pose_gap_m
-        in_the_way = (along > -_APPROACH.behind_m) & (np.abs(across) < _APPROACH.detour_m + _APPROACH.behind_m)
-        return np.where(in_the_way[:, None], around, pose)
+        return np.where(ball_in_the_way(along, across, _APPROACH)[:, None], around, pose)
 
     def _separate_robots(self) -> np.ndarray:
         """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed.

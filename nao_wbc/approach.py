@@ -62,6 +62,12 @@ class ApproachSettings:
     switch_foot_m: float = 0.05  # the other foot takes over only if its pose is this much nearer
 
 
+def ball_in_the_way(along_m, across_m, settings: ApproachSettings):
+    """Whether a robot at (along_m, across_m) [m] from the ball, along and across the kick line, has the ball in its
+    way and walks round it: not yet behind it, and near the line. Floats or arrays (the tactical world's walk-up)."""
+    return (along_m > -settings.behind_m) & (np.abs(across_m) < settings.detour_m + settings.behind_m)
+
+
 def foot_to_ball_m(settings: ApproachSettings) -> float:
     """Distance [m] along the kick line from the kicking sole's centre to the ball's centre when lined up."""
     return FOOT_LENGTH_M / 2 + settings.toe_gap_m + BALL_RADIUS_M
@@ -137,7 +143,7 @@ class BallApproach:
         s = self.settings
         pose = self.pose
         rel = in_frame(np.array([*self.ball_xy, self.direction_rad]), stance[:2])  # robot seen from the ball
-        if rel[0] > -s.behind_m and abs(rel[1]) < s.detour_m + s.behind_m:
+        if ball_in_the_way(rel[0], rel[1], s):
             side = math.copysign(1.0, rel[1]) if abs(rel[1]) > 1e-3 else (1.0 if not self.kick_left else -1.0)
             fwd = np.array([math.cos(self.direction_rad), math.sin(self.direction_rad)])
             left = np.array([-fwd[1], fwd[0]])

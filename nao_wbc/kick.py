@@ -76,7 +76,8 @@ KICK_ROLL_OUT = ((4.39, 0.12, "long"), (3.50, 0.40, "long"), (3.20, 0.35, "pass"
 # pass with the ball 1, 3, 5 and 7 cm off the toe rolled 0.98, 0.94, 0.90 and 0.78 of the table's distance: the
 # gap is part of it (the rest, the walk just stopped or the ball off the foot's centre, is not taken apart).
 # Measured with `python bench/kick_strength.py --measure-table --walk-up --seeds 0,1` (kick_at trials, 2 robots
-# x 300 s a seed: about 100 kicks a swing).
+# x 300 s a seed: about 100 kicks a swing), with 0.30 s walking steps; with 0.22 s steps, on held-out seeds 2 and 3,
+# the asked 1-4 m rolled 0.91-1.03 of it (`bench/kick_strength.py --walk-up --seeds 2,3`).
 WALK_UP_ROLL_OUT = ((4.11, 0.12, "long"), (3.31, 0.40, "long"), (2.97, 0.35, "pass"), (2.04, 0.45, "pass"),
                     (1.71, 0.5, "pass"), (1.35, 0.6, "pass"), (1.11, 0.7, "pass"), (0.92, 0.8, "pass"),
                     (0.69, 1.0, "pass"), (0.56, 1.2, "pass"))
