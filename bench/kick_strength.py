@@ -3,6 +3,7 @@
     taskset -c 1 python bench/kick_strength.py [--strengths 0.8,1.2,1.6,2,2.5,3,3.5] [--seconds 40] [--json]
     taskset -c 1 python bench/kick_strength.py --walk-up [--strengths 1,1.5,2,2.5,3,3.5,4] [--seconds 300]
     taskset -c 1 python bench/kick_strength.py --measure-table [--walk-up --seeds 0,1]   (the table, afresh)
+    taskset -c 1 python bench/kick_strength.py --measure-table --in-walk --seeds 0,1    (the kick from a walk's)
 
 Standing kicks (the default): for each asked roll-out it runs `python -m nao_wbc.trial --primitive kick
 --strength-m S` (a ball boy puts the ball at the toe, alternating feet). With --walk-up it runs `--primitive
@@ -12,17 +13,19 @@ and kind of kick it chose (`nao_wbc.kick.KICK_ROLL_OUT`, or `WALK_UP_ROLL_OUT` a
 kick's roll-out is off the asked one on average (mean |roll-out - asked| / asked). The issue's target: within
 +-15% of the asked 1-6 m. With --measure-table it kicks with each of the table's swing times
 instead and prints the table as measured (the mean over --seeds), to paste into kick.py after a change to the
-kick.
+kick; with --in-walk, kick_at trials with each of `IN_WALK_ROLL_OUT`'s contact speeds, counting the kicks from the
+walk only (the others are the standing strongest kick).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 import numpy as np
 
-from nao_wbc.kick import KickSettings, kick_for_strength, roll_out_table, settings_for_kick
+from nao_wbc import kick as K
 from nao_wbc.trial import run_trial
 
 WALK_UP_ROBOTS = 2  # walk-up kicks: robots per trial (each with its own ball)
@@ -44,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--walk-up", action="store_true", help="kicks at the end of a walk-up (kick_at trials)")
     p.add_argument("--seeds", default="0", help="trial seeds, comma-separated: each strength or swing runs once a seed")
     p.add_argument("--measure-table", action="store_true", help="measure the roll-out of each table swing time")
+    p.add_argument("--in-walk", action="store_true",
+                   help="with --measure-table: the kick from a walk's table (each contact speed, kick_at trials)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     try:
@@ -53,6 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     seconds = a.seconds if a.seconds is not None else (300.0 if a.walk_up else 40.0)
     if not seconds > 0:
         p.error(f"--seconds must be positive, got {seconds}")
+    if a.in_walk and not a.measure_table:
+        p.error("--in-walk measures the kick from a walk's table: give --measure-table too")
+    if a.measure_table and a.in_walk:
+        return measure_in_walk_table(seconds if a.seconds is not None else 300.0, seeds, a.json)
     if a.measure_table:
         return measure_table(a.walk_up, seconds, seeds, a.json)
     default = "1,1.5,2,2.5,3,3.5,4" if a.walk_up else "0.8,1.2,1.6,2,2.5,3,3.5"
@@ -64,13 +73,13 @@ def main(argv: list[str] | None = None) -> int:
         runs = [_trial(a.walk_up, seconds, seed, strength_m=asked) for seed in seeds]
         roll_out, kicks, falls = _pooled(runs)
         error = _pooled_mean(runs, "ball_travel_error_rel")
-        swing_s, kind = kick_for_strength(asked, a.walk_up)
+        swing_s, kind = K.kick_for_strength(asked, a.walk_up)
         rows.append({"asked_m": asked, "swing_s": swing_s, "kick": kind, "kicks": kicks, "roll_out_m": roll_out,
                      "ratio": roll_out / asked, "mean_abs_error_rel": error, "falls": falls})
         print(f"asked {asked:4.2f} m: {kind} {swing_s:.2f} s, roll-out {roll_out:.2f} m ({rows[-1]['ratio']:.2f}x, "
               f"a kick off by {error:.1%} on average) over {kicks} kicks, {falls} falls", flush=True)
     worst = max(abs(row["ratio"] - 1.0) for row in rows)
-    table = roll_out_table(a.walk_up)
+    table = K.roll_out_table(a.walk_up)
     print(f"worst roll-out error {worst:.1%}; the table reaches {table[-1][0]:.2f}-{table[0][0]:.2f} m")
     if a.json:
         print(json.dumps({"walk_up": a.walk_up, "rows": rows, "worst_error_rel": worst}))
@@ -93,8 +102,8 @@ def _pooled(runs: list[dict]) -> tuple[float, int, int]:
 def measure_table(walk_up: bool, seconds: float, seeds: list[int], as_json: bool) -> int:
     rows = []
     name = "WALK_UP_ROLL_OUT" if walk_up else "KICK_ROLL_OUT"
-    for listed_m, swing_s, kind in roll_out_table(walk_up):
-        kick = settings_for_kick(KickSettings(), swing_s, kind)
+    for listed_m, swing_s, kind in K.roll_out_table(walk_up):
+        kick = K.settings_for_kick(K.KickSettings(), swing_s, kind)
         roll_out, kicks, falls = _pooled([_trial(walk_up, seconds, seed, kick=kick) for seed in seeds])
         rows.append((round(roll_out, 2), swing_s, kind))
         print(f"{kind} {swing_s:.2f} s: roll-out {roll_out:.2f} m (table {listed_m:.2f}), "
@@ -102,6 +111,24 @@ def measure_table(walk_up: bool, seconds: float, seeds: list[int], as_json: bool
     print(f"{name} = (" + ", ".join(f'({m:.2f}, {t}, "{k}")' for m, t, k in rows) + ")")
     if as_json:
         print(json.dumps({"table": rows, "walk_up": walk_up, "seeds": seeds}))
+    return 0
+
+
+def measure_in_walk_table(seconds: float, seeds: list[int], as_json: bool) -> int:
+    rows = []
+    for listed_m, contact_mps in K.IN_WALK_ROLL_OUT:
+        kick = replace(K.KickSettings(), in_walk=K.InWalkKickSettings(contact_mps=contact_mps))
+        runs = [_trial(True, seconds, seed, kick=kick) for seed in seeds]
+        n = sum(r["in_walk_kicks"] for r in runs)
+        roll_out = (sum(r["in_walk_ball_travel_m"] * r["in_walk_kicks"] for r in runs if r["in_walk_kicks"]) / n
+                    if n else float("nan"))
+        falls = sum(r["falls"] for r in runs)
+        rows.append((round(roll_out, 2), contact_mps))
+        print(f"contact {contact_mps:.2f} m/s: roll-out {roll_out:.2f} m (table {listed_m:.2f}), {n} kicks from the "
+              f"walk of {sum(r['kicks'] for r in runs)}, {falls} falls", flush=True)
+    print("IN_WALK_ROLL_OUT = (" + ", ".join(f"({m:.2f}, {v})" for m, v in rows) + ")")
+    if as_json:
+        print(json.dumps({"in_walk_table": rows, "seeds": seeds}))
     return 0
 
 

@@ -99,6 +99,7 @@ class BallApproach:
         self.kick_left: bool | None = None
         self.committed = False  # lined up: the robot stops and kicks, whatever it is told
         self.walked = False  # it stepped toward the ball: the kick's strength comes from the walk-up table
+        self.stepped = False  # lined up standing, it stepped in place to kick from the step (tried once a ball)
         self.sight(ball_xy, target_xy, stance)
 
     # ------------------------------------------------------------------ what it aims for

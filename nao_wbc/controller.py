@@ -1,7 +1,9 @@
 """One NAO's whole-body controller: a primitive command in, joint targets out at 100 Hz.
 
 PlaCo's walk pattern generator plans footsteps and a CoM trajectory (ZMP preview); its kinematics QP
-turns the plan into joint angles; `kick.KickMotion` drives the same QP for the kick. The loop is closed
+turns the plan into joint angles; `kick.KickMotion` drives the same QP for a standing kick, and a walk-up
+kick at a pass's strength is kicked from the walk instead: the kicking foot's swing runs on through the ball
+(`kick.InWalkKick`, B-Human's in-walk kick), with no stop before it. The loop is closed
 on the robot's own sensors:
   - IMU: the torso's measured roll/pitch against the plan's, and the gyro rates, feed ankle and hip
     offsets of the supporting leg(s) (a PD "ankle and hip strategy"), so a lean is pushed back
@@ -27,7 +29,7 @@ import placo
 from .approach import ApproachSettings, BallApproach
 from .avoidance import avoiding_step, keep_off_step
 from .catch_step import CatchSettings, CatchStep, catch_swing
-from .kick import KickMotion, KickSettings, settings_for_strength
+from .kick import InWalkKick, KickMotion, KickSettings, in_walk_contact_speed, settings_for_strength
 from .mujoco_model import BALL_RADIUS_M
 from .nao_v5 import FOOT_LENGTH_M, RobotDescription, nao_v5, validate
 from .planar import from_frame, in_frame, rot_z, wrap_rad, yaw_rad
@@ -207,6 +209,7 @@ class ControllerStats:
     pushes_felt: int = 0  # walks stopped by a push (the capture point ran capture_error_m ahead of the plan's)
     capture_steps: int = 0  # ... and the replans that moved their footsteps toward it
     catch_steps: int = 0  # steps a standing robot took toward the capture point when pushed (`catch_step`)
+    in_walk_kicks: int = 0  # walk-up kicks kicked from the walk, without a stop (`kick.InWalkKick`)
     kick_realignments: int = 0  # walk-up kicks that stopped off the line and stepped up again
     kicks_given_up: int = 0  # walk-up kicks abandoned (ball out of reach, moved away, not lined up in time)
     last_tick_s: float = field(default=0.0)
@@ -324,6 +327,10 @@ class WholeBodyController:
         self.kick_t = 0.0
         self.catch: CatchStep | None = None
         self.catch_t = 0.0
+        self.in_walk_kick: InWalkKick | None = None
+        self.kicked_from_walk = False  # the last walk-up kick was a kick from the walk (not a standing kick)
+        self._flying_left: bool | None = None  # the foot in the air last tick (None: both on the floor)
+        self._stepping_to_kick = False  # a step in place whose kicking foot's swing kicks (`_step_to_kick`)
         self._catch_settle_s = 0.0  # a catch step landed: no other for this long yet [s]
         self.command = Command(Primitive.STAY)
         self._kick_request: Command | None = None
@@ -470,13 +477,8 @@ class WholeBodyController:
             self._stand_s += CONTROL_DT_S
             if not self.busy:
                 self._catch_if_pushed(sensors)
-        if self.mode == "stand" and self.busy:  # lined up: kick from the walk's last step, no settling ...
-            if not self._ball_in_kick_window():  # the stop carried the feet off the line: step up again
-                self._approach.committed = False
-                self._kick_request = None
-                self.stats.kick_realignments += 1
-            elif self._rocking_stopped(sensors):  # ... unless the side steps left the torso rocking
-                self._start_kick(self._kick_request)
+        if self.mode == "stand" and self.busy:
+            self._kick_lined_up(sensors)
         elif self.mode == "stand" and self._settled(sensors):
             if self._kick_request is not None:
                 self._start_kick(self._kick_request)
@@ -496,6 +498,19 @@ class WholeBodyController:
         self.stats.last_tick_s = time.perf_counter() - t0
         self.stats.solve_s += self.stats.last_tick_s
         return targets
+
+    def _kick_lined_up(self, sensors: SensorReading) -> None:
+        """Lined up and standing: kick from the walk's last step, no settling, unless the side steps left the torso
+        rocking; from a step in place (`_step_to_kick`) at a pass's strength, else standing."""
+        if not self._ball_in_kick_window():  # the stop carried the feet off the line: step up again
+            self._approach.committed = False
+            self._kick_request = None
+            self.stats.kick_realignments += 1
+        elif self._rocking_stopped(sensors):
+            if self._can_step_to_kick():
+                self._step_to_kick()
+            else:
+                self._start_kick(self._kick_request)
 
     def _follow_approach(self, pose: np.ndarray | None) -> None:
         """Walking up to a ball (the stance `pose` given): give up, or commit to the kick once lined up."""
@@ -547,6 +562,8 @@ class WholeBodyController:
             away = keep_off_step(near[fallen], near[~fallen], s.max_step_dx_backward_m, s.max_side_step_m)
             if away is not None:
                 return away if any(away) else None
+        if self._stepping_to_kick:
+            return (0.0, 0.0, 0.0)
         if self.walking_up:
             step = step_for_velocity(s, *self._approach.velocity(pose, s.ramp_decel))
         elif self._kick_request is not None:
@@ -600,11 +617,11 @@ class WholeBodyController:
         return rocking <= s.settled_gyro_radps or self._stand_s >= s.stand_settle_max_s
 
     # ----------------------------------------------------------------- walking
-    def _start_walk(self, step: tuple[float, float, float]) -> None:
+    def _start_walk(self, step: tuple[float, float, float], left_first: bool | None = None) -> None:
         self._configure_planner(step, self.settings.planned_steps)
         self._walk_config = step
-        # The leading foot first: the one on the side the robot steps or turns to.
-        right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0)
+        # The leading foot first: the one on the side the robot steps or turns to (or as asked).
+        right_first = step[1] < 0 or (step[1] == 0 and step[2] < 0) if left_first is None else not left_first
         flying = placo.HumanoidRobot_Side.right if right_first else placo.HumanoidRobot_Side.left
         T_left, T_right = self._feet_on_floor()
         footsteps = self.planner.plan(flying, T_left, T_right)
@@ -644,6 +661,9 @@ class WholeBodyController:
                 self._replan_to(self._walk_config)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, self.t)
+        self._kick_from_walk_if_lined_up(traj)
+        if self.in_walk_kick is not None:
+            self._run_swing_ahead(traj)
         self._solve()
         if not traj.support_is_both(self.t):
             self.robot.update_support_side(str(traj.support_side(self.t)))
@@ -651,8 +671,68 @@ class WholeBodyController:
         if self._waiting_for_touchdown(traj, sensors):
             return
         self.t += CONTROL_DT_S
+        if self.in_walk_kick is not None and self.in_walk_kick.over(self.t):
+            self._kicked()
         if self.t >= traj.t_end or (self.busy and self._closing_step_landed(traj)):
             self._enter_stand()
+
+    def _kick_from_walk_if_lined_up(self, traj) -> None:
+        """Walking up, as the kicking foot's swing begins: if the planned swing passes behind the ball on the kick
+        line, this swing kicks it (`kick.InWalkKick`) and the walk then stops; otherwise the walk-up goes on."""
+        flying = None if traj.support_is_both(self.t) else str(traj.support_side(self.t)) != "left"  # True: left
+        new_swing, self._flying_left = flying is not None and flying != self._flying_left, flying
+        a, s = self._approach, self.kick_settings.in_walk
+        # walking up, or lined up and stopping (the stop's closing step can kick too), or stepping to kick
+        if not (new_swing and a is not None and self.in_walk_kick is None and flying == a.kick_left
+                and (not a.committed or self._kick_request is not None)):
+            return
+        self._stepping_to_kick = False  # this swing kicks, or the step in place stops and the robot kicks standing
+        t0, t1 = self.t, traj.get_part_t_end(self.t)
+        t_peak = t0 + s.peak_phase * (t1 - t0)
+        T_kick = traj.get_T_world_left(t_peak) if flying else traj.get_T_world_right(t_peak)
+        T_support = traj.get_T_world_right(self.t) if flying else traj.get_T_world_left(self.t)
+        gap, across = _ball_from_toe(a.ball_xy, T_kick, T_support)
+        facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
+        speed = in_walk_contact_speed(self._kick_strength_m, s)
+        if speed is None or abs(across) > s.max_across_m or facing_error > s.max_facing_error_rad:
+            return
+        kick = InWalkKick(t0, t1, flying, yaw_rad(T_support), gap, speed, s)
+        if not kick.within_reach:
+            return
+        self.in_walk_kick = kick
+        a.committed = True
+        self._kick_request = None
+        self.stats.kicks += 1
+        self.stats.in_walk_kicks += 1
+
+    def _can_step_to_kick(self) -> bool:
+        """Lined up standing, at a strength the kick from a walk serves, and not tried yet for this ball."""
+        a = self._approach
+        return not a.stepped and in_walk_contact_speed(self._kick_strength_m, self.kick_settings.in_walk) is not None
+
+    def _step_to_kick(self) -> None:
+        """A ball at the foot: step in place, kicking foot first, and kick from that step (B-Human kicks a ball
+        at the foot from a step too): the foot meets it sooner than a standing kick's (0.45 s against 0.9)."""
+        self._approach.stepped = True
+        self._stepping_to_kick = True
+        self._start_walk((0.0, 0.0, 0.0), left_first=self._approach.kick_left)
+
+    def _run_swing_ahead(self, traj) -> None:
+        """The kicking swing: the foot's planned position plus the kick's run ahead."""
+        kick = self.in_walk_kick
+        T = (traj.get_T_world_left(self.t) if kick.kick_left else traj.get_T_world_right(self.t)).copy()
+        T[:3, 3] += kick.offset(self.t)
+        (self.tasks.left_foot_task if kick.kick_left else self.tasks.right_foot_task).T_world_frame = T
+
+    def _kicked(self) -> None:
+        """A kick has ended: the robot takes new commands again."""
+        if self._approach is not None:
+            self.kick_outcome = "kicked"
+            self.kicked_from_walk = self.in_walk_kick is not None
+        self.in_walk_kick = None
+        self._approach = None
+        if self.command.primitive is Primitive.KICK:
+            self.command = Command(Primitive.STAY)
 
     def _closing_step_landed(self, traj) -> bool:
         """In a stop's final double support, `kick_after_landing_s` after the closing step landed: a committed
@@ -664,6 +744,9 @@ class WholeBodyController:
 
     def _enter_stand(self) -> None:
         self.mode = "stand"
+        self._stepping_to_kick = False
+        if self.in_walk_kick is not None:  # the walk ended in the kicking swing (it cannot: its touchdown comes first)
+            self._kicked()
         self.trajectory = None
         self._walk_config = None
         self.kick = None
@@ -807,11 +890,7 @@ class WholeBodyController:
         if self.kick_t > kick.duration_s:
             self._enter_stand()
             self._catch_settle_s = self.catch_settings.after_kick_s
-            if self._approach is not None:
-                self.kick_outcome = "kicked"
-                self._approach = None
-            if self.command.primitive is Primitive.KICK:
-                self.command = Command(Primitive.STAY)
+            self._kicked()
 
     # ----------------------------------------------------------------- the catch step
     def _catch_if_pushed(self, sensors: SensorReading) -> None:

@@ -10,11 +10,36 @@ minimum-jerk blends, so velocities are zero at each keyframe and the QP never se
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .planar import rot_z, wrap_rad, yaw_rad
+
+
+@dataclass(frozen=True)
+class InWalkKickSettings:
+    """The kick from a walk (B-Human's in-walk kicks): one walking step whose swing foot runs ahead through the
+    ball and back onto its footstep, so the foot meets the ball about 0.1 s after the swing begins, without a stop.
+    Distances [m] are along the support foot's heading at the swing's start."""
+
+    enabled: bool = True  # False: every walk-up kick stops and kicks standing (`KickMotion`), as before 2026-12-24
+    peak_phase: float = 0.5  # of the swing, when the foot is farthest ahead (then it returns to its footstep)
+    lift_m: float = 0.02  # the foot swings this much higher than a walking step, at mid-swing
+    # The ball lies this far ahead of the toe where the planned swing would be farthest ahead: nearer, the walking
+    # step itself meets it; farther, the foot lags its longer run and meets the ball slower (kick_at trials at
+    # 2 and 3 m/s: balls 0.10 m or more ahead rolled 1.5 and 2.5 m, those nearer 2.4-2.5 and 3.5-3.7 m) ...
+    min_gap_m: float = 0.0
+    max_gap_m: float = 0.10
+    # ... and the foot's run ahead (to the ball and on through it) is at most this long, and runs at least this far
+    # past the ball's back: a slow kick's short run barely reaches it (at 1.25 m/s, 1.5 cm through: 22% of the balls
+    # sent more than 10 deg off; at 1.5 m/s none, so the weakest kick from a walk is IN_WALK_ROLL_OUT's last).
+    max_run_m: float = 0.18
+    min_through_m: float = 0.015
+    max_across_m: float = 0.025  # the ball within this of the swing foot's centre line, sideways
+    max_facing_error_rad: float = 0.07  # the support foot faces the kick line within this
+    contact_mps: float | None = None  # the foot's speed at the ball [m/s]; None: from the strength (IN_WALK_ROLL_OUT)
 
 
 @dataclass(frozen=True)
@@ -45,6 +70,7 @@ class KickSettings:
     # the swing reaches 12 cm past the toe). The far end takes in an approach's lined-up tolerance (3 cm behind).
     min_toe_gap_m: float = -0.005
     max_toe_gap_m: float = 0.085
+    in_walk: InWalkKickSettings = field(default_factory=InWalkKickSettings)  # the kick from a walk
 
     @property
     def duration_s(self) -> float:
@@ -194,3 +220,78 @@ class KickMotion:
         T[:3, 3] = self._foot[i] + u * (self._foot[i + 1] - self._foot[i])
         return com, T
 
+
+
+# ----------------------------------------------------------------------------- the kick from a walk
+class InWalkKick:
+    """The run ahead that one swing of a walk adds to its foot to kick a ball `gap_m` [m] ahead of the toe at its
+    farthest planned point: out through the ball, meeting it at `contact_mps` [m/s], to `run_m` ahead at the peak
+    phase, up by lift_m at mid-swing, and back onto the planned footstep by touchdown (minimum-jerk both ways, so
+    the foot moves as the walk's at both ends of the swing). t0, t1: the swing's start and touchdown on the walk's
+    clock [s]; heading_rad: the support foot's, the kick's direction."""
+
+    def __init__(self, t0: float, t1: float, kick_left: bool, heading_rad: float, gap_m: float, contact_mps: float,
+                 settings: InWalkKickSettings | None = None) -> None:
+        self.settings = s = settings or InWalkKickSettings()
+        self.t0, self.t1, self.kick_left, self.gap_m = t0, t1, kick_left, gap_m
+        self.run_m = run_for_contact_speed(gap_m, contact_mps, s.peak_phase * (t1 - t0))
+        self._fwd = np.array([math.cos(heading_rad), math.sin(heading_rad), 0.0])
+
+    @property
+    def within_reach(self) -> bool:
+        """The ball lies within the gaps the kick serves, and the run is short enough to stay upright (max_run_m)
+        and runs far enough past the ball to meet it (min_through_m)."""
+        s = self.settings
+        return (s.min_gap_m <= self.gap_m <= s.max_gap_m and self.run_m <= s.max_run_m
+                and self.run_m - self.gap_m >= s.min_through_m)
+
+    def over(self, t: float) -> bool:
+        return t >= self.t1
+
+    def offset(self, t: float) -> np.ndarray:
+        """(x, y, z) [m] to add to the swing foot's planned position at time t on the walk's clock."""
+        u = min(max((t - self.t0) / (self.t1 - self.t0), 0.0), 1.0)
+        p = self.settings.peak_phase
+        ahead = _min_jerk(u / p) if u < p else 1.0 - _min_jerk((u - p) / (1.0 - p))
+        return self.run_m * ahead * self._fwd + np.array([0.0, 0.0, self.settings.lift_m * math.sin(math.pi * u)])
+
+
+# How far the ball rolls [m] after a kick from a walk (kick_at trials: walk-ups with 0.22 s steps) with each
+# planned contact speed [m/s], strongest first. Measured with `python bench/kick_strength.py --measure-table
+# --in-walk --seeds 0,1`. Weaker and stronger kicks are standing kicks (`kick_for_strength`).
+IN_WALK_ROLL_OUT = ((3.69, 3.0), (3.19, 2.5), (2.46, 2.0), (1.36, 1.5))
+
+
+def in_walk_contact_speed(strength_m: float | None, settings: InWalkKickSettings) -> float | None:
+    """The planned foot speed at the ball [m/s] of a kick from a walk that rolls the ball `strength_m` [m], or None
+    where a standing kick serves: the strongest kick (None), a strength outside IN_WALK_ROLL_OUT, or the kick from a
+    walk turned off."""
+    if not settings.enabled:
+        return None
+    if settings.contact_mps is not None:
+        return settings.contact_mps
+    roll_outs, speeds = zip(*reversed(IN_WALK_ROLL_OUT), strict=True)
+    if strength_m is None or not roll_outs[0] <= strength_m <= roll_outs[-1]:
+        return None
+    return float(np.interp(strength_m, roll_outs, speeds))
+
+
+def run_for_contact_speed(gap_m: float, speed_mps: float, out_s: float) -> float:
+    """How far [m] a kick from a walk runs its foot ahead (minimum-jerk over `out_s` [s]) to pass a ball `gap_m`
+    [m] ahead of the toe at `speed_mps` [m/s]. The speed at the ball grows with the run (as run^(1/3) for a long
+    one), so bisection finds it. A ball at the toe is met as the run starts, at rest: no run up to 1 m reaches the
+    speed, and 1 m is returned."""
+    def speed_at_ball(run_m: float) -> float:
+        lo, hi = 0.0, 1.0  # the phase at which the foot reaches the ball
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if run_m * _min_jerk(mid) < gap_m else (lo, mid)
+        u = 0.5 * (lo + hi)
+        return run_m / out_s * 30.0 * u * u * (1.0 - u) * (1.0 - u)
+    lo, hi = max(gap_m, 1e-3), 1.0
+    if speed_at_ball(hi) < speed_mps:
+        return hi
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if speed_at_ball(mid) < speed_mps else (lo, mid)
+    return hi

@@ -10,7 +10,8 @@ roll out, measure, and put it back: a ball boy, so a 60 s trial is many kicks. `
 walk-up kick: the ball boy puts the ball at a random spot within KICK_AT_RANGE_M and +-60 degrees of the
 robot's facing, picks a target direction within +-90 degrees, and the robot walks up and kicks; it sees the
 ball again every SIGHTING_PERIOD_S while it walks, as it would with its camera. `random` switches primitive
-at random every 0.5-3 s (seeded), walk-up kicks at a ball placed before it included. --push-n N pushes every
+at random every 0.5-3 s (seeded), walk-up kicks at a ball placed before it included (half the strongest kick,
+half passes of RANDOM_PASS_M). --push-n N pushes every
 robot's torso with a horizontal impulse of N newton-seconds (over 50 ms, `Squad.push`) in a random direction
 every 2-4 s, during any primitive, and counts the pushes it survived: no fall within 2 s (a push trial:
 `python -m nao_wbc.trial --primitive walk --push-n 2 --robots 4 --seconds 120`; bench/push.py sweeps N).
@@ -47,6 +48,7 @@ KICK_AT_GIVE_UP_S = 12.0  # no contact by then: the trial counts a failure and p
 SIGHTING_PERIOD_S = 0.1
 SUCCESS_ANGLE_RAD = math.radians(10.0)  # a kick succeeds if the ball goes within this of the target
 CONTACT_MOVE_M = 0.005  # the ball has been touched once it moved this far
+RANDOM_PASS_M = (1.0, 3.5)  # `random`: half the kicks are passes of a random strength in this range [m]
 PUSH_PERIOD_S = (2.0, 4.0)  # --push-n: each robot is pushed at random intervals this long, in a random direction
 PUSH_WATCH_S = 2.0  # a fall within this of a push is the push's (a robot pushed over is down within ~1 s)
 
@@ -157,7 +159,7 @@ def _kick_at_tick(squad: Squad, i: int, track: KickAtTrack, rng: np.random.Gener
             error = wrap_rad(math.atan2(d[1], d[0]) - track.target_rad) if travel > 0.05 else math.pi
             track.kicks.append({"outcome": ctrl.kick_outcome or "no contact", "contact_s": track.contact_s,
                                 "travel_m": travel, "direction_error_rad": error,
-                                "ball_offset_m": track.ball_offset})
+                                "ball_offset_m": track.ball_offset, "in_walk": ctrl.kicked_from_walk})
             squad.set_command(i, Command(Primitive.STAY))
             track.phase, track.timer_s = "place", 0.0
 
@@ -166,7 +168,7 @@ def _kick_at_summary(tracks: list[KickAtTrack], strength_m: float | None) -> dic
     kicks = [k for t in tracks for k in t.kicks]
     if not kicks:
         return {"kick_success_rate": None, "kick_direction_error_sd_rad": None, "time_to_contact_s": None,
-                "ball_travel_error_rel": None}
+                "ball_travel_error_rel": None, "in_walk_kicks": 0, "in_walk_ball_travel_m": None}
     kicked = [k for k in kicks if k["outcome"] == "kicked" and k["travel_m"] > 0.05]
     ok = [k for k in kicked if abs(k["direction_error_rad"]) <= SUCCESS_ANGLE_RAD]
     contact = np.array([k["contact_s"] for k in kicks if k["contact_s"] is not None])
@@ -187,9 +189,15 @@ def _kick_at_summary(tracks: list[KickAtTrack], strength_m: float | None) -> dic
         "time_to_contact_near_s": spread(near),
         "time_to_contact_far_s": spread(far),
         "kicks_given_up": sum(k["outcome"].startswith("gave up") for k in kicks),
+        "in_walk_kicks": sum(k["in_walk"] for k in kicked),
+        "in_walk_ball_travel_m": _mean_or_none([k["travel_m"] for k in kicked if k["in_walk"]]),
         "ball_travel_m": float(np.mean(travel)) if len(travel) else None,
         "ball_travel_error_rel": _roll_out_error(travel, strength_m),
     }
+
+
+def _mean_or_none(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
 
 
 def _roll_out_error(travel_m: np.ndarray, strength_m: float | None) -> float | None:
@@ -216,10 +224,11 @@ def _random_command(squad: Squad, i: int, rng: np.random.Generator) -> Command:
         return Command(Primitive.WALK, velocity=(float(rng.uniform(-s.max_backward_speed_mps, s.max_speed_mps)),
                                                  float(rng.uniform(-1, 1) * s.max_sideways_speed_mps),
                                                  float(rng.uniform(-1, 1) * s.max_turn_rate_radps * 0.75)))
-    if primitive is Primitive.KICK:
+    if primitive is Primitive.KICK:  # the strongest kick (stopping first) or a pass (most kicked from the walk)
         track = KickAtTrack()
         _place_kick_at_ball(squad, i, track, rng)
-        return _kick_at_command(squad, i, track, None)
+        strength_m = None if rng.random() < 0.5 else float(rng.uniform(*RANDOM_PASS_M))
+        return _kick_at_command(squad, i, track, strength_m)
     return Command(primitive)
 
 
@@ -394,6 +403,8 @@ def _print_summary(r: dict) -> None:
         print(f"  walk-up kick success       {r['kick_success_rate']:.1%} within 10 deg of the target "
               f"({r['kicks_given_up']} given up)")
         print(f"  kick direction error (rms) {fmt(r['kick_direction_error_sd_rad'], ' rad')}")
+        print(f"  kicked from the walk       {r['in_walk_kicks']} "
+              f"(ball travel {fmt(r['in_walk_ball_travel_m'], ' m')} mean)")
         print(f"  command to ball contact    {spread(r['time_to_contact_s'])}")
         print(f"    ball within 0.2 m ahead  {spread(r['time_to_contact_near_s'])}")
         print(f"    ball 0.5 m or farther    {spread(r['time_to_contact_far_s'])}")

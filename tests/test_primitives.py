@@ -15,10 +15,14 @@ import pytest
 from nao_wbc import controller as controller_module
 from nao_wbc.controller import CONTROL_DT_S, WalkSettings, WholeBodyController
 from nao_wbc.kick import (
+    IN_WALK_ROLL_OUT,
     KICK_ROLL_OUT,
     PASS_SWING_M,
     WALK_UP_ROLL_OUT,
+    InWalkKick,
+    InWalkKickSettings,
     KickSettings,
+    in_walk_contact_speed,
     kick_for_strength,
     roll_out_table,
     settings_for_strength,
@@ -353,3 +357,43 @@ def test_a_side_step_that_turns_is_planned_to_turn_as_asked(wbc, dy, dtheta):
                                                      wbc.settings.max_step_dtheta_rad)
     assert controller_module._planned_turn_per_step(wbc.planner, wbc.params, 0.0, dy, configured) == pytest.approx(
         dtheta, rel=0.01)
+
+
+# ----------------------------------------------------------------- the kick from a walk
+@pytest.mark.parametrize("gap_m, speed_mps", [(0.03, 1.5), (0.06, 2.5), (0.1, 3.0), (0.12, 1.25)])
+def test_a_kick_from_a_walk_meets_the_ball_at_the_asked_speed_and_lands_on_its_footstep(gap_m, speed_mps):
+    kick = InWalkKick(1.0, 1.22, True, math.radians(30.0), gap_m, speed_mps)
+    direction = np.array([math.cos(math.radians(30.0)), math.sin(math.radians(30.0))])
+    ts = np.linspace(1.0, 1.22, 4401)
+    ahead = np.array([kick.offset(t)[:2] @ direction for t in ts])
+    at_ball = int(np.argmax(ahead >= gap_m))  # the first instant the foot has run the gap
+    speed = (ahead[at_ball + 1] - ahead[at_ball - 1]) / (ts[at_ball + 1] - ts[at_ball - 1])
+    assert speed == pytest.approx(speed_mps, rel=0.01)
+    assert ahead.max() == pytest.approx(kick.run_m) and kick.run_m > gap_m
+    assert np.allclose(kick.offset(1.0), 0.0) and np.allclose(kick.offset(1.22), 0.0, atol=1e-12)
+    sideways = [kick.offset(t)[:2] @ np.array([-direction[1], direction[0]]) for t in ts]
+    assert np.allclose(sideways, 0.0, atol=1e-12)  # straight along the kick line
+    assert kick.offset(1.11)[2] == pytest.approx(InWalkKickSettings().lift_m)
+
+
+def test_a_faster_contact_runs_farther_and_a_run_too_long_is_out_of_reach():
+    runs = [InWalkKick(0.0, 0.22, False, 0.0, 0.05, v).run_m for v in (1.0, 1.5, 2.0, 2.5, 3.0, 4.0)]
+    assert all(a < b for a, b in zip(runs[:-1], runs[1:], strict=True))
+    assert InWalkKick(0.0, 0.22, False, 0.0, 0.05, 2.0).within_reach
+    assert not InWalkKick(0.0, 0.22, False, 0.0, 0.05, 6.0).within_reach  # would run 0.2 m or more ahead
+    assert not InWalkKick(0.0, 0.22, False, 0.0, 0.0, 1.0).within_reach  # a ball at the toe: met at rest
+    assert not InWalkKick(0.0, 0.22, False, 0.0, 0.11, 2.0).within_reach  # too far ahead: the foot lags its run
+
+
+def test_the_kick_from_a_walk_serves_the_strengths_of_its_table_only():
+    weakest, strongest = IN_WALK_ROLL_OUT[-1][0], IN_WALK_ROLL_OUT[0][0]
+    settings = InWalkKickSettings()
+    assert in_walk_contact_speed(None, settings) is None  # the strongest kick is the standing long kick
+    assert in_walk_contact_speed(strongest + 0.01, settings) is None
+    assert in_walk_contact_speed(weakest - 0.01, settings) is None
+    speeds = [in_walk_contact_speed(m, settings) for m in np.linspace(weakest, strongest, 50)]
+    assert all(a <= b for a, b in zip(speeds[:-1], speeds[1:], strict=True))
+    for roll_out_m, speed_mps in IN_WALK_ROLL_OUT:
+        assert in_walk_contact_speed(roll_out_m, settings) == pytest.approx(speed_mps)
+    assert in_walk_contact_speed(None, InWalkKickSettings(contact_mps=2.2)) == 2.2  # measuring the table
+    assert in_walk_contact_speed(strongest, InWalkKickSettings(enabled=False)) is None
