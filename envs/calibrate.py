@@ -9,8 +9,9 @@ Experiments, each on its own floor (one robot unless stated):
     facing, toward a target up to 60 degrees off it, at strengths 1.0-3.0 m and the strongest (all seeded);
     the KICK is sent afresh every decision tick as the worlds do. Per kick: the walk-up time (command to lined
     up, i.e. busy) against the ball's distance, the time from lined up to the ball's first motion and to the
-    kick's end, the launch speed and its direction against the target line, and the roll-out against the
-    asked strength. The rolling deceleration is v0^2 / (2 d), the constant deceleration that matches launch
+    kick's end (timed apart for SHOOT, the strongest kick, which stops and kicks standing, and PASS, the
+    strengths that the body mostly kicks from the walk), the launch speed and its direction against the target
+    line, and the roll-out against the asked strength. The rolling deceleration is v0^2 / (2 d), the constant deceleration that matches launch
     speed and roll-out; the walk-up speed is the median of (distance to the kick pose) / (walk-up time);
   - reach: single standing kicks with the ball further ahead of or beside the foot; the farthest and widest
     ball positions still kicked (ball travel > KICKED_TRAVEL_M) give reach and cone;
@@ -79,6 +80,8 @@ class WalkUpRecord:
     pose_distance_m: float  # from the stance to where it lined up
     asked_m: float  # the strength asked (the strongest kick's roll-out for SHOOT)
     outcome: str  # "kicked", "gave up: ...", or "timed out"
+    shot: bool = False  # SHOOT's kick (the strongest); else a pass's
+    from_walk: bool = False  # kicked from the walk (`nao_wbc.kick.InWalkKick`), not standing
     walk_up_s: float = math.nan  # command to lined up (busy)
     contact_s: float = math.nan  # lined up to the ball's first motion
     busy_s: float = math.nan  # lined up to the kick's end
@@ -178,7 +181,7 @@ def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickR
 
 WALK_UP_DISTANCE_M = (0.25, 1.0)  # ball distance from the torso for the walk-up kicks
 WALK_UP_ANGLE_RAD = math.radians(60.0)  # ball bearing and target direction at most this far off the facing
-WALK_UP_STRENGTHS_M = (1.0, 1.5, 2.0, 2.5, 3.0, None)  # None: the strongest kick (SHOOT)
+WALK_UP_STRENGTHS_M = (None, 1.0, 1.5, 2.0, 2.5, 3.0)  # None: the strongest kick (SHOOT); any 2 kicks time both
 WALK_UP_TIMEOUT_S = 15.0
 
 
@@ -193,7 +196,7 @@ def walk_up_kick(squad: Squad, ball_xy: np.ndarray, target_rad: float, strength_
     line = np.array([math.cos(target_rad), math.sin(target_rad)])
     asked = strength_m if strength_m is not None else STRONGEST_KICK_M
     rec = WalkUpRecord(ball_distance_m=float(np.linalg.norm(ball0 - nao.position_xy())), pose_distance_m=math.nan,
-                       asked_m=asked, outcome="timed out")
+                       asked_m=asked, outcome="timed out", shot=strength_m is None)
     start_xy, per_tick = nao.position_xy(), round(DECISION_TICK_S / CONTROL_DT_S)
     ctrl.kick_outcome = None
     t, committed, contact, v0, v_dir = 0.0, None, None, 0.0, 0.0
@@ -223,7 +226,7 @@ def walk_up_kick(squad: Squad, ball_xy: np.ndarray, target_rad: float, strength_
     if committed is not None:
         rec.walk_up_s = committed
     if ctrl.kick_outcome is not None:
-        rec.outcome = ctrl.kick_outcome
+        rec.outcome, rec.from_walk = ctrl.kick_outcome, ctrl.kicked_from_walk
     if contact is not None:
         rec.contact_s = contact - committed
         rec.launch_speed_mps, rec.direction_error_rad = v0, wrap_rad(v_dir - target_rad)
@@ -404,6 +407,10 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     tries = sum(f.tries for f in m.falls)
     failed = sum(f.tries - (not f.placed) for f in m.falls)
     one_try = [f.out_s for f in m.falls if f.tries == 1]
+    shots, passes = [k for k in good if k.shot], [k for k in good if not k.shot]
+    for kind, kicks in (("SHOOT (the strongest kick)", shots), ("PASS (a pass's strength)", passes)):
+        if not kicks:
+            raise RuntimeError(f"no walk-up kick for {kind} moved the ball: nothing to time it from (kick more)")
     approach = ApproachSettings()
     cal = replace(
         Calibration(),
@@ -412,8 +419,10 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         approach_speed_mps=speed,
         approach_turn_radps=approach.max_turn_radps,
         walk_up_reach_m=approach.reach_m,
-        kick_duration_s=float(np.nanmean([k.busy_s for k in good])),
-        kick_contact_s=float(np.nanmean([k.contact_s for k in good])),
+        kick_duration_s=float(np.nanmean([k.busy_s for k in shots])),
+        kick_contact_s=float(np.nanmean([k.contact_s for k in shots])),
+        pass_duration_s=float(np.nanmean([k.busy_s for k in passes])),
+        pass_contact_s=float(np.nanmean([k.contact_s for k in passes])),
         kick_reach_m=reach_m,
         kick_cone_rad=max(cone, 0.05),
         strongest_kick_m=STRONGEST_KICK_M,
@@ -439,8 +448,12 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
                                f"{given_up} of {len(m.kicks)} not kicked"),
         "approach_turn_radps": "nao_wbc.approach.ApproachSettings.max_turn_radps: the walk-up's turn limit",
         "walk_up_reach_m": "nao_wbc.approach.ApproachSettings.reach_m: a farther ball is not walked up to",
-        "kick_duration_s": f"measured: mean time from lined up (busy) to the kick's end, {len(good)} walk-up kicks",
-        "kick_contact_s": "measured: mean time from lined up to the ball's first motion",
+        "kick_duration_s": (f"measured: mean time from lined up (busy) to the kick's end, {len(shots)} walk-up kicks "
+                            "at the strongest (SHOOT's; the body stops and kicks standing)"),
+        "kick_contact_s": "measured: mean time from lined up to the ball's first motion, the same kicks",
+        "pass_duration_s": (f"measured: as kick_duration_s, {len(passes)} walk-up kicks at a pass's strength, "
+                            f"{sum(k.from_walk for k in passes)} of them kicked from the walk (no stop)"),
+        "pass_contact_s": "measured: as kick_contact_s, the same kicks",
         "kick_reach_m": f"measured: farthest of the ball positions {REACH_GAPS_M} m ahead of the toe still kicked",
         "kick_cone_rad": f"measured: widest bearing of the ball positions {CONE_OFFSETS_M} m outward still kicked",
         "strongest_kick_m": "nao_wbc.kick.WALK_UP_ROLL_OUT: the strongest walk-up kick's roll-out, what SHOOT asks for",

@@ -11,7 +11,9 @@ from nao_wbc.approach import ApproachSettings
 from nao_wbc.mujoco_model import BALL_RADIUS_M
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
-CALIBRATION_SCHEMA_VERSION = 3  # 2: the walk-up kick (SHOOT, PASS); 3: get-up tries in place of a fixed recovery
+# 2: the walk-up kick (SHOOT, PASS); 3: get-up tries in place of a fixed recovery; 4: a pass's own timing (the kick
+# from a walk)
+CALIBRATION_SCHEMA_VERSION = 4
 
 _APPROACH = ApproachSettings()
 ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
@@ -22,9 +24,10 @@ class Calibration:
     """What each action does at the tactical level. Units in the names; sources in calibration.json.
 
     SHOOT and PASS are the walk-up kick: the robot walks to the kick pose behind the ball (approach_*), is
-    busy from lined up to the kick's end (kick_duration_s), and the foot meets the ball kick_contact_s after
-    lining up. The ball then rolls kick_roll_ratio (drawn per kick) of the asked strength, up to the strongest
-    kick's roll-out.
+    busy from lined up to the kick's end, and the foot meets the ball some time after lining up: for SHOOT (the
+    strongest kick, which stops and kicks standing) kick_duration_s and kick_contact_s, for PASS (at a pass's
+    strength the body mostly kicks from the walk, without a stop) pass_duration_s and pass_contact_s. The ball
+    then rolls kick_roll_ratio (drawn per kick) of the asked strength, up to the strongest kick's roll-out.
     """
 
     walk_speed_mps: float = 0.31  # WALK, forward along the heading
@@ -32,8 +35,10 @@ class Calibration:
     approach_speed_mps: float = 0.2  # walking up to the ball: speed toward the kick pose
     approach_turn_radps: float = 1.2  # ... and turning onto the kick line
     walk_up_reach_m: float = _APPROACH.reach_m  # a ball farther than this is not walked up to
-    kick_duration_s: float = 1.5  # busy this long from lined up to the kick's end
-    kick_contact_s: float = 1.0  # the foot meets the ball this long after lining up
+    kick_duration_s: float = 1.5  # SHOOT: busy this long from lined up to the kick's end
+    kick_contact_s: float = 1.0  # ... and the foot meets the ball this long after lining up
+    pass_duration_s: float = 0.5  # PASS: the same two
+    pass_contact_s: float = 0.2
     kick_reach_m: float = 0.12  # ball's edge at most this far beyond the footprint at contact, to be kicked
     kick_cone_rad: float = 0.6  # ball at most this far off the heading at contact, to be kicked
     strongest_kick_m: float = 4.4  # how far the strongest kick (SHOOT) is asked to roll the ball [m]
@@ -63,6 +68,8 @@ CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "walk_up_reach_m": (0.1, 5.0),
     "kick_duration_s": (0.1, 5.0),
     "kick_contact_s": (0.0, 5.0),
+    "pass_duration_s": (0.1, 5.0),
+    "pass_contact_s": (0.0, 5.0),
     "kick_reach_m": (0.0, 0.5),
     "kick_cone_rad": (0.05, math.pi),
     "strongest_kick_m": (0.2, 20.0),
@@ -98,9 +105,11 @@ def validate_calibration(calibration: Calibration) -> Calibration:
     if calibration.getup_tries != int(calibration.getup_tries):
         raise CalibrationError(f"calibration field 'getup_tries' must be a whole number in [1, 10], "
                                f"got {calibration.getup_tries!r}")
-    if calibration.kick_contact_s > calibration.kick_duration_s:
-        raise CalibrationError(f"calibration field 'kick_contact_s' = {calibration.kick_contact_s} must not exceed "
-                               f"'kick_duration_s' = {calibration.kick_duration_s}; allowed [0, kick_duration_s]")
+    for kind in ("kick", "pass"):
+        contact, duration = getattr(calibration, f"{kind}_contact_s"), getattr(calibration, f"{kind}_duration_s")
+        if contact > duration:
+            raise CalibrationError(f"calibration field '{kind}_contact_s' = {contact} must not exceed "
+                                   f"'{kind}_duration_s' = {duration}; allowed [0, {kind}_duration_s]")
     return calibration
 
 

@@ -66,6 +66,7 @@ class TacticalWorld:
         self._facing = np.zeros((b, r, 2))  # unit vector of each heading (cos, sin)
         self._facing[..., 0] = 1.0
         self._kick_left = np.zeros((b, r), dtype=np.int32)  # ticks of the current kick still to run
+        self._contact_left = np.zeros((b, r), dtype=np.int32)  # ... when the foot meets the ball (SHOOT or PASS's)
         self._kick_line = np.zeros((b, r, 2))  # unit vector from the ball toward the current kick's target
         self._kick_strength_m = np.zeros((b, r))  # how far the current kick is asked to roll the ball
         self._down_left = np.zeros((b, r), dtype=np.int32)  # ticks a fallen robot still lies
@@ -81,8 +82,13 @@ class TacticalWorld:
         c, dt = self.calibration, self.tick_s
         self._walk_step_m = c.walk_speed_mps * dt
         self._turn_cos, self._turn_sin = math.cos(c.turn_rate_radps * dt), math.sin(c.turn_rate_radps * dt)
-        self._kick_ticks = max(1, math.ceil(c.kick_duration_s / dt - 1e-9))
-        self._contact_left = self._kick_ticks - min(self._kick_ticks - 1, round(c.kick_contact_s / dt))
+        # SHOOT's and PASS's (kick ticks, ticks still to run when the foot meets the ball): contact at least a
+        # tick after the kick starts and on its last tick at the latest
+        self._kick_timing = {}
+        for kind, duration_s, contact_s in ((_SHOOT, c.kick_duration_s, c.kick_contact_s),
+                                            (_PASS, c.pass_duration_s, c.pass_contact_s)):
+            ticks = max(1, math.ceil(duration_s / dt - 1e-9))
+            self._kick_timing[kind] = (ticks, ticks - min(ticks - 1, round(contact_s / dt)))
         self._body_gap_m = 2.0 * c.robot_radius_m
         self._bounce_gap_m = c.robot_radius_m + c.ball_radius_m
         self._kick_range_m = self._bounce_gap_m + c.kick_reach_m
@@ -228,7 +234,10 @@ class TacticalWorld:
         lined_up = (np.hypot(*(pose - xy_next).T) <= 0.5 * c.kick_reach_m) & (error <= _APPROACH.lined_up_yaw_rad)
         self._xy[b, r], self._facing[b, r] = xy_next, facing_next
         kick = lined_up.nonzero()[0]
-        self._kick_left[b[kick], r[kick]] = self._kick_ticks
+        passing = a[b[kick], r[kick]] == _PASS
+        (shot_ticks, shot_contact), (pass_ticks, pass_contact) = self._kick_timing[_SHOOT], self._kick_timing[_PASS]
+        self._kick_left[b[kick], r[kick]] = np.where(passing, pass_ticks, shot_ticks)
+        self._contact_left[b[kick], r[kick]] = np.where(passing, pass_contact, shot_contact)
         self._kick_line[b[kick], r[kick]] = u[kick]
         self._kick_strength_m[b[kick], r[kick]] = strength[kick]
         self._walk_up_kind[b[kick], r[kick]] = _NO_WALK_UP
@@ -303,7 +312,7 @@ class TacticalWorld:
         Robots kicking it at the same distance launch it together (the mean of their launches: kicks from
         both sides block each other), and a kick contested by both teams is nobody's.
         """
-        contact = self._kick_left == self._contact_left
+        contact = (self._kick_left == self._contact_left) & (self._kick_left > 0)
         kicker, kicked = np.full(self.num_matches, NO_ROBOT), np.zeros(self.num_matches, dtype=bool)
         rows = np.flatnonzero(contact.any(axis=1))  # only the matches with a foot at the ball this tick
         if not rows.size:

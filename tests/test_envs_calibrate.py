@@ -25,14 +25,18 @@ def _kick(travel_m=3.0, v0=1.2, error=0.02, ball_from_torso_m=0.2, bearing=0.3) 
                       ball_from_torso_m=ball_from_torso_m, ball_bearing_rad=bearing)
 
 
-def _walk_up(travel_m=3.0, v0=1.2, error=0.02, asked_m=2.5, outcome="kicked") -> WalkUpRecord:
-    return WalkUpRecord(ball_distance_m=0.6, pose_distance_m=0.4, asked_m=asked_m, outcome=outcome, walk_up_s=2.0,
-                        contact_s=1.5, busy_s=2.8, launch_speed_mps=v0, direction_error_rad=error, travel_m=travel_m)
+def _walk_up(travel_m=3.0, v0=1.2, error=0.02, asked_m=2.5, outcome="kicked", shot=False) -> WalkUpRecord:
+    """A walk-up kick: a pass kicked from the walk (contact 0.1 s and busy 0.4 s after lining up), or a shot that
+    stops and kicks standing (1.5 s and 2.8 s)."""
+    return WalkUpRecord(ball_distance_m=0.6, pose_distance_m=0.4, asked_m=asked_m, outcome=outcome, shot=shot,
+                        from_walk=not shot, walk_up_s=2.0, contact_s=1.5 if shot else 0.1,
+                        busy_s=2.8 if shot else 0.4, launch_speed_mps=v0, direction_error_rad=error,
+                        travel_m=travel_m)
 
 
 def _measurements(**kw) -> Measurements:
     m = Measurements(walk_speed_mps=0.28, turn_rates_radps=[0.7, 0.8],
-                     kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75)],
+                     kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75, shot=True)],
                      reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
                      restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2,
@@ -47,7 +51,9 @@ def test_parameters_follow_from_the_measurements():
     cal, notes = calibration_from(_measurements())
     assert cal.turn_rate_radps == pytest.approx(0.75)
     assert cal.approach_speed_mps == pytest.approx(0.4 / 2.0)
-    assert cal.kick_contact_s == pytest.approx(1.5) and cal.kick_duration_s == pytest.approx(2.8)
+    assert cal.kick_contact_s == pytest.approx(1.5) and cal.kick_duration_s == pytest.approx(2.8)  # the shot's
+    assert cal.pass_contact_s == pytest.approx(0.1) and cal.pass_duration_s == pytest.approx(0.4)  # the pass's
+    assert "1 walk-up kicks at a pass's strength, 1 of them kicked from the walk" in notes["pass_duration_s"]
     assert cal.kick_roll_ratio == pytest.approx((3.0 / 2.5 + 3.0 / 3.75) / 2)
     # constant deceleration that turns each launch speed into its roll-out: v0^2 / (2 d), averaged
     assert cal.ball_rolling_decel_mps2 == pytest.approx((1.2**2 / 6.0 + 1.4**2 / 6.0) / 2)
@@ -77,10 +83,17 @@ def test_no_fall_seen_gives_zero_chance_and_states_the_upper_bound():
 
 
 def test_kicks_that_missed_the_ball_or_gave_up_are_left_out():
-    kicks = [_walk_up(v0=1.2), _walk_up(travel_m=0.01, v0=0.05), _walk_up(v0=2.0, outcome="gave up: out of reach")]
+    kicks = [_walk_up(v0=1.2), _walk_up(v0=1.2, shot=True), _walk_up(travel_m=0.01, v0=0.05),
+             _walk_up(v0=2.0, outcome="gave up: out of reach")]
     cal, notes = calibration_from(_measurements(kicks=kicks))
     assert cal.ball_rolling_decel_mps2 == pytest.approx(1.2**2 / 6.0)
-    assert "1 of 3 not kicked" in notes["approach_speed_mps"]  # the one that gave up; the miss was a kick
+    assert "1 of 4 not kicked" in notes["approach_speed_mps"]  # the one that gave up; the miss was a kick
+
+
+@pytest.mark.parametrize("shot, kind", [(True, "PASS"), (False, "SHOOT")])
+def test_no_kick_of_one_kind_is_an_error_naming_it(shot, kind):
+    with pytest.raises(RuntimeError, match=f"no walk-up kick for {kind}"):
+        calibration_from(_measurements(kicks=[_walk_up(shot=shot)]))
 
 
 def test_no_kick_at_all_is_an_error():
@@ -106,6 +119,7 @@ def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     assert cal.walk_speed_mps >= 0.30
     assert cal.turn_rate_radps >= 1.5
     assert 0.5 < cal.kick_roll_ratio < 1.5
-    assert cal.kick_contact_s < cal.kick_duration_s <= 4.0
+    assert cal.kick_contact_s < cal.kick_duration_s <= 4.0  # the first kick is a shot, the second a pass
+    assert cal.pass_contact_s < cal.pass_duration_s <= 4.0
     assert 0.05 < cal.approach_speed_mps < 0.4
     assert 1.0 < cal.getup_try_s < 15.0  # a pushed robot got up (or was stood up) within seconds

@@ -20,6 +20,8 @@ from envs.tactical import TacticalWorld, facing_of
 from nao_wbc.planar import wrap_rad
 from tactics import scripted_team
 
+SHOOT = int(Action.SHOOT)
+
 N = 4
 # The shipped calibration saw no fall in contact (chance 0): these tests need falls to check that they are fair.
 FALLING = replace(load_calibration(), fall_chance_per_contact_tick=0.17)
@@ -45,6 +47,7 @@ def set_state(w: TacticalWorld, xy, facing, kick_left, down_left, ball_xy, ball_
     w._xy[:], w._kick_left[:], w._down_left[:] = xy, kick_left, down_left
     w._facing[:] = facing
     w._kick_line[:], w._kick_strength_m[:] = facing, w.calibration.strongest_kick_m  # kicks under way: straight on
+    w._contact_left[:] = w._kick_timing[SHOOT][1]  # ... shots, each meeting the ball when a shot's foot does
     w._ball_xy[:], w._ball_v[:] = ball_xy, ball_v
 
 
@@ -61,7 +64,7 @@ def random_midplay_state(w: TacticalWorld, rng: np.random.Generator):
     centre = rng.uniform([-2.0, -1.5], [2.0, 1.5], (b, 1, 2))
     xy = centre + rng.normal(0.0, 0.35, (b, r, 2))
     heading = facing_of(rng.uniform(-math.pi, math.pi, (b, r)))
-    kick_left = np.where(rng.random((b, r)) < 0.2, rng.integers(1, w._kick_ticks + 1, (b, r)), 0)
+    kick_left = np.where(rng.random((b, r)) < 0.2, rng.integers(1, w._kick_timing[SHOOT][0] + 1, (b, r)), 0)
     down_left = np.where(rng.random((b, r)) < 0.05, rng.integers(1, 40, (b, r)), 0)
     ball_xy = centre[:, 0] + rng.normal(0.0, 0.2, (b, 2))
     ball_v = rng.normal(0.0, 0.8, (b, 2))
@@ -119,8 +122,9 @@ def kicks_at_a_ball_between_them(blue_kicks: bool, red_kicks: bool):
     gap = w._bounce_gap_m + 0.5 * w.calibration.kick_reach_m
     set_state(w, np.array([[[-gap, 0.5], [gap, 0.5]]]), facing_of(np.array([[0.0, math.pi]])), np.zeros((1, 2), int),
               np.zeros((1, 2), int), np.array([[0.0, 0.5]]), np.zeros((1, 2)))
-    w._kick_left[0] = [w._kick_ticks if k else 0 for k in (blue_kicks, red_kicks)]  # both lined up, kicking
-    events = [w.step(np.array([[int(Action.STAY)] * 2])) for _ in range(w._kick_ticks)]
+    ticks = w._kick_timing[SHOOT][0]
+    w._kick_left[0] = [ticks if k else 0 for k in (blue_kicks, red_kicks)]  # both lined up, kicking
+    events = [w.step(np.array([[int(Action.STAY)] * 2])) for _ in range(ticks)]
     return [e.kicker[0] for e in events], [e.launched[0] for e in events], np.linalg.norm(w.ball_velocity_mps[0])
 
 

@@ -55,6 +55,26 @@ def test_one_shoot_is_the_whole_walk_up_kick_toward_the_goal():
         f.goal_half_width_m - 1.0, f.half_length_m) + 0.15  # at the goal mouth, within the direction spread
 
 
+def test_a_pass_kicks_with_its_own_timing():
+    """PASS is the walk-up kick at a pass's strength, which the body mostly kicks from the walk: busy
+    pass_duration_s from lined up and meeting the ball pass_contact_s after it (SHOOT: kick_duration_s and
+    kick_contact_s, the standing kick)."""
+    w = TacticalWorld(1, 2, field=field_for_team_size(4), seed=0)
+    w.place_robots(np.ones(1, bool), np.array([[[-0.8, 0.6], [1.5, 1.5], [3.0, -2.0], [3.0, 2.0]]]), np.zeros((1, 4)))
+    w.place_ball(np.ones(1, bool), np.array([[0.0, 1.0]]))
+    events, track = [w.step(np.array([[PASS, STAY, STAY, STAY]]))], [(-0.8, 0.6), tuple(w.robot_xy_m[0, 0])]
+    while w.robot_busy[0, 0]:
+        events.append(w.step(np.array([[WALK, STAY, STAY, STAY]])))
+        track.append(tuple(w.robot_xy_m[0, 0]))
+        assert len(events) < 100
+    lined_up = next(k for k in range(1, len(track)) if track[k] == track[k - 1]) - 2  # the tick it lined up in
+    ticks = math.ceil(CAL.pass_duration_s / w.tick_s - 1e-9)
+    assert len(events) - lined_up == ticks  # lining up counts
+    kicked = [e.kicker[0] for e in events].index(0)
+    assert kicked - lined_up == min(ticks - 1, round(CAL.pass_contact_s / w.tick_s))
+    assert CAL.pass_duration_s < CAL.kick_duration_s  # the kick from a walk: no stop before it
+
+
 def test_a_ball_out_of_reach_is_not_walked_up_to():
     w = world()
     before = w.robot_xy_m.copy()

@@ -50,8 +50,9 @@ def test_side_balanced_rows_are_always_the_evaluated_teams():
     rows = evaluate_against(lambda: scripted_team("static"), lambda: scripted_team("chaser"), 4, seed=0,
                             match_length_s=120.0)
     gd = np.array([r["goal_difference"] for r in rows])
-    # 2 matches as blue, 2 as red: a team that stands still loses on both sides, seen from its own side
-    assert len(rows) == 4 and (gd[:2] < 0).all() and (gd[2:] < 0).all()
+    # 2 matches as blue, 2 as red: a team that stands still loses on both sides, seen from its own side (a
+    # 2-minute match may end 0-0: 3 of 20 did with the calibration of the kick from a walk)
+    assert len(rows) == 4 and (gd <= 0).all() and gd[:2].sum() < 0 and gd[2:].sum() < 0
     # and it has the ball less, on the whole (in a match it kicks off after every goal it stands at the ball)
     assert np.mean([r["ball_control"] for r in rows]) < 50.0
 
