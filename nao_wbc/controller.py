@@ -661,7 +661,7 @@ class WholeBodyController:
                 self._replan_to(self._walk_config)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, self.t)
-        self._kick_from_walk_if_lined_up(traj)
+        self._kick_from_walk_if_the_swing_meets_the_ball(traj)
         if self.in_walk_kick is not None:
             self._run_swing_ahead(traj)
         self._solve()
@@ -676,7 +676,7 @@ class WholeBodyController:
         if self.t >= traj.t_end or (self.busy and self._closing_step_landed(traj)):
             self._enter_stand()
 
-    def _kick_from_walk_if_lined_up(self, traj) -> None:
+    def _kick_from_walk_if_the_swing_meets_the_ball(self, traj) -> None:
         """Walking up, as the kicking foot's swing begins: if the planned swing passes behind the ball on the kick
         line, this swing kicks it (`kick.InWalkKick`) and the walk then stops; otherwise the walk-up goes on."""
         flying = None if traj.support_is_both(self.t) else str(traj.support_side(self.t)) != "left"  # True: left
