@@ -11,8 +11,9 @@ Experiments, each on its own floor (one robot unless stated):
     up, i.e. busy) against the ball's distance, the time from lined up to the ball's first motion and to the
     kick's end (timed apart for SHOOT, the strongest kick, which stops and kicks standing, and PASS, the
     strengths that the body mostly kicks from the walk), the launch speed and its direction against the target
-    line, and the roll-out against the asked strength. The rolling deceleration is v0^2 / (2 d), the constant deceleration that matches launch
-    speed and roll-out; the walk-up speed is the median of (distance to the kick pose) / (walk-up time);
+    line, and the roll-out against the asked strength. The rolling deceleration is v0^2 / (2 d), the constant
+    deceleration that matches launch speed and roll-out; the walk-up speed is the median of (distance to the kick
+    pose) / (walk-up time);
   - reach: single standing kicks with the ball further ahead of or beside the foot; the farthest and widest
     ball positions still kicked (ball travel > KICKED_TRAVEL_M) give reach and cone;
   - bounce: a ball rolled at a standing robot's feet; restitution = speed out / speed in (the ball

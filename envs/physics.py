@@ -277,7 +277,7 @@ class PhysicsWorld:
             touching = np.isfinite(depth)
             if not touching.any():  # most control ticks: nobody at the ball
                 continue
-            kicking = touching & np.array([c.mode == "kick" for c in self.squad.controllers])
+            kicking = touching & np.array([c.kicking for c in self.squad.controllers])
             launched |= bool(kicking.any())
             touched = int(uncontested_robot(depth[None], self.team_size)[0])
             if touched != NO_ROBOT:

@@ -450,6 +450,11 @@ class WholeBodyController:
         return self.mode == "kick" or (self._approach is not None and self._approach.committed)
 
     @property
+    def kicking(self) -> bool:
+        """True while a kick's swing can meet the ball: the standing kick, or a kicking swing of the walk."""
+        return self.mode == "kick" or self.in_walk_kick is not None
+
+    @property
     def walking_up(self) -> bool:
         """True while walking up to the ball for a kick, not yet lined up."""
         return self._approach is not None and not self._approach.committed

@@ -421,14 +421,14 @@ def test_a_kick_from_a_walk_meets_the_ball_within_its_swing_and_sends_it_as_aske
         if ctrl.in_walk_kick is not None and seen["swing_s"] is None:
             seen["swing_s"] = squad.time_s
         if seen["contact_s"] is None and np.linalg.norm(squad.ball_xy(0) - ball0) > 0.005:
-            seen["contact_s"] = squad.time_s
+            seen["contact_s"], seen["kicking"] = squad.time_s, ctrl.kicking  # the worlds count a kick by it
 
     walk_up_and_kick(squad, target, strength_m, check)
     while squad.ball_speed_mps(0) > 0.01 or squad.time_s < seen["contact_s"] + 1.0:
         run(squad, squad.time_s + 0.1, check)
         assert squad.time_s < 25.0, "the ball is still rolling"
     assert ctrl.kick_outcome == "kicked" and ctrl.kicked_from_walk and ctrl.stats.in_walk_kicks == 1
-    assert seen["contact_s"] - seen["swing_s"] < IN_WALK_CONTACT_S
+    assert seen["contact_s"] - seen["swing_s"] < IN_WALK_CONTACT_S and seen["kicking"]
     rolled = squad.ball_xy(0) - ball0
     assert abs(wrap_rad(math.atan2(rolled[1], rolled[0]) - aim)) < math.radians(10.0)
     assert np.linalg.norm(rolled) == pytest.approx(strength_m, rel=IN_WALK_STRENGTH_TOLERANCE_REL)
