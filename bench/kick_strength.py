@@ -55,13 +55,13 @@ def main(argv: list[str] | None = None) -> int:
         seeds = [int(v) for v in a.seeds.split(",")]
     except ValueError:
         p.error(f"--seeds must be integers, comma-separated, got {a.seeds!r}")
-    seconds = a.seconds if a.seconds is not None else (300.0 if a.walk_up else 40.0)
+    seconds = a.seconds if a.seconds is not None else (300.0 if a.walk_up or a.in_walk else 40.0)
     if not seconds > 0:
         p.error(f"--seconds must be positive, got {seconds}")
     if a.in_walk and not a.measure_table:
         p.error("--in-walk measures the kick from a walk's table: give --measure-table too")
     if a.measure_table and a.in_walk:
-        return measure_in_walk_table(seconds if a.seconds is not None else 300.0, seeds, a.json)
+        return measure_in_walk_table(seconds, seeds, a.json)
     if a.measure_table:
         return measure_table(a.walk_up, seconds, seeds, a.json)
     default = "1,1.5,2,2.5,3,3.5,4" if a.walk_up else "0.8,1.2,1.6,2,2.5,3,3.5"

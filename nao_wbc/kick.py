@@ -6,6 +6,9 @@ support foot (a walk can stop with one foot ahead or turned; kicking from there 
 0.2 rad, against 0.13 from feet side by side), then the CoM returns between the feet. Every keyframe
 is expressed in the support foot's frame at kick start, and consecutive keyframes are joined by
 minimum-jerk blends, so velocities are zero at each keyframe and the QP never sees a jump.
+
+A pass can also be kicked from the walk (`InWalkKick`): no kick motion, but a run ahead added to one planned swing
+of the walk, through the ball and back onto its footstep.
 """
 
 from __future__ import annotations
@@ -219,7 +222,6 @@ class KickMotion:
         T[:3, :3] = rot_z(yaw)
         T[:3, 3] = self._foot[i] + u * (self._foot[i + 1] - self._foot[i])
         return com, T
-
 
 
 # ----------------------------------------------------------------------------- the kick from a walk
