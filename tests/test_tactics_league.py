@@ -56,13 +56,14 @@ def test_leagues_that_cannot_back_every_rating_are_refused(capsys, tmp_path):
 
 def test_the_league_opponent_draws_a_member_per_match_reproducibly_and_takes_in_snapshots():
     from envs import make_match
+    from envs.actions import ACTION_COUNT
     from tactics.policy import shipped_policy
     from tactics.team_env import LEAGUE_SNAPSHOTS, LeagueOpponents
 
     obs = make_match("tactical", num_matches=12, seed=0).reset()[:, 4:].reshape(48, -1)
     league, twin = LeagueOpponents(seed=5), LeagueOpponents(seed=5)
     primitives = league.act(obs)
-    assert primitives.shape == (48,) and set(primitives) <= set(range(5))
+    assert primitives.shape == (48,) and set(primitives) <= set(range(ACTION_COUNT))  # PASS included
     np.testing.assert_array_equal(twin.act(obs), primitives)
     np.testing.assert_array_equal(twin.member_of_match, league.member_of_match)
     assert len(league.members) == 8 and len(set(league.member_of_match)) > 3  # scripted and shipped, mixed
