@@ -750,8 +750,6 @@ class WholeBodyController:
     def _enter_stand(self) -> None:
         self.mode = "stand"
         self._stepping_to_kick = False
-        if self.in_walk_kick is not None:  # the walk ended in the kicking swing (it cannot: its touchdown comes first)
-            self._kicked()
         self.trajectory = None
         self._walk_config = None
         self.kick = None
