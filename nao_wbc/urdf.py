@@ -60,16 +60,17 @@ def to_urdf(desc: RobotDescription, name: str = "nao_v5") -> str:
 
 
 def urdf_file(desc: RobotDescription | None = None) -> Path:
-    """A URDF file generated from the description, cached by content in the temp folder."""
+    """A URDF file generated from the description, cached by content in the temp folder. Written to a temp file of
+    this process's own and renamed, so processes starting at once (evaluation workers) never race on it."""
     text = to_urdf(desc or nao_v5())
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = Path(tempfile.gettempdir()) / f"nao_soccer_urdf_{digest}"
     path = folder / "robot.urdf"
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(text)
-        tmp.replace(path)
+        with tempfile.NamedTemporaryFile("w", dir=folder, suffix=".tmp", delete=False) as f:
+            f.write(text)
+        Path(f.name).replace(path)
     return path
 
 

@@ -115,6 +115,34 @@ def test_shipped_urdf_is_generated_from_table(desc):
         f"{SHIPPED_URDF} differs from the table; regenerate it with `python -m nao_wbc.urdf`")
 
 
+def test_urdf_file_written_by_many_at_once(monkeypatch, tmp_path):
+    """Processes starting at once (evaluation workers, a user's two trials) each write the cached URDF: none may
+    find its temp file renamed away by another."""
+    import tempfile
+    import threading
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    gate, errors, paths = threading.Barrier(8), [], []
+
+    def write() -> None:
+        gate.wait()
+        try:
+            paths.append(urdf_file())
+        except OSError as e:
+            errors.append(e)
+
+    for _ in range(10):  # a fresh cache each round: every thread finds no file and writes it
+        for old in tmp_path.glob("nao_soccer_urdf_*/*"):
+            old.unlink()
+        threads = [threading.Thread(target=write) for _ in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    assert not errors
+    assert {p.read_text() for p in paths} == {to_urdf(nao_v5())}
+
+
 def test_urdf_has_the_frames_placo_looks_for(pin_model):
     for name in PLACO_FRAMES + PLACO_MEASURED_FRAMES:
         assert pin_model.existFrame(name), f"the URDF has no frame {name!r}"
