@@ -21,7 +21,8 @@ from .nao_v5 import BODY_TIME_CONSTANT_S, WINDING_SHARE_OF_RISE, WINDING_TIME_CO
 # The torque-speed line is off by default: with it, the walk as tuned today (PlaCo's plan, the ankle feedback)
 # rolls the centre of pressure onto the sole's edge at the start of a walk (margin 0 against the 5 mm that
 # tests/test_balance.py holds) and the kick loses power; the controller has to be retuned for it. Without it
-# the no-load speed still caps every servo target (the URDF's velocity limits, which PlaCo obeys).
+# the no-load speed caps every servo target (the URDF's velocity limits, which PlaCo obeys), and the joints'
+# drag (mujoco_model.ActuatorSettings.joint_drag, which the line is to replace) holds them under 5.3 rad/s.
 TORQUE_SPEED_LINE = False
 
 

@@ -42,6 +42,13 @@ class ActuatorSettings:
     dampratio: float = 1.0
     armature_kgm2: float = 0.005  # reflected rotor inertia; 0 made the walk fall
     joint_damping_nms: float = 0.05
+    # A drag on every joint of 0.05 v^2 + 0.05 v^3 [N m at v rad/s] besides the viscous damping: 7.75 N m at 5 rad/s,
+    # so no joint turns faster than about 5.3 rad/s (the leg pitch motors' stall torque is 8.9 N m, their no-load
+    # speed 6.6 rad/s). It came in by mistake (MuJoCo 4 reads a joint's damping as linear, quadratic and cubic
+    # coefficients, and all three were set to 0.05) and every motion and figure of today was tuned and measured
+    # with it, so it stays until they are retuned on the motors' own limit, the torque-speed line (`actuators`):
+    # README, "Actuators as the NAO's are".
+    joint_drag: tuple[float, float] = (0.05, 0.05)  # (quadratic, cubic) coefficients
     foot_friction: float = 1.0
 
 
@@ -96,7 +103,7 @@ def robot_spec(desc: RobotDescription | None = None, act: ActuatorSettings | Non
         jt.range = np.array([j.lower_rad, j.upper_rad])
         jt.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         jt.armature = act.armature_kgm2
-        jt.damping = np.full(3, act.joint_damping_nms) if np.ndim(jt.damping) else act.joint_damping_nms
+        jt.damping = np.array([act.joint_damping_nms, *act.joint_drag])
     for f in desc.frames:
         bodies[f.parent].add_site(name=f.name, pos=np.array(f.origin_m), size=np.array([0.005, 0, 0]))
     _add_fsr_sites(spec, bodies, desc)

@@ -5,6 +5,7 @@ is wrong in a broken table. Every number below comes from the package, except th
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
@@ -13,7 +14,7 @@ import pytest
 
 from nao_wbc import nao_v5 as table
 from nao_wbc.controller import WholeBodyController
-from nao_wbc.mujoco_model import FSR_NAMES, floor_scene, robot_prefix, robot_spec
+from nao_wbc.mujoco_model import FSR_NAMES, ActuatorSettings, floor_scene, robot_prefix, robot_spec
 from nao_wbc.nao_v5 import PLACO_FRAMES, PLACO_MEASURED_FRAMES, DescriptionError, nao_v5, validate
 from nao_wbc.urdf import SHIPPED_URDF, to_urdf, urdf_file
 
@@ -141,6 +142,22 @@ def test_urdf_file_written_by_many_at_once(monkeypatch, tmp_path):
             t.join()
     assert not errors
     assert {p.read_text() for p in paths} == {to_urdf(nao_v5())}
+
+
+@pytest.mark.parametrize("drag", [ActuatorSettings().joint_drag, (0.0, 0.0)], ids=["as-shipped", "viscous-only"])
+def test_joint_damping_is_the_stated_polynomial(drag):
+    """Each joint resists its speed v with exactly ActuatorSettings' viscous damping and drag (MuJoCo reads a joint's
+    damping as polynomial coefficients: a hidden drag held every joint under 5.3 rad/s once before)."""
+    act = ActuatorSettings(joint_drag=drag)
+    model = robot_spec(act=act).compile()
+    data = mujoco.MjData(model)
+    knee = model.joint("LKneePitch").dofadr[0]
+    for v in (1.0, 5.0, -5.0):
+        data.qvel[:] = 0.0
+        data.qvel[knee] = v
+        mujoco.mj_forward(model, data)
+        stated = act.joint_damping_nms * v + math.copysign(drag[0] * v**2 + drag[1] * abs(v) ** 3, v)
+        assert data.qfrc_damper[knee] == pytest.approx(-stated, rel=1e-9)
 
 
 def test_urdf_has_the_frames_placo_looks_for(pin_model):
