@@ -45,9 +45,9 @@ class ActuatorSettings:
     # A drag on every joint of 0.05 v^2 + 0.05 v^3 [N m at v rad/s] besides the viscous damping: 7.75 N m at 5 rad/s,
     # so no joint turns faster than about 5.3 rad/s (the leg pitch motors' stall torque is 8.9 N m, their no-load
     # speed 6.6 rad/s). It came in by mistake (MuJoCo 4 reads a joint's damping as linear, quadratic and cubic
-    # coefficients, and all three were set to 0.05) and every motion and figure of today was tuned and measured
-    # with it, so it stays until they are retuned on the motors' own limit, the torque-speed line (`actuators`):
-    # README, "Actuators as the NAO's are".
+    # coefficients, and all three were set to 0.05), and every motion was tuned and every figure measured with it,
+    # so it stays until they are retuned on the motors' own limit, the torque-speed line (`actuators`; README,
+    # "Motors").
     joint_drag: tuple[float, float] = (0.05, 0.05)  # (quadratic, cubic) coefficients
     foot_friction: float = 1.0
 

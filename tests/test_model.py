@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tempfile
+import threading
 
 import mujoco
 import numpy as np
@@ -119,9 +121,6 @@ def test_shipped_urdf_is_generated_from_table(desc):
 def test_urdf_file_written_by_many_at_once(monkeypatch, tmp_path):
     """Processes starting at once (evaluation workers, a user's two trials) each write the cached URDF: none may
     find its temp file renamed away by another."""
-    import tempfile
-    import threading
-
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     gate, errors, paths = threading.Barrier(8), [], []
 
