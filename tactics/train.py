@@ -264,6 +264,8 @@ def train(args: TrainArgs) -> Learner:
                             team_size=args.team_size, reward=reward)
     checkpoint = out / "checkpoint.pt"
     previous_wall_s = 0.0
+    if not args.resume:  # a fresh run's evaluations start a fresh log (they were appended to an earlier run's)
+        (out / "eval.jsonl").unlink(missing_ok=True)
     if args.resume:
         meta = restore_learner(learner, checkpoint)
         previous_wall_s = float(meta.get("train_wall_s", 0.0))

@@ -118,6 +118,22 @@ def test_resume_restores_the_step_count_and_weights(tmp_path):
     assert (tmp_path / "run" / "tb" / "progress.resumed_at_000000004096.csv").is_file()  # the log before the resume
 
 
+def test_a_fresh_run_starts_a_fresh_evaluation_log(tmp_path):
+    """A run into the directory of an earlier one keeps none of its evaluations (they were appended to, and the
+    shipped training log then held both runs'); a resumed run keeps them."""
+    run = tmp_path / "run"
+    run.mkdir()
+    earlier = '{"steps": 1500160}\n'
+    (run / "eval.jsonl").write_text(earlier)
+    args = TrainArgs(algo="ppo", opponent="static", steps=2_048, seed=0, out=str(run), matches=4,
+                     checkpoint_every=2_048, eval_every=0, progress=False)
+    train(args)
+    assert not (run / "eval.jsonl").exists()
+    (run / "eval.jsonl").write_text(earlier)
+    train(TrainArgs(**{**vars(args), "steps": 4_096, "resume": True}))
+    assert (run / "eval.jsonl").read_text() == earlier
+
+
 def test_dqn_run_counts_ticks_through_checkpoints_logs_and_resume(tmp_path):
     from tactics.plots import agent_steps, read_progress
 
