@@ -15,11 +15,18 @@ that a mirrored state gets the mirrored target:
 - SHOOT: the open part of the attacked goal, at full strength: of `GOAL_AIM_POINTS` points across the mouth
   (inset by a ball's width from the posts), the one whose line from the ball passes farthest from every
   opponent; on a tie, the one nearest the goal's centre (then the lower one in the team frame).
-- PASS: to the teammate with the clearest line ahead: the score is the clearance of the line from the ball to
-  the teammate (distance of the nearest opponent, counted up to `CLEAR_LINE_M`) plus `PASS_PROGRESS_WEIGHT`
-  per metre the teammate stands nearer the attacked goal than the ball; teammates within `MIN_PASS_M` of the
-  ball are no receivers. The strength is the distance plus `PASS_OVERRUN_M`, so the ball reaches the
-  receiver still rolling. With no receiver (team size 1, or every teammate at the ball) PASS is SHOOT.
+- PASS: to the teammate the ball reaches first with the most time to spare (the interception check of
+  RoboCup passing behaviours): along the line from the ball to each teammate, the ball's time to each point
+  (rolling at the pass's launch speed, slowing as the calibrated ball does, after the kick's contact delay)
+  against each opponent's (walking at the robots' speed to within control of it); the least of those spares
+  is the pass's margin, counted up to `SAFE_PASS_MARGIN_S`, plus `PASS_PROGRESS_WEIGHT` per metre the
+  teammate stands nearer the attacked goal than the ball. Teammates within `MIN_PASS_M` of the ball are no
+  receivers. The strength is the distance plus `PASS_OVERRUN_M`, so the ball reaches the receiver still
+  rolling, and at least the softest kick the body makes from the walk: a firmer pass to a near teammate, not
+  a slower one (on the body a pass from the walk meets the ball about 0.2 s after lining up, a standing one
+  1-1.7 s after, time in which an opponent that presses arrives). With no receiver (team size 1, or every
+  teammate at the ball) PASS is SHOOT. What the rule assumes of the body and the ball is a `KickRule`, from
+  the calibration in both worlds.
 Side steps are not an action: the walk-up kick side-steps where it matters (lining up), and in open play a
 60 cm robot side-stepping at 0.12 m/s covers in a 0.2 s tick what a 1.8 rad/s turn does better.
 """
@@ -27,14 +34,18 @@ Side steps are not an action: the walk-up kick side-steps where it matters (lini
 from __future__ import annotations
 
 import enum
+from dataclasses import dataclass
 
 import numpy as np
 
 from .field import Field
+from .possession import CONTROL_RADIUS_M
 
 GOAL_AIM_POINTS = 7  # candidate aim points across the goal mouth
-CLEAR_LINE_M = 1.0  # a line this clear of every opponent is fully open [m]
-PASS_PROGRESS_WEIGHT = 0.1  # a receiver 1 m further up the field is worth 0.1 m of clearance
+CLEAR_LINE_M = 1.0  # a shot's line this clear of every opponent is fully open [m]
+SAFE_PASS_MARGIN_S = 1.0  # a pass that reaches every point of its line this long before any opponent is safe [s]
+PASS_PROGRESS_WEIGHT = 0.1  # a receiver 1 m further up the field is worth 0.1 s of margin [s/m]
+PASS_LINE_POINTS = 8  # points along a pass's line where the ball's and the opponents' times are compared
 MIN_PASS_M = 0.5  # a teammate nearer the ball than this is not passed to [m]
 PASS_OVERRUN_M = 0.3  # a pass is asked to roll this far past the receiver [m]
 GOAL_AIM_INSET_M = 0.1  # the aim points stay this far inside the posts (a ball width) [m]
@@ -60,17 +71,33 @@ ACTION_NAMES = tuple(Action.choices())
 KICK_ACTIONS = (int(Action.SHOOT), int(Action.PASS))
 
 
+@dataclass(frozen=True)
+class KickRule:
+    """What the targets rule assumes of the body and the ball; both worlds build it from the calibration."""
+
+    strongest_m: float  # the strongest kick's roll-out: SHOOT's strength [m]
+    softest_pass_m: float  # the least a PASS asks the ball to roll [m]
+    ball_decel_mps2: float  # a rolling ball slows by this much
+    contact_s: float  # a pass meets the ball this long after the kicker lines up [s]
+    robot_speed_mps: float  # an opponent walks this fast to cut a pass out
+
+    @classmethod
+    def from_calibration(cls, c) -> KickRule:
+        """From an `envs.calibration.Calibration`."""
+        return cls(c.strongest_kick_m, c.softest_pass_m, c.ball_rolling_decel_mps2, c.pass_contact_s, c.walk_speed_mps)
+
+
 def team_sign(team_size: int) -> np.ndarray:
     """(R,) +1 for team 0 (attacks +x), -1 for team 1: world (x, y) times this is the team frame (half a turn)."""
     return np.repeat([1.0, -1.0], team_size)
 
 
 def kick_targets(robot_xy_m: np.ndarray, kicker: np.ndarray, ball_xy_m: np.ndarray, field: Field,
-                 strongest_m: float, passing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 rule: KickRule, passing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Where K kicking robots send the ball, and how far (see the module docstring).
 
     robot_xy_m (K, R, 2): all robots of each kicker's match, world frame; kicker (K,) the kicking robot's index
-    (team = index // N); ball_xy_m (K, 2); strongest_m: the strongest kick's roll-out [m]; passing (K,) bool:
+    (team = index // N); ball_xy_m (K, 2); passing (K,) bool:
     PASS (else SHOOT). Returns (target_xy (K, 2) in the world frame, strength_m (K,)); a PASS without a
     receiver is the shot, at full strength. Each rule runs only on the rows that need it (the tactical world
     calls this every tick for every robot walking up).
@@ -82,15 +109,14 @@ def kick_targets(robot_xy_m: np.ndarray, kicker: np.ndarray, ball_xy_m: np.ndarr
     rows = np.arange(len(kicker))[:, None]
     foes = robot_xy_m[rows, (1 - team)[:, None] * n + np.arange(n)] * sign[..., None]  # (K, N, 2)
     target = np.zeros_like(ball)
-    strength = np.full(len(kicker), float(strongest_m))
+    strength = np.full(len(kicker), float(rule.strongest_m))
     shooting = ~np.asarray(passing, dtype=bool)
     if not shooting.all():
         p = ~shooting
         own = robot_xy_m[rows[p], team[p, None] * n + np.arange(n)] * sign[p, None]
-        mate_xy, has = _best_receiver(ball[p], own, foes[p], kicker[p] % n)
-        dist = np.hypot(*(mate_xy - ball[p]).T)
+        mate_xy, has = _best_receiver(ball[p], own, foes[p], kicker[p] % n, rule)
         target[p] = mate_xy
-        strength[p] = np.where(has, np.minimum(dist + PASS_OVERRUN_M, strongest_m), strongest_m)
+        strength[p] = np.where(has, _pass_strength(np.hypot(*(mate_xy - ball[p]).T), rule), rule.strongest_m)
         shooting[np.flatnonzero(p)[~has]] = True
     if shooting.any():
         target[shooting] = _shot_aim(ball[shooting], foes[shooting], field)
@@ -130,12 +156,34 @@ def _shot_aim(ball: np.ndarray, foes: np.ndarray, field: Field) -> np.ndarray:
     return points[np.argmax(score, axis=-1)]
 
 
-def _best_receiver(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, me: np.ndarray) -> tuple[np.ndarray,
-                                                                                               np.ndarray]:
-    """(K, 2) the receiver's position and (K,) whether there is one; me (K,) the kicker's index in its team."""
-    clear = _line_clearance(ball, own, foes)
+def _pass_strength(distance_m: np.ndarray, rule: KickRule) -> np.ndarray:
+    """How far a pass over distance_m is asked to roll [m] (see the module docstring)."""
+    return np.clip(distance_m + PASS_OVERRUN_M, rule.softest_pass_m, rule.strongest_m)
+
+
+def _pass_margin(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, rule: KickRule) -> np.ndarray:
+    """(K, N) the least time [s] by which a pass from ball (K, 2) to each of own (K, N, 2) reaches a point of its
+    line before any of foes (K, M, 2) can get within control of it (negative: an opponent gets there first)."""
     rel = own - ball[:, None, :]
-    score = np.minimum(clear, CLEAR_LINE_M) + PASS_PROGRESS_WEIGHT * rel[..., 0]
+    dist = np.hypot(rel[..., 0], rel[..., 1])  # (K, N)
+    v0 = np.sqrt(2.0 * rule.ball_decel_mps2 * _pass_strength(dist, rule))
+    along = dist[..., None] * (np.arange(1, PASS_LINE_POINTS + 1) / PASS_LINE_POINTS)  # (K, N, P) [m]
+    # time to roll `along` from v0 slowing at a: s = v0 t - a t^2 / 2 (the strength rolls past the receiver)
+    ball_s = rule.contact_s + (v0[..., None] - np.sqrt(np.maximum(v0[..., None] ** 2 - 2.0 * rule.ball_decel_mps2
+                                                                  * along, 0.0))) / rule.ball_decel_mps2
+    unit = rel / np.maximum(dist, 1e-9)[..., None]
+    points = ball[:, None, None, :] + unit[:, :, None, :] * along[..., None]  # (K, N, P, 2)
+    gap = points[:, :, :, None, :] - foes[:, None, None, :, :]  # (K, N, P, M, 2)
+    foe_s = np.maximum(np.hypot(gap[..., 0], gap[..., 1]) - CONTROL_RADIUS_M, 0.0) / rule.robot_speed_mps
+    return (foe_s.min(axis=-1) - ball_s).min(axis=-1) if foes.shape[1] else np.full(dist.shape, np.inf)
+
+
+def _best_receiver(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, me: np.ndarray,
+                   rule: KickRule) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 2) the receiver's position and (K,) whether there is one; me (K,) the kicker's index in its team."""
+    rel = own - ball[:, None, :]
+    margin = np.minimum(_pass_margin(ball, own, foes, rule), SAFE_PASS_MARGIN_S)
+    score = margin + PASS_PROGRESS_WEIGHT * rel[..., 0]
     candidate = (np.arange(own.shape[1])[None, :] != me[:, None]) & (np.hypot(rel[..., 0], rel[..., 1]) >= MIN_PASS_M)
     score = np.where(candidate, score, -np.inf)
     best = np.argmax(score, axis=-1)

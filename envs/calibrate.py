@@ -54,7 +54,7 @@ from .calibration import (
     validate_calibration,
     write_calibration,
 )
-from .physics import STRONGEST_KICK_M
+from .physics import SOFTEST_WALK_KICK_M, STRONGEST_KICK_M
 from .tactical import DECISION_TICK_S
 
 KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
@@ -182,7 +182,8 @@ def kick_once(squad: Squad, left: bool, gap_m: float, outward_m: float) -> KickR
 
 WALK_UP_DISTANCE_M = (0.25, 1.0)  # ball distance from the torso for the walk-up kicks
 WALK_UP_ANGLE_RAD = math.radians(60.0)  # ball bearing and target direction at most this far off the facing
-WALK_UP_STRENGTHS_M = (None, 1.0, 1.5, 2.0, 2.5, 3.0)  # None: the strongest kick (SHOOT); any 2 kicks time both
+# None: the strongest kick (SHOOT); any 2 kicks time both. A pass is asked at least SOFTEST_WALK_KICK_M, as PASS is.
+WALK_UP_STRENGTHS_M = (None, 1.0, 1.5, 2.0, 2.5, 3.0)
 WALK_UP_TIMEOUT_S = 15.0
 
 
@@ -243,7 +244,9 @@ def measure_kicks(n: int, rng: np.random.Generator, bar: tqdm) -> list[WalkUpRec
         dist, bearing = rng.uniform(*WALK_UP_DISTANCE_M), rng.uniform(-WALK_UP_ANGLE_RAD, WALK_UP_ANGLE_RAD)
         target_rad = float(rng.uniform(-WALK_UP_ANGLE_RAD, WALK_UP_ANGLE_RAD))
         ball = dist * np.array([math.cos(bearing), math.sin(bearing)])
-        out.append(walk_up_kick(squad, ball, target_rad, WALK_UP_STRENGTHS_M[k % len(WALK_UP_STRENGTHS_M)]))
+        strength = WALK_UP_STRENGTHS_M[k % len(WALK_UP_STRENGTHS_M)]
+        strength = None if strength is None else max(strength, SOFTEST_WALK_KICK_M)
+        out.append(walk_up_kick(squad, ball, target_rad, strength))
         bar.update()
     return out
 
@@ -427,6 +430,7 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         kick_reach_m=reach_m,
         kick_cone_rad=max(cone, 0.05),
         strongest_kick_m=STRONGEST_KICK_M,
+        softest_pass_m=SOFTEST_WALK_KICK_M,
         kick_roll_ratio=float(ratio.mean()),
         kick_roll_ratio_std=float(ratio.std(ddof=1)) if len(ratio) > 1 else 0.0,
         kick_direction_std_rad=float(np.sqrt(np.mean([k.direction_error_rad**2 for k in good]))),
@@ -458,8 +462,10 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         "kick_reach_m": f"measured: farthest of the ball positions {REACH_GAPS_M} m ahead of the toe still kicked",
         "kick_cone_rad": f"measured: widest bearing of the ball positions {CONE_OFFSETS_M} m outward still kicked",
         "strongest_kick_m": "nao_wbc.kick.WALK_UP_ROLL_OUT: the strongest walk-up kick's roll-out, what SHOOT asks for",
+        "softest_pass_m": ("nao_wbc.kick.IN_WALK_ROLL_OUT: the softest kick from the walk's roll-out, the least PASS "
+                           "asks for"),
         "kick_roll_ratio": (f"measured: mean roll-out / asked strength over {len(good)} walk-up kicks at "
-                            f"{WALK_UP_STRENGTHS_M} m (None: the strongest)"),
+                            f"{WALK_UP_STRENGTHS_M} m, at least {SOFTEST_WALK_KICK_M} m (None: the strongest)"),
         "kick_roll_ratio_std": "measured: sample std of roll-out / asked strength",
         "kick_direction_std_rad": "measured: rms angle between the launch direction and the line to the target",
         "ball_rolling_decel_mps2": f"measured: mean v0^2/(2 d) over the kicks (mean roll-out {travel.mean():.2f} m)",

@@ -42,6 +42,7 @@ class Calibration:
     kick_reach_m: float = 0.12  # ball's edge at most this far beyond the footprint at contact, to be kicked
     kick_cone_rad: float = 0.6  # ball at most this far off the heading at contact, to be kicked
     strongest_kick_m: float = 4.4  # how far the strongest kick (SHOOT) is asked to roll the ball [m]
+    softest_pass_m: float = 1.4  # PASS asks the ball to roll at least this far [m] (envs.actions)
     kick_roll_ratio: float = 1.0  # mean of roll-out / asked strength
     kick_roll_ratio_std: float = 0.1
     kick_direction_std_rad: float = math.radians(5.0)  # launch direction about the kick line
@@ -73,6 +74,7 @@ CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "kick_reach_m": (0.0, 0.5),
     "kick_cone_rad": (0.05, math.pi),
     "strongest_kick_m": (0.2, 20.0),
+    "softest_pass_m": (0.0, 20.0),
     "kick_roll_ratio": (0.1, 3.0),
     "kick_roll_ratio_std": (0.0, 1.0),
     "kick_direction_std_rad": (0.0, 1.0),

@@ -82,7 +82,8 @@ class SoccerMatch:
         goal_dist = np.sqrt(to_goal[..., 0] ** 2 + to_goal[..., 1] ** 2)
         terms = reward_terms(self.team_size, dist, goal_dist, controller, scorer)
         reward, parts = self._composite(terms, self.team_size)
-        self.stats.record(dist, controller, events.kicker, shot, scorer, out, events.fell, reward, events.launched)
+        self.stats.record(dist, controller, events.kicker, shot, scorer, out, events.fell, reward, events.launched,
+                          events.passing)
         return MatchTick(obs, reward, terms, parts, scorer, out, self.referee.full_time.copy(),
                          self.stats.pass_completed_by.copy(), self.stats.pass_intercepted_from.copy())
 

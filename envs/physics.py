@@ -13,6 +13,7 @@ servo gains, the ball; so two seeds play two matches.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -21,12 +22,13 @@ import numpy as np
 from nao_wbc.approach import ApproachSettings
 from nao_wbc.body import NoisySensors
 from nao_wbc.controller import CONTROL_DT_S
-from nao_wbc.kick import WALK_UP_ROLL_OUT
+from nao_wbc.kick import IN_WALK_ROLL_OUT, WALK_UP_ROLL_OUT
 from nao_wbc.mujoco_model import BALL_RADIUS_M, FLOOR_BIT, floor_scene, robot_prefix
 from nao_wbc.primitives import MIN_KICK_DISTANCE_M, Command, Primitive
 from nao_wbc.squad import Squad
 
-from .actions import KICK_ACTIONS, Action, kick_targets, within_kick_cone
+from .actions import KICK_ACTIONS, Action, KickRule, kick_targets, within_kick_cone
+from .calibration import load_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .possession import NO_ROBOT, uncontested_robot
 from .seeding import PHYSICS_STREAM, match_rngs
@@ -35,6 +37,9 @@ from .variation import PhysicsVariation
 from .world import WorldEvents
 
 STRONGEST_KICK_M = WALK_UP_ROLL_OUT[0][0]  # the body's strongest walk-up kick rolls the ball this far [m]
+# The softest kick the body makes from the walk [m]: a softer pass stops and kicks standing, 1-1.5 s later to the
+# ball (envs.calibrate), so PASS asks for at least this.
+SOFTEST_WALK_KICK_M = min(roll_out for roll_out, _ in IN_WALK_ROLL_OUT)
 WALK_UP_REACH_M = ApproachSettings().reach_m  # the body walks up to a ball no farther than this [m]
 AIM_FROM_BALL_M = 10 * MIN_KICK_DISTANCE_M  # a KICK's target lies at least this far from the ball (`_away_from_ball`)
 SEEDED = PhysicsVariation()  # the variation a physics match draws from its seed unless told otherwise
@@ -161,6 +166,9 @@ class PhysicsWorld:
         self._commands: list[Action | None] = [None] * r
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
+        # the targets rule's kicks are the body's own; its ball and robot speeds the calibrated ones
+        self.kick_rule = dataclasses.replace(KickRule.from_calibration(load_calibration()),
+                                             strongest_m=STRONGEST_KICK_M, softest_pass_m=SOFTEST_WALK_KICK_M)
         ball = self._ball_body = self.model.body("ball0").id
         self._as_built = {"servo_gain": self.model.actuator_gainprm[:, 0].copy(),
                           "servo_bias": self.model.actuator_biasprm[:, 1:3].copy(),
@@ -285,8 +293,9 @@ class PhysicsWorld:
                 if kicking[touched]:
                     kicker = touched
         fell = np.array([[r.falls > f for r, f in zip(self.squad.records, falls_before, strict=True)]])
+        passing = kicker != NO_ROBOT and self._commands[kicker] is Action.PASS
         return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell,
-                           launched=np.array([launched]))
+                           launched=np.array([launched]), passing=np.array([passing]))
 
     def _command(self, i: int, action: Action) -> None:
         ctrl = self.squad.controllers[i]
@@ -313,7 +322,7 @@ class PhysicsWorld:
         ball = self.squad.ball_xy(0)
         if math.dist(ball, nao.position_xy()) > WALK_UP_REACH_M:
             return None
-        target, strength = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field, STRONGEST_KICK_M,
+        target, strength = kick_targets(self.robot_xy_m, np.array([i]), ball[None, :], self.field, self.kick_rule,
                                         np.array([action is Action.PASS]))
         yaw = nao.yaw_rad()
         facing = np.array([math.cos(yaw), math.sin(yaw)])

@@ -2,8 +2,10 @@
 
 - ball control %: of the ticks in which some robot controls the ball (`envs.possession`), the share a
   team's robots did; the two teams' shares sum to 100.
-- passes: a kick that is not a shot is a pass attempt, resolved by the next control by a robot other than
-  the kicker: a teammate completes it, an opponent intercepts it; a goal, out of play or another kick (one
+- passes: a PASS kick that is not a shot is a pass attempt (a SHOOT that misses or is blocked is none: before
+  2026-12-24 it counted as a failed pass, and blocked shots were most of the tactical world's "passes"),
+  resolved by the next control by a robot other than the kicker: a teammate completes it, an opponent
+  intercepts it; a goal, out of play or another kick (one
   contested by both teams too) first fails it.
   Once the ball has left the kicker's control, the kicker controlling it again before anyone else does
   withdraws the attempt (a dribble, not a pass). passing accuracy = completed / attempted.
@@ -64,10 +66,11 @@ class MatchStatistics:
 
     def record(self, ball_distance_m: np.ndarray, controller: np.ndarray, kicker: np.ndarray, shot: np.ndarray,
                scorer: np.ndarray, out_of_play: np.ndarray, fell: np.ndarray, reward: np.ndarray,
-               launched: np.ndarray | None = None) -> None:
+               launched: np.ndarray | None = None, passing: np.ndarray | None = None) -> None:
         """One tick. ball_distance_m (B, R) [m]; controller, kicker (B,) index or -1; shot, out_of_play (B,)
         bool; scorer (B,) team or -1; fell (B, R) bool; reward (B, R); launched (B,) bool, a kick met the ball
-        (also one contested by both teams, whose kicker is -1; default: where kicker >= 0)."""
+        (also one contested by both teams, whose kicker is -1; default: where kicker >= 0); passing (B,) bool, the
+        kick was a PASS (default: every kick that is not a shot)."""
         n = self.team_size
         self.ticks += 1
         self.ball_distance_sum_m += ball_distance_m
@@ -79,7 +82,8 @@ class MatchStatistics:
         scored = scorer >= 0
         np.add.at(self.goals, (np.nonzero(scored)[0], scorer[scored]), 1)
         self._resolve_passes(controller, scored | out_of_play)
-        self._open_passes(kicker, shot, kicker >= 0 if launched is None else launched)
+        self._open_passes(kicker, shot, kicker >= 0 if launched is None else launched,
+                          np.ones_like(shot) if passing is None else passing)
 
     def _resolve_passes(self, controller: np.ndarray, dead_ball: np.ndarray) -> None:
         n, k = self.team_size, self.pending_kicker
@@ -98,12 +102,12 @@ class MatchStatistics:
         self.pending_kicker[done] = NO_ROBOT
         self.pending_left_kicker[done] = False
 
-    def _open_passes(self, kicker: np.ndarray, shot: np.ndarray, launched: np.ndarray) -> None:
+    def _open_passes(self, kicker: np.ndarray, shot: np.ndarray, launched: np.ndarray, passing: np.ndarray) -> None:
         """A kick ends the pending pass (any launch does, a contested one too) and may open a new one."""
         n = self.team_size
         kicked = kicker >= 0
         np.add.at(self.shots, (np.nonzero(kicked & shot)[0], kicker[kicked & shot] // n), 1)
-        passing = kicked & ~shot
+        passing = kicked & passing & ~shot
         np.add.at(self.passes_attempted, (np.nonzero(passing)[0], kicker[passing] // n), 1)
         launched = launched | kicked
         self.pending_kicker = np.where(passing, kicker, np.where(launched, NO_ROBOT, self.pending_kicker))

@@ -8,7 +8,7 @@ import numpy as np
 
 from nao_wbc.approach import ApproachSettings, ball_in_the_way
 
-from .actions import Action, kick_targets, team_sign, within_kick_cone
+from .actions import Action, KickRule, kick_targets, team_sign, within_kick_cone
 from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .observation import viewing_order
@@ -68,6 +68,7 @@ class TacticalWorld:
         self._kick_left = np.zeros((b, r), dtype=np.int32)  # ticks of the current kick still to run
         self._contact_left = np.zeros((b, r), dtype=np.int32)  # ... when the foot meets the ball (SHOOT or PASS's)
         self._kick_line = np.zeros((b, r, 2))  # unit vector from the ball toward the current kick's target
+        self._kick_passing = np.zeros((b, r), dtype=bool)  # the current kick is a PASS (else a SHOOT)
         self._kick_strength_m = np.zeros((b, r))  # how far the current kick is asked to roll the ball
         self._down_left = np.zeros((b, r), dtype=np.int32)  # ticks a fallen robot still lies
         self._walk_up_kind = np.full((b, r), _NO_WALK_UP, dtype=np.int8)  # SHOOT or PASS a robot walks up for
@@ -80,6 +81,7 @@ class TacticalWorld:
 
     def _derive_constants(self) -> None:
         c, dt = self.calibration, self.tick_s
+        self._kick_rule = KickRule.from_calibration(c)
         self._walk_step_m = c.walk_speed_mps * dt
         self._turn_cos, self._turn_sin = math.cos(c.turn_rate_radps * dt), math.sin(c.turn_rate_radps * dt)
         # SHOOT's and PASS's (kick ticks, ticks still to run when the foot meets the ball): contact at least a
@@ -182,12 +184,13 @@ class TacticalWorld:
         self._keep_on_pitch()
         robot_v = (self._xy - start_xy) * (1.0 / self.tick_s)
         kicker, launched = self._kick_ball()
+        passing = (kicker != NO_ROBOT) & self._kick_passing[np.arange(self.num_matches), np.maximum(kicker, 0)]
         toucher = self._roll_ball(robot_v)
         toucher = np.where(kicker != NO_ROBOT, kicker, toucher)
         fell = self._falls(walking & pushed)
         self._kick_left -= self._kick_left > 0
         self._down_left -= self._down_left > 0
-        return WorldEvents(kicker=kicker, toucher=toucher, fell=fell, launched=launched)
+        return WorldEvents(kicker=kicker, toucher=toucher, fell=fell, launched=launched, passing=passing)
 
     def _turn(self, a: np.ndarray, free: np.ndarray) -> None:
         turn = (free & (a == _LEFT)).astype(np.float64) - (free & (a == _RIGHT))
@@ -221,7 +224,7 @@ class TacticalWorld:
         self._walk_up_ball[told] = ball_all[told]
         b, r = np.nonzero(told)
         ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
-        target, strength = kick_targets(self._xy[b], r, ball, self.field, c.strongest_kick_m, a[b, r] == _PASS)
+        target, strength = kick_targets(self._xy[b], r, ball, self.field, self._kick_rule, a[b, r] == _PASS)
         target = within_kick_cone(ball, target, facing)
         line = target - ball
         length = np.hypot(line[:, 0], line[:, 1])
@@ -239,6 +242,7 @@ class TacticalWorld:
         self._kick_left[b[kick], r[kick]] = np.where(passing, pass_ticks, shot_ticks)
         self._contact_left[b[kick], r[kick]] = np.where(passing, pass_contact, shot_contact)
         self._kick_line[b[kick], r[kick]] = u[kick]
+        self._kick_passing[b[kick], r[kick]] = passing
         self._kick_strength_m[b[kick], r[kick]] = strength[kick]
         self._walk_up_kind[b[kick], r[kick]] = _NO_WALK_UP
         self._walk_up_ticks[b[kick], r[kick]] = 0

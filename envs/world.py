@@ -16,6 +16,7 @@ class WorldEvents:
     toucher: np.ndarray  # (B,) int: last robot to touch the ball this tick (kick or bounce), -1 if none
     fell: np.ndarray  # (B, R) bool: robots that fell this tick
     launched: np.ndarray  # (B,) bool: a kick met the ball this tick (kicker is -1 when both teams' kicks did)
+    passing: np.ndarray  # (B,) bool: the kicker's kick was a PASS (else a SHOOT, or no kick)
 
 
 class World(Protocol):

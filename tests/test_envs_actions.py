@@ -10,6 +10,7 @@ from envs.actions import (
     MIN_PASS_M,
     PASS_OVERRUN_M,
     Action,
+    KickRule,
     kick_targets,
     within_kick_cone,
 )
@@ -17,14 +18,17 @@ from envs.field import field_for_team_size
 
 FIELD = field_for_team_size(2)
 STRONGEST_M = 4.4
+SOFTEST_M = 1.4
+# the ball slows at 0.22 m/s^2, the foot meets it 0.2 s after lining up, opponents walk at 0.32 m/s
+RULE = KickRule(STRONGEST_M, SOFTEST_M, 0.22, 0.2, 0.32)
 
 
 def both(robots, kicker, ball, field=FIELD):
     """(shot_xy (K, 2), pass_xy (K, 2), pass strength (K,)) of K kickers: the rule run as SHOOT and as PASS."""
     robots, ball = np.asarray(robots, float), np.asarray(ball, float)
-    shot, full = kick_targets(robots, kicker, ball, field, STRONGEST_M, np.zeros(len(kicker), bool))
+    shot, full = kick_targets(robots, kicker, ball, field, RULE, np.zeros(len(kicker), bool))
     assert (full == STRONGEST_M).all()  # a shot is always at full strength
-    pass_xy, strength = kick_targets(robots, kicker, ball, field, STRONGEST_M, np.ones(len(kicker), bool))
+    pass_xy, strength = kick_targets(robots, kicker, ball, field, RULE, np.ones(len(kicker), bool))
     return shot, pass_xy, strength
 
 
@@ -55,10 +59,30 @@ def test_a_pass_goes_to_the_open_teammate_at_a_strength_that_reaches_it():
     _, pass_xy, strength = targets([(-0.3, 0.0), (2.0, 1.0), (-3.0, 2.0), (-3.0, -2.0)], 0, ball)
     assert pass_xy == pytest.approx((2.0, 1.0))
     assert strength == pytest.approx(math.hypot(2.0, 1.0) + PASS_OVERRUN_M)
+    # a near teammate gets a firm pass: the softest kick from the walk, not a slower standing one
+    _, pass_xy, strength = targets([(-0.3, 0.0), (0.7, 0.2), (-3.0, 2.0), (-3.0, -2.0)], 0, ball)
+    assert pass_xy == pytest.approx((0.7, 0.2))
+    assert strength == pytest.approx(SOFTEST_M)
     # 3 v 3: the teammate further up is marked (an opponent on the line to it), the other one is open
     robots = np.array([[(-0.3, 0.0), (2.5, 0.0), (1.0, -1.5), (1.2, 0.05), (-3.0, 2.0), (-3.0, -2.0)]])
     _, pass_xy, _ = both(robots, np.array([0]), [ball], field_for_team_size(3))
     assert pass_xy[0] == pytest.approx((1.0, -1.5))
+
+
+def test_a_pass_goes_where_the_ball_arrives_before_any_opponent():
+    """An opponent 0.95 m off the line to the teammate up the field walks into its path before the slow ball gets
+    there (a line-clearance rule would pass there: 0.95 m clear and 3 m of progress); the teammate to the side has
+    time to spare, so the pass goes to it."""
+    ball = (0.0, 0.0)
+    # blue 0 at the ball, blue 1 up the field, blue 2 to the side; red 4 near the line to blue 1, the rest far off
+    rows = np.array([[(-0.3, 0.0), (3.0, 0.0), (1.0, -1.5), (-3.0, 2.0), (1.5, 0.95), (-3.0, 2.5), (-3.0, -2.5),
+                      (-3.0, -2.0)]])
+    _, pass_xy, _ = both(rows, np.array([0]), [ball], field_for_team_size(4))
+    assert pass_xy[0] == pytest.approx((1.0, -1.5))
+    # the same opponent twice as far off the line: now the ball is there first, and the pass goes up the field
+    rows[0, 4] = (1.5, 1.9)
+    _, pass_xy, _ = both(rows, np.array([0]), [ball], field_for_team_size(4))
+    assert pass_xy[0] == pytest.approx((3.0, 0.0))
 
 
 def test_a_batch_mixing_shots_and_passes_gives_each_row_its_own_rule():
@@ -66,7 +90,7 @@ def test_a_batch_mixing_shots_and_passes_gives_each_row_its_own_rule():
     robots, ball, kicker = rng.uniform(-3, 3, (12, 8, 2)), rng.uniform(-3, 3, (12, 2)), rng.integers(0, 8, 12)
     passing = rng.random(12) < 0.5
     shot, pass_xy, strength = both(robots, kicker, ball, field_for_team_size(4))
-    mixed, mixed_m = kick_targets(robots, kicker, ball, field_for_team_size(4), STRONGEST_M, passing)
+    mixed, mixed_m = kick_targets(robots, kicker, ball, field_for_team_size(4), RULE, passing)
     np.testing.assert_array_equal(mixed, np.where(passing[:, None], pass_xy, shot))
     np.testing.assert_array_equal(mixed_m, np.where(passing, strength, STRONGEST_M))
 

@@ -14,7 +14,6 @@ from envs.physics import (
     AIM_FROM_BALL_M,
     POST_RADIUS_M,
     SEEDED,
-    STRONGEST_KICK_M,
     WALK_UP_REACH_M,
     PhysicsWorld,
     ball_contact_depths,
@@ -76,12 +75,14 @@ def test_a_kick_is_reported_and_moves_the_ball_forward(world):
     world.place_robots(np.ones(1, bool), np.array([[[0.0, 0.0], [0.5, 1.5]]]), np.array([[0.0, math.pi]]))
     foot = world.data.site_xpos[world.model.site("r0/left_foot").id]
     world.place_ball(np.ones(1, bool), np.array([[foot[0] + 0.14, foot[1]]]))
-    kickers, touchers = set(), set()
+    kickers, touchers, passing = set(), set(), False
     for _ in range(30):  # SHOOT: the walk-up kick toward the goal, from a ball just ahead of the foot
         events = world.step(np.array([[int(Action.SHOOT), int(Action.STAY)]]))
         kickers.add(int(events.kicker[0]))
         touchers.add(int(events.toucher[0]))
+        passing |= bool(events.passing[0])
     assert 0 in kickers and 0 in touchers
+    assert not passing  # a SHOOT's kick is no pass (envs.stats)
     assert 1 not in kickers
     assert world.ball_xy_m[0, 0] > 1.0, "the kick did not send the ball forward"
     assert not world.robot_fallen.any()
@@ -92,8 +93,8 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
     xy = np.array([[[0.0, 0.0], [2.0, 1.0], [-2.0, 2.0], [-2.0, -2.0]]])
     w.place_robots(np.ones(1, bool), xy, np.zeros((1, 4)))
     w.place_ball(np.ones(1, bool), np.array([[0.5, 0.1]]))
-    shot, _ = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M, np.array([False]))
-    pass_xy, strength = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, STRONGEST_KICK_M,
+    shot, _ = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, w.kick_rule, np.array([False]))
+    pass_xy, strength = kick_targets(w.robot_xy_m, np.array([0]), w.ball_xy_m, w.field, w.kick_rule,
                                      np.array([True]))
     pose = np.array([*w.squad.robots[0].position_xy(), w.squad.robots[0].yaw_rad()])
     for action, target, asked in ((Action.SHOOT, shot[0], None), (Action.PASS, pass_xy[0], strength[0])):
@@ -119,7 +120,7 @@ def test_a_ball_on_its_aim_point_is_still_kicked_toward_it(world):
     world.place_robots(np.ones(1, bool), np.array([[[f.half_length_m - 0.5, 0.0], [-1.0, 1.5]]]),
                        np.array([[0.0, math.pi]]))
     world.place_ball(np.ones(1, bool), np.array([[f.half_length_m - 0.04, 0.0]]))
-    target, _ = kick_targets(world.robot_xy_m, np.array([0]), world.ball_xy_m, f, STRONGEST_KICK_M,
+    target, _ = kick_targets(world.robot_xy_m, np.array([0]), world.ball_xy_m, f, world.kick_rule,
                              np.array([False]))
     assert math.dist(target[0], world.ball_xy_m[0]) < 0.05  # what the rule gives: on the ball for the body
     kick = world._walk_up_kick(0, Action.SHOOT)

@@ -10,12 +10,12 @@ N = 2  # robots 0, 1 blue; 2, 3 red
 
 
 def tick(stats, controller, kicker=NO_ROBOT, shot=False, scorer=-1, out=False, dist=None, reward=None,
-         launched=None):
+         launched=None, passing=None):
     stats.record(np.full((1, 2 * N), 1.0) if dist is None else np.array([dist], dtype=float),
                  np.array([controller]), np.array([kicker]), np.array([shot]), np.array([scorer]),
                  np.array([out]), np.zeros((1, 2 * N), dtype=bool),
                  np.zeros((1, 2 * N)) if reward is None else np.array([reward], dtype=float),
-                 None if launched is None else np.array([launched]))
+                 None if launched is None else np.array([launched]), None if passing is None else np.array([passing]))
 
 
 def blue_pass(stats, passer, receiver):
@@ -51,6 +51,23 @@ def test_shots_are_not_passes_and_dribbles_are_withdrawn():
     blue = s.summary(0)["teams"][0]
     assert blue["shots"] == 1
     assert (blue["passes_attempted"], blue["passes_completed"]) == (1, 0)
+
+
+def test_a_shoot_that_misses_or_is_blocked_is_no_pass():
+    """With the kick's kind known (both worlds report it), only a PASS opens a pass attempt: a SHOOT blocked by the
+    opponent at the ball, or one that a teammate collects, is neither a pass nor a shot."""
+    s = MatchStatistics(1, N)
+    tick(s, 0, kicker=0, passing=False)  # a SHOOT into the red robot at the ball
+    tick(s, 2)
+    tick(s, 2, kicker=2, passing=False)  # red's SHOOT off target, collected by red 3
+    tick(s, NO_ROBOT)
+    tick(s, 3)
+    tick(s, 3, kicker=3, passing=True)  # red's PASS, intercepted by blue 1
+    tick(s, NO_ROBOT)
+    tick(s, 1)
+    blue, red = s.summary(0)["teams"]
+    assert (blue["passes_attempted"], red["passes_attempted"], red["passes_completed"]) == (0, 1, 0)
+    assert blue["interceptions"] == 1 and red["interceptions"] == 0 and blue["shots"] == red["shots"] == 0
 
 
 def test_control_share_goals_distance_and_rewards():

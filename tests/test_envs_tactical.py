@@ -45,6 +45,7 @@ def test_one_shoot_is_the_whole_walk_up_kick_toward_the_goal():
     assert len(events) - walk_up + 1 == math.ceil(CAL.kick_duration_s / w.tick_s - 1e-9)  # lining up counts
     assert len(set(track[walk_up:])) == 1  # it kicked where it lined up, not walking on as told
     assert [e.kicker[0] for e in events].count(0) == 1
+    assert not any(e.passing[0] for e in events)  # a SHOOT's kick is no pass (envs.stats)
     for _ in range(80):
         w.step(np.array([[STAY, STAY]]))
     roll = math.dist(w.ball_xy_m[0], (0.0, 1.0))
@@ -71,6 +72,7 @@ def test_a_pass_kicks_with_its_own_timing():
     ticks = math.ceil(CAL.pass_duration_s / w.tick_s - 1e-9)
     assert len(events) - lined_up == ticks  # lining up counts
     kicked = [e.kicker[0] for e in events].index(0)
+    assert [bool(e.passing[0]) for e in events] == [k == kicked for k in range(len(events))]  # reported as a PASS
     assert kicked - lined_up == min(ticks - 1, round(CAL.pass_contact_s / w.tick_s))
     assert CAL.pass_duration_s < CAL.kick_duration_s  # the kick from a walk: no stop before it
 
