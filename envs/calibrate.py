@@ -107,6 +107,7 @@ class Measurements:
     kicks: list[WalkUpRecord] = field(default_factory=list)
     reach_hits: list[KickRecord] = field(default_factory=list)
     restitutions: list[float] = field(default_factory=list)
+    walk_pushes_mps: list[float] = field(default_factory=list)
     contact_ticks: int = 0
     collision_falls: int = 0
     falls: list[FallRecord] = field(default_factory=list)
@@ -286,6 +287,33 @@ def measure_restitution(bar: tqdm) -> list[float]:
     return out
 
 
+WALK_PUSH_OFFSETS_M = (-0.06, -0.04, -0.02, 0.0, 0.02, 0.04, 0.06)  # ball across the walking robot's path
+
+
+def measure_walk_pushes(bar: tqdm) -> list[float]:
+    """A robot walking (WALK, at speed after 2 s) into a ball at rest 0.35 m ahead, at each offset across its path;
+    the ball's top speed in the 0.5 s after it starts to move [m/s] (a dribble's push: the swing foot meets it)."""
+    out = []
+    for lateral in WALK_PUSH_OFFSETS_M:
+        squad = Squad(1, balls=1)
+        squad.set_command(0, Command(Primitive.WALK))
+        _run(squad, 2.0)
+        nao = squad.robots[0]
+        yaw = nao.yaw_rad()
+        ahead, left = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+        squad.place_ball(0, *(nao.position_xy() + 0.35 * ahead + lateral * left))
+        dof = squad.ball_dof[0]
+        speeds = []
+        for _ in range(round(3.0 / CONTROL_DT_S)):
+            squad.tick()
+            speeds.append(float(np.hypot(*squad.data.qvel[dof:dof + 2])))
+        moving = np.flatnonzero(np.array(speeds) > 0.05)
+        if moving.size:
+            out.append(max(speeds[moving[0]:moving[0] + round(0.5 / CONTROL_DT_S)]))
+        bar.update()
+    return out
+
+
 # ----------------------------------------------------------------- robots on robots
 def measure_collisions(bar: tqdm) -> tuple[int, int]:
     """Two robots walk into each other for 8 s; (robot decision ticks in contact, falls)."""
@@ -352,7 +380,7 @@ def measure_falls(n: int, rng: np.random.Generator, bar: tqdm) -> list[FallRecor
 # ----------------------------------------------------------------- the file
 def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True) -> Measurements:
     rng = np.random.default_rng(seed)
-    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + 3 + falls
+    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + len(WALK_PUSH_OFFSETS_M) + 3 + falls
     m = Measurements()
     with tqdm(total=steps, desc="calibrating", unit="trial", disable=not progress, file=sys.stderr) as bar:
         m.walk_speed_mps = measure_walk_speed()
@@ -363,6 +391,7 @@ def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True) -> Me
         m.kicks = measure_kicks(kicks, rng, bar)
         m.reach_hits = measure_reach(bar)
         m.restitutions = measure_restitution(bar)
+        m.walk_pushes_mps = measure_walk_pushes(bar)
         m.contact_ticks, m.collision_falls = measure_collisions(bar)
         m.falls = measure_falls(falls, np.random.default_rng([seed, 1]), bar)  # its own stream: kicks stay as they were
     return m
@@ -436,6 +465,8 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         kick_direction_std_rad=float(np.sqrt(np.mean([k.direction_error_rad**2 for k in good]))),
         ball_rolling_decel_mps2=decel,
         ball_restitution=min(max(restitution, 0.0), 1.0),
+        walk_push_ratio=(float(np.mean(m.walk_pushes_mps)) / m.walk_speed_mps if m.walk_pushes_mps
+                         else Calibration().walk_push_ratio),
         robot_radius_m=ROBOT_RADIUS_M,
         fall_chance_per_contact_tick=fall_chance,
         getup_try_s=sum(f.out_s for f in m.falls) / tries,
@@ -469,6 +500,11 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         "kick_roll_ratio_std": "measured: sample std of roll-out / asked strength",
         "kick_direction_std_rad": "measured: rms angle between the launch direction and the line to the target",
         "ball_rolling_decel_mps2": f"measured: mean v0^2/(2 d) over the kicks (mean roll-out {travel.mean():.2f} m)",
+        "walk_push_ratio": (f"measured: a robot walking into a ball at rest, {len(m.walk_pushes_mps)} trials with the "
+                            f"ball {WALK_PUSH_OFFSETS_M} m across its path: the ball's top speed (mean "
+                            f"{np.mean(m.walk_pushes_mps):.2f} m/s, {min(m.walk_pushes_mps):.2f}-"
+                            f"{max(m.walk_pushes_mps):.2f}) over the walk speed: the swinging foot meets it, "
+                            "faster than the body") if m.walk_pushes_mps else "default",
         "ball_restitution": (f"measured: ball rolled at 1 m/s into a standing robot's feet, {len(m.restitutions)} "
                              f"trials, speed out / in = {np.mean(m.restitutions):.2f} (clipped to [0, 1]): the ball "
                              "runs up the toe and rolls back, it does not bounce") if m.restitutions else "default",

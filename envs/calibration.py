@@ -48,6 +48,9 @@ class Calibration:
     kick_direction_std_rad: float = math.radians(5.0)  # launch direction about the kick line
     ball_rolling_decel_mps2: float = 0.3  # the rolling ball slows by this much
     ball_restitution: float = 0.3  # normal speed kept when the ball bounces off a robot (0..1)
+    # a ball at rest that a walking robot walks into leaves at this many times the walk speed: the swing foot, not
+    # the body, meets it (a footprint moving at the walk speed alone pushes it at (1 + restitution) times it)
+    walk_push_ratio: float = 2.0
     robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
     fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
     # A fallen robot gets up by itself (nao_wbc.getup): each try takes getup_try_s (drawn, from the fall or the
@@ -80,6 +83,7 @@ CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "kick_direction_std_rad": (0.0, 1.0),
     "ball_rolling_decel_mps2": (0.01, 10.0),
     "ball_restitution": (0.0, 1.0),
+    "walk_push_ratio": (0.0, 10.0),
     "robot_radius_m": (0.05, 0.5),
     "fall_chance_per_contact_tick": (0.0, 1.0),
     "getup_try_s": (0.2, 30.0),

@@ -36,8 +36,10 @@ class TacticalWorld:
     calibration) if the ball is still within reach and in front. Footprints never overlap (pairs are pushed
     apart); the ball rolls with constant deceleration, is swept against the footprints and bounces off them
     with restitution relative to the robot's motion, so a robot walking into the ball pushes it ahead
-    (dribbling). A walking robot pushing another may fall (calibrated chance), then lies while it gets up
-    (tries of calibrated length and failure chance). Robots stay on the field and its border strip; the ball
+    (dribbling); a moving robot's footprint meets the ball at its feet's speed, `walk_push_ratio / (1 +
+    restitution)` times its own, so a ball walked into leaves at the calibrated push speed. A walking robot
+    pushing another may fall (calibrated chance), then lies while it gets up (tries of calibrated length and
+    failure chance). Robots stay on the field and its border strip; the ball
     is left to the referee once it crosses a line.
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
@@ -93,6 +95,7 @@ class TacticalWorld:
             self._kick_timing[kind] = (ticks, ticks - min(ticks - 1, round(contact_s / dt)))
         self._body_gap_m = 2.0 * c.robot_radius_m
         self._bounce_gap_m = c.robot_radius_m + c.ball_radius_m
+        self._feet_speed_ratio = c.walk_push_ratio / (1.0 + c.ball_restitution)  # feet over body, at the ball
         self._kick_range_m = self._bounce_gap_m + c.kick_reach_m
         self._kick_pose_gap_m = self._bounce_gap_m + 0.5 * c.kick_reach_m  # lined up: robot centre to ball
         self._approach_step_m = c.approach_speed_mps * dt
@@ -387,7 +390,7 @@ class TacticalWorld:
 
     def _bounce(self, rows: np.ndarray, meets: np.ndarray, robot_v: np.ndarray) -> None:
         """Move the ball of the matches `rows` out of the footprints it meets (M, R) and reflect its velocity
-        relative to each robot's (M, R, 2).
+        relative to each robot's feet (robot_v (M, R, 2), the body's velocity).
 
         Several footprints at once (a squeeze) act together: their corrections and impulses add up.
         """
@@ -396,7 +399,7 @@ class TacticalWorld:
         centred = self._facing[rows]  # a ball on a robot's centre goes out ahead
         n = np.where((norm > 1e-9)[..., None], n / np.maximum(norm, 1e-9)[..., None], centred)
         depth = np.where(meets, self._bounce_gap_m + 1e-6 - norm, 0.0)
-        rel = self._ball_v[rows, None, :] - robot_v
+        rel = self._ball_v[rows, None, :] - self._feet_speed_ratio * robot_v
         vn = rel[..., 0] * n[..., 0] + rel[..., 1] * n[..., 1]
         impulse = np.where(meets & (vn < 0.0), -(1.0 + self.calibration.ball_restitution) * vn, 0.0)
         self._ball_xy[rows] += self._sum_over_robots(depth[..., None] * n)

@@ -39,7 +39,7 @@ def _measurements(**kw) -> Measurements:
                      kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75, shot=True)],
                      reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
-                     restitutions=[0.5, 0.7], contact_ticks=40, collision_falls=2,
+                     restitutions=[0.5, 0.7], walk_pushes_mps=[0.84, 0.98], contact_ticks=40, collision_falls=2,
                      falls=[FallRecord(True, False, 3.0, 1, False), FallRecord(False, False, 5.0, 1, False),
                             FallRecord(True, True, 7.0, 2, False), FallRecord(True, True, 12.0, GETUP_TRIES, True)])
     for k, v in kw.items():
@@ -62,6 +62,7 @@ def test_parameters_follow_from_the_measurements():
     assert cal.kick_cone_rad == pytest.approx(0.6)
     assert cal.fall_chance_per_contact_tick == pytest.approx(2 / 40)
     assert cal.ball_restitution == pytest.approx(0.6)
+    assert cal.walk_push_ratio == pytest.approx(0.91 / 0.28)  # the ball's push over the walk speed
     # get-ups: 1 + 1 + 2 + 3 tries over 27 s out of play; failed: the second fall's first try, all three of the last
     assert cal.getup_try_s == pytest.approx(27.0 / 7)
     assert cal.getup_failure_chance == pytest.approx(4 / 7)

@@ -8,6 +8,7 @@ import pytest
 from envs.actions import Action
 from envs.calibration import load_calibration
 from envs.field import field_for_team_size
+from envs.possession import CONTROL_RADIUS_M
 from envs.tactical import TacticalWorld
 
 CAL = load_calibration()
@@ -122,8 +123,8 @@ def test_pass_rolls_to_the_receiver():
         if kicked and np.hypot(*w.ball_velocity_mps[0]) < 0.01:
             break
     assert kicked
-    # It reaches the receiver's feet (footprint and ball radius: 0.19 m), rolling, and bounces off them.
-    assert closest < CAL.robot_radius_m + CAL.ball_radius_m + 0.02
+    # It reaches the receiver (within its control, within the launch's direction spread), rolling.
+    assert closest < CONTROL_RADIUS_M
 
 
 def test_footprints_never_overlap():
@@ -150,6 +151,24 @@ def test_ball_bounces_off_a_robot_and_walking_pushes_it():
     for _ in range(40):
         w.step(np.array([[WALK, STAY]]))
     assert w.ball_xy_m[0, 0] > w.robot_xy_m[0, 0, 0] > 0.5  # dribbled ahead of the robot
+
+
+def test_a_ball_walked_into_leaves_at_the_calibrated_push_speed():
+    """The body's swing foot meets a ball it walks into faster than its torso moves: the ball leaves at
+    walk_push_ratio times the walk speed (the body: about 3x), whatever the restitution."""
+    from dataclasses import replace
+
+    for restitution in (1.0, 0.5):
+        cal = replace(CAL, ball_restitution=restitution)
+        w = TacticalWorld(1, 1, calibration=cal, seed=0)
+        w.place_robots(np.array([True]), np.array([[[-1.0, 1.0], [2.0, -1.5]]]), np.zeros((1, 2)))
+        w.place_ball(np.array([True]), np.array([[0.0, 1.0]]))
+        top = 0.0
+        for _ in range(15):
+            w.step(np.array([[WALK, STAY]]))
+            top = max(top, float(np.hypot(*w.ball_velocity_mps[0])))
+        # the push, less the roll's deceleration within the tick it came in
+        assert top == pytest.approx(cal.walk_push_ratio * cal.walk_speed_mps, abs=cal.ball_rolling_decel_mps2 * 0.2)
 
 
 def test_fall_chance_one_makes_pushers_fall():
