@@ -171,11 +171,17 @@ def _pass_margin(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, rule: Kick
     # time to roll `along` from v0 slowing at a: s = v0 t - a t^2 / 2 (the strength rolls past the receiver)
     ball_s = rule.contact_s + (v0[..., None] - np.sqrt(np.maximum(v0[..., None] ** 2 - 2.0 * rule.ball_decel_mps2
                                                                   * along, 0.0))) / rule.ball_decel_mps2
+    if not foes.shape[1]:
+        return np.full(dist.shape, np.inf)
+    # each opponent in the line's frame: along it (a) and across it (c), so its squared distance to the point
+    # `along` of the line is (along - a)^2 + c^2; the nearest opponent is also the first there
     unit = rel / np.maximum(dist, 1e-9)[..., None]
-    points = ball[:, None, None, :] + unit[:, :, None, :] * along[..., None]  # (K, N, P, 2)
-    gap = points[:, :, :, None, :] - foes[:, None, None, :, :]  # (K, N, P, M, 2)
-    foe_s = np.maximum(np.hypot(gap[..., 0], gap[..., 1]) - CONTROL_RADIUS_M, 0.0) / rule.robot_speed_mps
-    return (foe_s.min(axis=-1) - ball_s).min(axis=-1) if foes.shape[1] else np.full(dist.shape, np.inf)
+    foe = foes[:, None, :, :] - ball[:, None, None, :]  # (K, 1, M, 2)
+    a = unit[..., None, 0] * foe[..., 0] + unit[..., None, 1] * foe[..., 1]  # (K, N, M)
+    c = unit[..., None, 0] * foe[..., 1] - unit[..., None, 1] * foe[..., 0]
+    nearest2 = ((along[..., None] - a[:, :, None, :]) ** 2 + (c * c)[:, :, None, :]).min(axis=-1)  # (K, N, P)
+    foe_s = np.maximum(np.sqrt(nearest2) - CONTROL_RADIUS_M, 0.0) / rule.robot_speed_mps
+    return (foe_s - ball_s).min(axis=-1)
 
 
 def _best_receiver(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, me: np.ndarray,
