@@ -166,13 +166,13 @@ def _pass_margin(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, rule: Kick
     line before any of foes (K, M, 2) can get within control of it (negative: an opponent gets there first)."""
     rel = own - ball[:, None, :]
     dist = np.hypot(rel[..., 0], rel[..., 1])  # (K, N)
+    if not foes.shape[1]:
+        return np.full(dist.shape, np.inf)
     v0 = np.sqrt(2.0 * rule.ball_decel_mps2 * _pass_strength(dist, rule))
     along = dist[..., None] * (np.arange(1, PASS_LINE_POINTS + 1) / PASS_LINE_POINTS)  # (K, N, P) [m]
     # time to roll `along` from v0 slowing at a: s = v0 t - a t^2 / 2 (the strength rolls past the receiver)
     ball_s = rule.contact_s + (v0[..., None] - np.sqrt(np.maximum(v0[..., None] ** 2 - 2.0 * rule.ball_decel_mps2
                                                                   * along, 0.0))) / rule.ball_decel_mps2
-    if not foes.shape[1]:
-        return np.full(dist.shape, np.inf)
     # each opponent in the line's frame: along it (a) and across it (c), so its squared distance to the point
     # `along` of the line is (along - a)^2 + c^2; the nearest opponent is also the first there
     unit = rel / np.maximum(dist, 1e-9)[..., None]

@@ -37,7 +37,7 @@ from .variation import PhysicsVariation
 from .world import WorldEvents
 
 STRONGEST_KICK_M = WALK_UP_ROLL_OUT[0][0]  # the body's strongest walk-up kick rolls the ball this far [m]
-# The softest kick the body makes from the walk [m]: a softer pass stops and kicks standing, 1-1.5 s later to the
+# The softest kick the body makes from the walk [m]: a softer pass stops and kicks standing, 1-1.7 s later to the
 # ball (envs.calibrate), so PASS asks for at least this.
 SOFTEST_WALK_KICK_M = min(roll_out for roll_out, _ in IN_WALK_ROLL_OUT)
 WALK_UP_REACH_M = ApproachSettings().reach_m  # the body walks up to a ball no farther than this [m]

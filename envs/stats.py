@@ -5,8 +5,7 @@
 - passes: a PASS kick that is not a shot is a pass attempt (a SHOOT that misses or is blocked is none: before
   2026-12-24 it counted as a failed pass, and blocked shots were most of the tactical world's "passes"),
   resolved by the next control by a robot other than the kicker: a teammate completes it, an opponent
-  intercepts it; a goal, out of play or another kick (one
-  contested by both teams too) first fails it.
+  intercepts it; a goal, out of play or another kick (one contested by both teams too) first fails it.
   Once the ball has left the kicker's control, the kicker controlling it again before anyone else does
   withdraws the attempt (a dribble, not a pass). passing accuracy = completed / attempted.
 - shots: kicks whose launch line crosses the opponent goal line between the posts.
