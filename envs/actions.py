@@ -106,14 +106,15 @@ def kick_targets(robot_xy_m: np.ndarray, kicker: np.ndarray, ball_xy_m: np.ndarr
     team = kicker // n
     sign = np.where(team == 0, 1.0, -1.0)[:, None]
     ball = ball_xy_m * sign  # the team frame: attacking +x
-    rows = np.arange(len(kicker))[:, None]
-    foes = robot_xy_m[rows, (1 - team)[:, None] * n + np.arange(n)] * sign[..., None]  # (K, N, 2)
+    rows = np.arange(len(kicker))
+    by_team = robot_xy_m.reshape(len(kicker), 2, n, 2)
+    foes = by_team[rows, 1 - team] * sign[..., None]  # (K, N, 2)
     target = np.zeros_like(ball)
     strength = np.full(len(kicker), float(rule.strongest_m))
     shooting = ~np.asarray(passing, dtype=bool)
     if not shooting.all():
         p = ~shooting
-        own = robot_xy_m[rows[p], team[p, None] * n + np.arange(n)] * sign[p, None]
+        own = by_team[rows[p], team[p]] * sign[p, None]
         mate_xy, has = _best_receiver(ball[p], own, foes[p], kicker[p] % n, rule)
         target[p] = mate_xy
         strength[p] = np.where(has, _pass_strength(np.hypot(*(mate_xy - ball[p]).T), rule), rule.strongest_m)
@@ -137,12 +138,16 @@ def within_kick_cone(ball_xy_m: np.ndarray, target_xy_m: np.ndarray, facing: np.
 
 def _line_clearance(start: np.ndarray, end: np.ndarray, foes: np.ndarray) -> np.ndarray:
     """(K, M) distance from each segment start (K, 2) -> end (K, M, 2) to the nearest of foes (K, N, 2) [m]."""
-    seg = end - start[:, None, :]  # (K, M, 2)
-    seg_len2 = np.maximum((seg**2).sum(-1), 1e-12)
+    seg_x, seg_y = (end - start[:, None, :]).transpose(2, 0, 1)  # (K, M) each
+    seg_len2 = np.maximum(seg_x * seg_x + seg_y * seg_y, 1e-12)
     rel = foes - start[:, None, :]  # (K, N, 2)
-    t = np.clip(np.einsum("kmd,knd->kmn", seg, rel) / seg_len2[..., None], 0.0, 1.0)  # (K, M, N)
-    gap = seg[:, :, None, :] * t[..., None] - rel[:, None, :, :]
-    return np.hypot(gap[..., 0], gap[..., 1]).min(axis=-1)
+    nearest = None
+    for n in range(rel.shape[1]):  # a loop over the few opponents: numpy reduces a short last axis slowly
+        rx, ry = rel[:, n, 0, None], rel[:, n, 1, None]
+        t = np.clip((seg_x * rx + seg_y * ry) / seg_len2, 0.0, 1.0)
+        gap = np.hypot(seg_x * t - rx, seg_y * t - ry)
+        nearest = gap if nearest is None else np.minimum(nearest, gap)
+    return nearest if nearest is not None else np.full(seg_x.shape, np.inf)
 
 
 def _shot_aim(ball: np.ndarray, foes: np.ndarray, field: Field) -> np.ndarray:
@@ -169,19 +174,23 @@ def _pass_margin(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, rule: Kick
     if not foes.shape[1]:
         return np.full(dist.shape, np.inf)
     v0 = np.sqrt(2.0 * rule.ball_decel_mps2 * _pass_strength(dist, rule))
-    along = dist[..., None] * (np.arange(1, PASS_LINE_POINTS + 1) / PASS_LINE_POINTS)  # (K, N, P) [m]
+    # the points along each line lead (P, K, N), and the opponents are looped: both axes are short, and numpy
+    # reduces a short last axis slowly
+    along = (np.arange(1, PASS_LINE_POINTS + 1) / PASS_LINE_POINTS)[:, None, None] * dist  # [m]
     # time to roll `along` from v0 slowing at a: s = v0 t - a t^2 / 2 (the strength rolls past the receiver)
-    ball_s = rule.contact_s + (v0[..., None] - np.sqrt(np.maximum(v0[..., None] ** 2 - 2.0 * rule.ball_decel_mps2
-                                                                  * along, 0.0))) / rule.ball_decel_mps2
+    ball_s = rule.contact_s + (v0 - np.sqrt(np.maximum(v0 * v0 - 2.0 * rule.ball_decel_mps2 * along, 0.0))
+                               ) / rule.ball_decel_mps2
     # each opponent in the line's frame: along it (a) and across it (c), so its squared distance to the point
     # `along` of the line is (along - a)^2 + c^2; the nearest opponent is also the first there
-    unit = rel / np.maximum(dist, 1e-9)[..., None]
-    foe = foes[:, None, :, :] - ball[:, None, None, :]  # (K, 1, M, 2)
-    a = unit[..., None, 0] * foe[..., 0] + unit[..., None, 1] * foe[..., 1]  # (K, N, M)
-    c = unit[..., None, 0] * foe[..., 1] - unit[..., None, 1] * foe[..., 0]
-    nearest2 = ((along[..., None] - a[:, :, None, :]) ** 2 + (c * c)[:, :, None, :]).min(axis=-1)  # (K, N, P)
+    ux, uy = (rel / np.maximum(dist, 1e-9)[..., None]).transpose(2, 0, 1)  # (K, N) each
+    nearest2 = None
+    for m in range(foes.shape[1]):
+        fx, fy = foes[:, m, 0, None] - ball[:, 0, None], foes[:, m, 1, None] - ball[:, 1, None]  # (K, 1)
+        a, c = ux * fx + uy * fy, ux * fy - uy * fx
+        d2 = (along - a) ** 2 + c * c
+        nearest2 = d2 if nearest2 is None else np.minimum(nearest2, d2)
     foe_s = np.maximum(np.sqrt(nearest2) - CONTROL_RADIUS_M, 0.0) / rule.robot_speed_mps
-    return (foe_s - ball_s).min(axis=-1)
+    return (foe_s - ball_s).min(axis=0)
 
 
 def _best_receiver(ball: np.ndarray, own: np.ndarray, foes: np.ndarray, me: np.ndarray,
