@@ -8,13 +8,16 @@ import pytest
 from envs.actions import (
     ACTION_NAMES,
     MIN_PASS_M,
+    PASS_LINE_POINTS,
     PASS_OVERRUN_M,
     Action,
     KickRule,
+    _pass_margin,
     kick_targets,
     within_kick_cone,
 )
 from envs.field import field_for_team_size
+from envs.possession import CONTROL_RADIUS_M
 
 FIELD = field_for_team_size(2)
 STRONGEST_M = 4.4
@@ -127,3 +130,28 @@ def test_a_target_behind_the_robot_is_turned_to_its_side():
     turned = within_kick_cone(ball, target, facing)
     assert turned[0] == pytest.approx((0.0, math.hypot(2.0, 0.5)))  # 90 degrees left, as far
     assert turned[1] == pytest.approx(target[1])
+
+
+def reference_margin(ball, mate, foes, rule=RULE):
+    """The pass margin as the module docstring states it, one point and one opponent at a time."""
+    dist = math.dist(ball, mate)
+    v0 = math.sqrt(2.0 * rule.ball_decel_mps2 * min(max(dist + PASS_OVERRUN_M, rule.softest_pass_m),
+                                                    rule.strongest_m))
+    spare = math.inf
+    for k in range(1, PASS_LINE_POINTS + 1):
+        s = dist * k / PASS_LINE_POINTS
+        point = [ball[d] + (mate[d] - ball[d]) * s / max(dist, 1e-9) for d in range(2)]
+        ball_s = rule.contact_s + (v0 - math.sqrt(max(v0 * v0 - 2.0 * rule.ball_decel_mps2 * s, 0.0))) \
+            / rule.ball_decel_mps2
+        foe_s = min(max(math.dist(f, point) - CONTROL_RADIUS_M, 0.0) / rule.robot_speed_mps for f in foes)
+        spare = min(spare, foe_s - ball_s)
+    return spare
+
+
+def test_the_pass_margin_is_the_ball_against_every_opponent_at_every_point_of_the_line():
+    """The batched margin (opponents looped, points leading) against the plain definition, in random states."""
+    rng = np.random.default_rng(7)
+    ball, own, foes = rng.uniform(-3, 3, (40, 2)), rng.uniform(-3, 3, (40, 4, 2)), rng.uniform(-3, 3, (40, 4, 2))
+    margin = _pass_margin(ball, own, foes, RULE)
+    expected = [[reference_margin(ball[k], own[k, n], foes[k]) for n in range(4)] for k in range(40)]
+    np.testing.assert_allclose(margin, expected, rtol=1e-9, atol=1e-9)
