@@ -1,10 +1,17 @@
 """Measure the tactical world's parameters from the body: the primitives of nao_wbc run in MuJoCo.
 
-    python -m envs.calibrate [--kicks 24] [--falls 16] [--seed 0] [--out envs/calibration.json] [--json]
+    python -m envs.calibrate [--kicks 24] [--falls 16] [--seed 0] [--ramp-s 120] [--out envs/calibration.json]
+                             [--json]
 
 Experiments, each on its own floor (one robot unless stated):
   - walk: WALK for 14 s; speed along the heading from 4 s on (the start-up is not the gait);
   - turn: TURN_LEFT and TURN_RIGHT for 10 s each; the mean |yaw rate| from 3 s on;
+  - ramps: `--ramp-s` of random WALK, TURN_LEFT, TURN_RIGHT and STAY, each held 1-5 decision ticks (seeded),
+    from standing; the distance and turn of every tick. The command's delay (0-2 decision ticks) and the walk's
+    and the turn's accelerations are the `envs.locomotion` model that replays those ticks best (least rms
+    error of the distance and of the turn over 1 s windows, each relative to that of rates taken at once and
+    summed; for each delay the two accelerations are fitted apart, as they ramp apart). A fall ends the run
+    (the ticks from 1 s before it are left out);
   - walk-up kicks (SHOOT and PASS): `--kicks` kicks at a ball 0.25-1.0 m away, up to 60 degrees off the
     facing, toward a target up to 60 degrees off it, at strengths 1.0-3.0 m and the strongest (all seeded);
     the KICK is sent afresh every decision tick as the worlds do. Per kick: the walk-up time (command to lined
@@ -47,6 +54,7 @@ from nao_wbc.planar import in_frame, wrap_rad
 from nao_wbc.primitives import Command, Primitive
 from nao_wbc.squad import GETUP_TRIES, KICK_BALL_GAP_M, Squad
 
+from .actions import Action
 from .calibration import (
     DEFAULT_CALIBRATION_PATH,
     ROBOT_RADIUS_M,
@@ -54,6 +62,7 @@ from .calibration import (
     validate_calibration,
     write_calibration,
 )
+from .locomotion import replay
 from .physics import SOFTEST_WALK_KICK_M, STRONGEST_KICK_M
 from .tactical import DECISION_TICK_S
 
@@ -62,6 +71,12 @@ BALL_STILL_MPS = 0.01  # a rolling ball slower than this has stopped
 BALL_MOVING_MPS = 0.05  # the first tick the ball moves faster than this is the foot's contact
 REACH_GAPS_M = (0.0, 0.03, 0.06, 0.09, 0.12)  # ball's gap ahead of the toe, for the reach experiment
 CONE_OFFSETS_M = (0.0, 0.03, 0.06, 0.09)  # ball's lateral offset outward of the kicking foot
+RAMP_COMMANDS = (Primitive.WALK, Primitive.TURN_LEFT, Primitive.TURN_RIGHT, Primitive.STAY)
+RAMP_HOLD_TICKS = (1, 5)  # each random command is held this many decision ticks (both ends included)
+RAMP_WINDOW_TICKS = 5  # the ramps are fitted to the distance and turn over 1 s windows
+RAMP_DELAYS_TICKS = (0, 1, 2)  # the command delays tried
+WALK_ACCEL_GRID_MPS2 = np.round(np.arange(0.05, 3.0001, 0.05), 3)
+TURN_ACCEL_GRID_RADPS2 = np.round(np.arange(0.25, 12.0001, 0.25), 3)
 
 
 @dataclass
@@ -108,6 +123,8 @@ class Measurements:
     reach_hits: list[KickRecord] = field(default_factory=list)
     restitutions: list[float] = field(default_factory=list)
     walk_pushes_mps: list[float] = field(default_factory=list)
+    ramp_ticks: list[tuple[int, float, float]] = field(default_factory=list)  # (Action, distance [m], turn [rad])
+    ramp_fell: bool = False
     contact_ticks: int = 0
     collision_falls: int = 0
     falls: list[FallRecord] = field(default_factory=list)
@@ -146,6 +163,56 @@ def measure_turn_rate(primitive: Primitive) -> float:
 
     _run(squad, 7.0, track)
     return abs(turned[0]) / 7.0
+
+
+def measure_ramps(seconds: float, rng: np.random.Generator) -> tuple[list[tuple[int, float, float]], bool]:
+    """Random WALK / TURN_* / STAY commands from standing: (the command's `Action`, distance along the heading
+    at the tick's start [m], turn [rad]) of each decision tick, and whether the robot fell (the ticks from 1 s
+    before the fall are dropped)."""
+    squad = Squad(1)
+    nao = squad.robots[0]
+    ticks: list[tuple[int, float, float]] = []
+    per_tick = round(DECISION_TICK_S / CONTROL_DT_S)
+    total = round(seconds / DECISION_TICK_S)
+    while len(ticks) < total:
+        primitive = RAMP_COMMANDS[int(rng.integers(len(RAMP_COMMANDS)))]
+        for _ in range(int(rng.integers(RAMP_HOLD_TICKS[0], RAMP_HOLD_TICKS[1] + 1))):
+            squad.set_command(0, Command(primitive))
+            xy0, yaw0 = nao.position_xy(), nao.yaw_rad()
+            for _ in range(per_tick):
+                squad.tick()
+            if squad.records[0].down:
+                return ticks[:max(0, len(ticks) - round(1.0 / DECISION_TICK_S))], True
+            went = float((nao.position_xy() - xy0) @ np.array([math.cos(yaw0), math.sin(yaw0)]))
+            ticks.append((int(Action[primitive.name]), went, wrap_rad(nao.yaw_rad() - yaw0)))
+    return ticks[:total], False
+
+
+def _window_rms(error: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.convolve(error, np.ones(RAMP_WINDOW_TICKS), "valid") ** 2)))
+
+
+def fit_ramps(ticks: list[tuple[int, float, float]], walk_speed_mps: float, turn_rate_radps: float
+              ) -> tuple[float, float, float, dict[str, float]]:
+    """(command delay [s], walk acceleration [m/s^2], turn acceleration [rad/s^2], rms errors over 1 s windows of
+    the fit and of instant rates) that replay the measured ticks best."""
+    actions = np.array([t[0] for t in ticks])
+    went, turned = np.array([t[1] for t in ticks]), np.array([t[2] for t in ticks])
+
+    def errors(walk_accel: float, turn_accel: float, delay: int) -> tuple[float, float]:
+        w, t = replay(actions, walk_speed_mps, turn_rate_radps, walk_accel, turn_accel, delay, DECISION_TICK_S)
+        return _window_rms(w - went), _window_rms(t - turned)
+
+    instant = errors(1e9, 1e9, 0)
+    fits = []
+    for delay in RAMP_DELAYS_TICKS:
+        walk_accel = float(min(WALK_ACCEL_GRID_MPS2, key=lambda a, d=delay: errors(a, 1.0, d)[0]))
+        turn_accel = float(min(TURN_ACCEL_GRID_RADPS2, key=lambda a, d=delay: errors(1.0, a, d)[1]))
+        e = errors(walk_accel, turn_accel, delay)
+        fits.append((e[0] / max(instant[0], 1e-12) + e[1] / max(instant[1], 1e-12), delay, walk_accel, turn_accel, e))
+    _, delay, walk_accel, turn_accel, fit = min(fits)
+    return delay * DECISION_TICK_S, walk_accel, turn_accel, {
+        "walk_m": fit[0], "turn_rad": fit[1], "instant_walk_m": instant[0], "instant_turn_rad": instant[1]}
 
 
 # ----------------------------------------------------------------- kicks
@@ -378,9 +445,9 @@ def measure_falls(n: int, rng: np.random.Generator, bar: tqdm) -> list[FallRecor
 
 
 # ----------------------------------------------------------------- the file
-def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True) -> Measurements:
+def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True, ramp_s: float = 120.0) -> Measurements:
     rng = np.random.default_rng(seed)
-    steps = 3 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + len(WALK_PUSH_OFFSETS_M) + 3 + falls
+    steps = 4 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + len(WALK_PUSH_OFFSETS_M) + 3 + falls
     m = Measurements()
     with tqdm(total=steps, desc="calibrating", unit="trial", disable=not progress, file=sys.stderr) as bar:
         m.walk_speed_mps = measure_walk_speed()
@@ -388,6 +455,8 @@ def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True) -> Me
         for p in (Primitive.TURN_LEFT, Primitive.TURN_RIGHT):
             m.turn_rates_radps.append(measure_turn_rate(p))
             bar.update()
+        m.ramp_ticks, m.ramp_fell = measure_ramps(ramp_s, np.random.default_rng([seed, 2]))  # its own stream too
+        bar.update()
         m.kicks = measure_kicks(kicks, rng, bar)
         m.reach_hits = measure_reach(bar)
         m.restitutions = measure_restitution(bar)
@@ -444,11 +513,19 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     for kind, kicks in (("SHOOT (the strongest kick)", shots), ("PASS (a pass's strength)", passes)):
         if not kicks:
             raise RuntimeError(f"no walk-up kick for {kind} moved the ball: nothing to time it from (kick more)")
+    if len(m.ramp_ticks) < 2 * RAMP_WINDOW_TICKS:
+        raise RuntimeError(f"only {len(m.ramp_ticks)} ticks of random commands before the robot fell: nothing to "
+                           "fit the walk's ramps to (run longer, or see why the walk falls)")
+    turn_rate = float(np.mean(m.turn_rates_radps))
+    walk_delay, walk_accel, turn_accel, ramp_errors = fit_ramps(m.ramp_ticks, m.walk_speed_mps, turn_rate)
     approach = ApproachSettings()
     cal = replace(
         Calibration(),
         walk_speed_mps=m.walk_speed_mps,
-        turn_rate_radps=float(np.mean(m.turn_rates_radps)),
+        turn_rate_radps=turn_rate,
+        walk_delay_s=walk_delay,
+        walk_accel_mps2=walk_accel,
+        turn_accel_radps2=turn_accel,
         approach_speed_mps=speed,
         approach_turn_radps=approach.max_turn_radps,
         walk_up_reach_m=approach.reach_m,
@@ -479,6 +556,17 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         "walk_speed_mps": "measured: WALK 14 s, speed along the heading from 4 s on",
         "turn_rate_radps": "measured: mean |yaw rate| of TURN_LEFT {:.3f} and TURN_RIGHT {:.3f} rad/s, 3-10 s".format(
             *m.turn_rates_radps),
+        "walk_delay_s": (f"fitted: with walk_accel_mps2 and turn_accel_radps2, of delays {RAMP_DELAYS_TICKS} "
+                         "decision ticks"),
+        "walk_accel_mps2": (f"fitted: the `envs.locomotion` model that replays {len(m.ramp_ticks)} decision ticks of "
+                            f"random WALK / TURN_* / STAY (held {RAMP_HOLD_TICKS[0]}-{RAMP_HOLD_TICKS[1]} ticks each, "
+                            "from standing" + ("; the robot fell, and the ticks from 1 s before are left out"
+                                               if m.ramp_fell else "") +
+                            f") best: rms error of the distance over 1 s windows {ramp_errors['walk_m']:.3f} m "
+                            f"(walking and turning at once at full rate: {ramp_errors['instant_walk_m']:.3f} m)"),
+        "turn_accel_radps2": (f"fitted: as walk_accel_mps2, rms error of the turn over 1 s windows "
+                              f"{ramp_errors['turn_rad']:.3f} rad (at once: "
+                              f"{ramp_errors['instant_turn_rad']:.3f} rad)"),
         "approach_speed_mps": (f"measured: median (distance walked to the kick pose) / (walk-up time) over {len(good)} "
                                f"walk-up kicks; walk-up time by ball distance: {walk_up_table(m.kicks)}; "
                                f"{given_up} of {len(m.kicks)} not kicked"),
@@ -532,6 +620,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--kicks", type=int, default=24, help="walk-up kicks for the launch distribution (2..200)")
     parser.add_argument("--falls", type=int, default=16, help="pushed falls for the get-up figures (2..200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the ball placement and push jitter")
+    parser.add_argument("--ramp-s", type=float, default=120.0,
+                        help="seconds of random commands the walk's ramps are fitted to (2..600)")
     parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")
     parser.add_argument("--json", action="store_true", help="print the written document as JSON on the last line")
     args = parser.parse_args(argv)
@@ -539,11 +629,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--kicks must be in 2..200, got {args.kicks}")
     if not 2 <= args.falls <= 200:
         parser.error(f"--falls must be in 2..200, got {args.falls}")
+    if not 2.0 <= args.ramp_s <= 600.0:
+        parser.error(f"--ramp-s must be in 2..600, got {args.ramp_s}")
     if not args.out.parent.is_dir():
         parser.error(f"--out: folder {args.out.parent} does not exist")
-    m = measure(args.kicks, args.seed, args.falls)
+    m = measure(args.kicks, args.seed, args.falls, ramp_s=args.ramp_s)
     cal, notes = calibration_from(m)
-    source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --falls {args.falls} --seed {args.seed}` "
+    source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --falls {args.falls} --seed {args.seed} "
+              f"--ramp-s {args.ramp_s:g}` "
               f"on {date.today()}: "
               "nao_wbc's primitives in MuJoCo (see each note)")
     write_calibration(args.out, cal, source, notes)

@@ -32,6 +32,11 @@ class Calibration:
 
     walk_speed_mps: float = 0.31  # WALK, forward along the heading
     turn_rate_radps: float = 1.8  # TURN_LEFT / TURN_RIGHT, in place
+    # a WALK / TURN_* / STAY reaches the walk this long after it is given, and the walk's forward speed and turn
+    # rate then change by at most these toward the command's (`envs.locomotion`)
+    walk_delay_s: float = 0.2
+    walk_accel_mps2: float = 0.5
+    turn_accel_radps2: float = 2.5
     approach_speed_mps: float = 0.2  # walking up to the ball: speed toward the kick pose
     approach_turn_radps: float = 1.2  # ... and turning onto the kick line
     walk_up_reach_m: float = _APPROACH.reach_m  # a ball farther than this is not walked up to
@@ -67,6 +72,9 @@ class Calibration:
 CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "walk_speed_mps": (0.01, 1.0),
     "turn_rate_radps": (0.05, 4.0),
+    "walk_delay_s": (0.0, 2.0),
+    "walk_accel_mps2": (0.01, 100.0),
+    "turn_accel_radps2": (0.01, 1000.0),
     "approach_speed_mps": (0.01, 1.0),
     "approach_turn_radps": (0.05, 4.0),
     "walk_up_reach_m": (0.1, 5.0),

@@ -21,7 +21,11 @@ from .field import Field, field_for_team_size
 from .observation import ObservationLayout, team_size_of
 
 WALK, LEFT, RIGHT, SHOOT, STAY, PASS = (int(a) for a in Action)
-STEER_TOLERANCE_RAD = 0.3  # walk when the target is this close to the heading, else turn
+# Walk when the target is this close to the heading, else turn. The body's turn goes on for a tick after it is
+# told to stop and then slows down (`envs.locomotion`), about 1.1 rad from full rate: with 0.3 the steer overshot
+# both ways and never reached a point 2 m away 50-150 degrees off its heading in 20 s on the body; with 0.9 it
+# reached each in 7-16 s (straight ahead: 6.4 s).
+STEER_TOLERANCE_RAD = 0.9
 ARRIVED_M = 0.15  # a robot this close to its spot stops walking [m]
 SHOOT_RANGE_M = 3.5  # the formation shoots from this close to the goal, else passes [m]
 PRESS_COUNT = 2  # field players nearest the ball that go for it; all of them while it is in our half

@@ -11,6 +11,7 @@ from nao_wbc.approach import ApproachSettings, ball_in_the_way
 from .actions import Action, KickRule, kick_targets, team_sign, within_kick_cone
 from .calibration import Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
+from .locomotion import commanded_rates, ramp_rates
 from .observation import viewing_order
 from .possession import NO_ROBOT, tied_for_least, uncontested_robot
 from .seeding import TEAM_STREAMS, match_rngs
@@ -19,8 +20,7 @@ from .world import WorldEvents
 
 DECISION_TICK_S = 0.2  # one decision tick: each robot gets one action per tick [s]
 
-_WALK, _LEFT, _RIGHT, _SHOOT, _PASS = (int(a) for a in (Action.WALK, Action.TURN_LEFT, Action.TURN_RIGHT,
-                                                           Action.SHOOT, Action.PASS))
+_SHOOT, _STAY, _PASS = (int(a) for a in (Action.SHOOT, Action.STAY, Action.PASS))
 _APPROACH = ApproachSettings()  # the body's walk-up: where it lines up, how it goes round the ball
 _NO_WALK_UP = -1
 
@@ -67,6 +67,10 @@ class TacticalWorld:
         self._xy = np.zeros((b, r, 2))
         self._facing = np.zeros((b, r, 2))  # unit vector of each heading (cos, sin)
         self._facing[..., 0] = 1.0
+        self._speed = np.zeros((b, r))  # forward speed [m/s] and turn rate [rad/s] of the walk (`envs.locomotion`)
+        self._turn_rate = np.zeros((b, r))
+        # the commands given but not yet reaching the walk, oldest first (`walk_delay_s`)
+        self._walk_commands = [np.full((b, r), _STAY, dtype=np.int8) for _ in range(self._walk_delay_ticks)]
         self._kick_left = np.zeros((b, r), dtype=np.int32)  # ticks of the current kick still to run
         self._contact_left = np.zeros((b, r), dtype=np.int32)  # ... when the foot meets the ball (SHOOT or PASS's)
         self._kick_line = np.zeros((b, r, 2))  # unit vector from the ball toward the current kick's target
@@ -84,8 +88,7 @@ class TacticalWorld:
     def _derive_constants(self) -> None:
         c, dt = self.calibration, self.tick_s
         self._kick_rule = KickRule.from_calibration(c)
-        self._walk_step_m = c.walk_speed_mps * dt
-        self._turn_cos, self._turn_sin = math.cos(c.turn_rate_radps * dt), math.sin(c.turn_rate_radps * dt)
+        self._walk_delay_ticks = round(c.walk_delay_s / dt)
         # SHOOT's and PASS's (kick ticks, ticks still to run when the foot meets the ball): contact at least a
         # tick after the kick starts and on its last tick at the latest
         self._kick_timing = {}
@@ -152,6 +155,10 @@ class TacticalWorld:
         m = np.asarray(mask, dtype=bool)
         self._xy[m] = np.broadcast_to(xy_m, self._xy.shape)[m]
         self._facing[m] = facing_of(np.broadcast_to(heading_rad, self._xy.shape[:2])[m])
+        self._speed[m] = 0.0
+        self._turn_rate[m] = 0.0
+        for pending in self._walk_commands:
+            pending[m] = _STAY
         self._kick_left[m] = 0
         self._down_left[m] = 0
         self._walk_up_kind[m] = _NO_WALK_UP
@@ -179,9 +186,7 @@ class TacticalWorld:
         free = (self._kick_left == 0) & (self._down_left == 0)
         a = np.where(self._walk_up_kind != _NO_WALK_UP, self._walk_up_kind, np.asarray(actions))  # committed
         start_xy = self._xy.copy()
-        self._turn(a, free)
-        walking = free & (a == _WALK)
-        self._walk(walking)
+        walking = self._locomote(a, free)
         walking |= self._walk_up(a, free)
         pushed = self._separate_robots()
         self._keep_on_pitch()
@@ -195,18 +200,29 @@ class TacticalWorld:
         self._down_left -= self._down_left > 0
         return WorldEvents(kicker=kicker, toucher=toucher, fell=fell, launched=launched, passing=passing)
 
-    def _turn(self, a: np.ndarray, free: np.ndarray) -> None:
-        turn = (free & (a == _LEFT)).astype(np.float64) - (free & (a == _RIGHT))
-        turning = turn != 0.0
-        if not turning.any():
-            return
-        c, s = self._turn_cos, turn * self._turn_sin
-        fx, fy = self._facing[..., 0], self._facing[..., 1]
-        turned = _unit(np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1))
-        self._facing = np.where(turning[..., None], turned, self._facing)
-
-    def _walk(self, walking: np.ndarray) -> None:
-        self._xy += (walking * self._walk_step_m)[..., None] * self._facing
+    def _locomote(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """WALK, TURN_* and STAY through the body's delay and ramps (`envs.locomotion`): turn, then step along
+        the new heading; (B, R) bool: the robots that stepped forward. A robot kicking, lying, or told SHOOT or
+        PASS (it walks up, or stands) has stopped, and has STAY on the way to its walk."""
+        c = self.calibration
+        walks = free & (a != _SHOOT) & (a != _PASS)
+        command = np.where(walks, a, _STAY).astype(np.int8)
+        if self._walk_commands:
+            self._walk_commands.append(command)
+            command = self._walk_commands.pop(0)
+        want_speed, want_turn, stop = commanded_rates(command, c.walk_speed_mps, c.turn_rate_radps)
+        speed, turn, went, turned = ramp_rates(self._speed, self._turn_rate, want_speed, want_turn, stop,
+                                               c.walk_accel_mps2, c.turn_accel_radps2, self.tick_s)
+        self._speed, self._turn_rate = np.where(walks, speed, 0.0), np.where(walks, turn, 0.0)
+        turning = walks & (turned != 0.0)
+        if turning.any():
+            angle = turned[turning]
+            c_, s_ = np.cos(angle), np.sin(angle)
+            fx, fy = self._facing[turning, 0], self._facing[turning, 1]
+            self._facing[turning] = _unit(np.stack([c_ * fx - s_ * fy, s_ * fx + c_ * fy], axis=-1))
+        stepping = walks & (went > 0.0)
+        self._xy += np.where(stepping, went, 0.0)[..., None] * self._facing
+        return stepping
 
     def _walk_up(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
         """Step the robots told to SHOOT or PASS, or walking up already, toward their kick poses; those lined up

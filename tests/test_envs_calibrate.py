@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from envs.calibrate import (
@@ -18,6 +19,18 @@ from envs.calibrate import (
     main,
 )
 from envs.calibration import CALIBRATION_RANGES, load_calibration
+from envs.locomotion import replay
+from envs.tactical import DECISION_TICK_S
+
+RAMPS = (0.5, 3.0, 1)  # the walk's and the turn's acceleration, and the delay in ticks, the synthetic ticks show
+
+
+def _ramp_ticks(n=150, walk=0.28, turn=0.75, ramps=RAMPS, seed=3):
+    """Random WALK / TURN_* / STAY held 1-5 ticks, as the body would go if it ramped as `envs.locomotion` says."""
+    rng = np.random.default_rng(seed)
+    actions = np.repeat(rng.choice([0, 1, 2, 4], n), rng.integers(1, 6, n))[:n]
+    went, turned = replay(actions, walk, turn, *ramps, DECISION_TICK_S)
+    return [(int(a), float(w), float(t)) for a, w, t in zip(actions, went, turned, strict=True)]
 
 
 def _kick(travel_m=3.0, v0=1.2, error=0.02, ball_from_torso_m=0.2, bearing=0.3) -> KickRecord:
@@ -41,7 +54,8 @@ def _measurements(**kw) -> Measurements:
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
                      restitutions=[0.5, 0.7], walk_pushes_mps=[0.84, 0.98], contact_ticks=40, collision_falls=2,
                      falls=[FallRecord(True, False, 3.0, 1, False), FallRecord(False, False, 5.0, 1, False),
-                            FallRecord(True, True, 7.0, 2, False), FallRecord(True, True, 12.0, GETUP_TRIES, True)])
+                            FallRecord(True, True, 7.0, 2, False), FallRecord(True, True, 12.0, GETUP_TRIES, True)],
+                     ramp_ticks=_ramp_ticks())
     for k, v in kw.items():
         setattr(m, k, v)
     return m
@@ -50,6 +64,10 @@ def _measurements(**kw) -> Measurements:
 def test_parameters_follow_from_the_measurements():
     cal, notes = calibration_from(_measurements())
     assert cal.turn_rate_radps == pytest.approx(0.75)
+    # the ramps that made the ticks, found again; the note says how much better than rates taken at once
+    assert (cal.walk_accel_mps2, cal.turn_accel_radps2) == pytest.approx(RAMPS[:2])
+    assert cal.walk_delay_s == pytest.approx(RAMPS[2] * DECISION_TICK_S)
+    assert "rms error of the turn over 1 s windows 0.000 rad" in notes["turn_accel_radps2"]
     assert cal.approach_speed_mps == pytest.approx(0.4 / 2.0)
     assert cal.kick_contact_s == pytest.approx(1.5) and cal.kick_duration_s == pytest.approx(2.8)  # the shot's
     assert cal.pass_contact_s == pytest.approx(0.1) and cal.pass_duration_s == pytest.approx(0.4)  # the pass's
@@ -70,6 +88,11 @@ def test_parameters_follow_from_the_measurements():
     assert cal.getup_tries == GETUP_TRIES
     assert "1 of 4 falls ended in the referee's placement" in notes["getup_failure_chance"]
     assert set(notes) == set(CALIBRATION_RANGES)
+
+
+def test_too_few_ramp_ticks_is_an_error():
+    with pytest.raises(RuntimeError, match="only 3 ticks of random commands"):
+        calibration_from(_measurements(ramp_ticks=_ramp_ticks(n=3), ramp_fell=True))
 
 
 def test_no_fall_toppled_is_an_error():
@@ -104,6 +127,7 @@ def test_no_kick_at_all_is_an_error():
 
 @pytest.mark.parametrize("argv, message", [(["--kicks", "1"], "--kicks must be in 2..200"),
                                            (["--falls", "0"], "--falls must be in 2..200"),
+                                           (["--ramp-s", "1"], "--ramp-s must be in 2..600"),
                                            (["--out", "/no/such/folder/cal.json"], "does not exist")])
 def test_bad_arguments_are_named(argv, message, capsys):
     with pytest.raises(SystemExit):
@@ -113,12 +137,13 @@ def test_bad_arguments_are_named(argv, message, capsys):
 
 def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     out = tmp_path / "calibration.json"
-    assert main(["--kicks", "2", "--falls", "2", "--out", str(out)]) == 0
+    assert main(["--kicks", "2", "--falls", "2", "--ramp-s", "4", "--out", str(out)]) == 0
     cal = load_calibration(out)
     # the body's figures (issue 12): walk >= 0.30 m/s, turn >= 1.5 rad/s; a walk-up kick rolls the ball about
     # as far as asked and lines up within seconds
     assert cal.walk_speed_mps >= 0.30
     assert cal.turn_rate_radps >= 1.5
+    assert 0.05 <= cal.walk_accel_mps2 <= 3.0 and 0.25 <= cal.turn_accel_radps2 <= 12.0  # the body ramps
     assert 0.5 < cal.kick_roll_ratio < 1.5
     assert cal.kick_contact_s < cal.kick_duration_s <= 4.0  # the first kick is a shot, the second a pass
     assert cal.pass_contact_s < cal.pass_duration_s <= 4.0

@@ -8,6 +8,7 @@ import pytest
 from envs.actions import Action
 from envs.calibration import load_calibration
 from envs.field import field_for_team_size
+from envs.locomotion import replay
 from envs.possession import CONTROL_RADIUS_M
 from envs.tactical import TacticalWorld
 
@@ -23,12 +24,44 @@ def world():
     return w
 
 
-def test_walk_and_turn_at_calibrated_rates():
+def test_walk_and_turn_reach_the_calibrated_rates_through_the_bodys_delay_and_ramps():
+    """Each tick goes and turns as `envs.locomotion` replays the commands, and after the ramps at the calibrated
+    rates: robot 0 walks, robot 1 turns left."""
     w = world()
-    for _ in range(5):
+    ticks = 12
+
+    def replayed(action):
+        return replay(np.full(ticks, action), CAL.walk_speed_mps, CAL.turn_rate_radps, CAL.walk_accel_mps2,
+                      CAL.turn_accel_radps2, round(CAL.walk_delay_s / w.tick_s), w.tick_s)
+
+    (went, _), (_, turned) = replayed(WALK), replayed(LEFT)
+    x, heading = [], []
+    for _ in range(ticks):
         w.step(np.array([[WALK, LEFT]]))
-    assert w.robot_xy_m[0, 0, 0] == pytest.approx(-2.0 + 5 * CAL.walk_speed_mps * w.tick_s)
-    assert w.robot_heading_rad[0, 1] == pytest.approx(5 * CAL.turn_rate_radps * w.tick_s)
+        x.append(w.robot_xy_m[0, 0, 0])
+        heading.append(w.robot_heading_rad[0, 1])
+    np.testing.assert_allclose(np.diff(x, prepend=-2.0), went, atol=1e-12)
+    np.testing.assert_allclose(np.diff(np.unwrap(heading), prepend=0.0), turned, atol=1e-12)
+    assert went[0] == 0.0 < went[2] < went[-1] == pytest.approx(CAL.walk_speed_mps * w.tick_s)  # delayed, ramped
+    assert turned[-1] == pytest.approx(CAL.turn_rate_radps * w.tick_s)
+
+
+def test_a_turn_carries_on_after_the_robot_is_told_to_walk_and_a_stay_ends_the_stride_at_once():
+    w = world()
+    for _ in range(10):
+        w.step(np.array([[LEFT, WALK]]))
+    heading, x = [w.robot_heading_rad[0, 0]], [w.robot_xy_m[0, 1, 0]]
+    for _ in range(3):
+        w.step(np.array([[WALK, STAY]]))
+        heading.append(w.robot_heading_rad[0, 0])
+        x.append(w.robot_xy_m[0, 1, 0])
+    delay, heading = round(CAL.walk_delay_s / w.tick_s), np.unwrap(heading)
+    # the turn goes on at full rate until the WALK reaches the walk, then slows down without stopping at once
+    assert np.diff(heading)[:delay] == pytest.approx(CAL.turn_rate_radps * w.tick_s)
+    assert 0.0 < np.diff(heading)[delay] < CAL.turn_rate_radps * w.tick_s
+    # the walking robot 1 goes on for the delay, then stops within a tick
+    assert np.diff(x)[:delay] == pytest.approx(CAL.walk_speed_mps * w.tick_s)
+    assert np.diff(x)[delay + 1:] == pytest.approx(0.0)
 
 
 def test_one_shoot_is_the_whole_walk_up_kick_toward_the_goal():
@@ -96,7 +129,8 @@ def test_a_walk_up_gives_up_when_the_ball_is_moved_away():
     xy = w.robot_xy_m[0, 0].copy()
     events = w.step(np.array([[WALK, STAY]]))
     assert not w.robot_busy[0, 0] and w.robot_xy_m[0, 0] == pytest.approx(xy)  # it stood, and is free again
-    w.step(np.array([[WALK, STAY]]))
+    for _ in range(1 + round(CAL.walk_delay_s / w.tick_s)):  # its WALK reaches the walk after the body's delay
+        w.step(np.array([[WALK, STAY]]))
     assert w.robot_xy_m[0, 0, 0] > xy[0] and events.kicker[0] != 0
 
 
@@ -164,11 +198,20 @@ def test_a_ball_walked_into_leaves_at_the_calibrated_push_speed():
         w.place_robots(np.array([True]), np.array([[[-1.0, 1.0], [2.0, -1.5]]]), np.zeros((1, 2)))
         w.place_ball(np.array([True]), np.array([[0.0, 1.0]]))
         top = 0.0
-        for _ in range(15):
+        for _ in range(25):  # from standing: the body's delay and ramp, then 0.6 m at the walk speed
             w.step(np.array([[WALK, STAY]]))
             top = max(top, float(np.hypot(*w.ball_velocity_mps[0])))
         # the push, less the roll's deceleration within the tick it came in
         assert top == pytest.approx(cal.walk_push_ratio * cal.walk_speed_mps, abs=cal.ball_rolling_decel_mps2 * 0.2)
+
+
+def walk_into_until_a_fall(w, ticks=10):
+    """Robot 0 walks into robot 1 (standing) until one falls: that tick's events."""
+    for _ in range(ticks):
+        events = w.step(np.array([[WALK, STAY]]))
+        if events.fell[0].any():
+            return events
+    raise AssertionError(f"no fall in {ticks} ticks of walking into a robot")
 
 
 def test_fall_chance_one_makes_pushers_fall():
@@ -177,7 +220,7 @@ def test_fall_chance_one_makes_pushers_fall():
     cal = replace(CAL, fall_chance_per_contact_tick=1.0)
     w = TacticalWorld(1, 1, calibration=cal, seed=0)
     w.place_robots(np.array([True]), np.array([[[0.0, 0.0], [0.3, 0.0]]]), np.zeros((1, 2)))
-    events = w.step(np.array([[WALK, STAY]]))
+    events = walk_into_until_a_fall(w)
     assert events.fell[0].tolist() == [True, False] and w.robot_fallen[0, 0]
     xy = w.robot_xy_m[0, 0].copy()
     w.step(np.array([[WALK, STAY]]))
@@ -193,7 +236,7 @@ def test_a_fallen_robot_lies_for_its_get_up_tries(failure, ticks):
                   getup_failure_chance=failure, getup_tries=3)
     w = TacticalWorld(1, 1, calibration=cal, seed=0)
     w.place_robots(np.array([True]), np.array([[[0.0, 0.0], [0.27, 0.0]]]), np.zeros((1, 2)))
-    assert w.step(np.array([[WALK, STAY]])).fell[0, 0]
+    assert walk_into_until_a_fall(w).fell[0, 0]
     down = 1
     while w.robot_fallen[0, 0]:
         w.step(np.array([[WALK, STAY]]))
