@@ -34,6 +34,7 @@ from tqdm import tqdm
 
 from .actions import Action
 from .field import field_for_team_size
+from .locomotion import odometry
 from .match import SoccerMatch
 from .observation import ObservationBuilder
 from .possession import NO_ROBOT, ball_controller, ball_distances_m
@@ -190,13 +191,16 @@ def play_duel(world, seconds: float) -> PlayTrace:
     teams = [scripted_team("chaser"), scripted_team("chaser")]
     trace = PlayTrace(seconds=seconds, robots=2 * n)
     owner = NO_ROBOT
+    odo = np.zeros((1, 2 * n, 2))
     for t in range(round(seconds / world.tick_s)):
         dist = ball_distances_m(world.robot_xy_m, world.ball_xy_m)
         controller = ball_controller(dist, ~world.robot_fallen)
         obs = builder.build(world.robot_xy_m, world.robot_heading_rad, world.ball_xy_m, controller,
-                            world.robot_busy | world.robot_fallen)
+                            world.robot_busy | world.robot_fallen, odo)
         a = np.concatenate([teams[0].act(obs[0, :n]), teams[1].act(obs[0, n:])])[None]
+        xy, heading = world.robot_xy_m.copy(), world.robot_heading_rad
         events = world.step(a)
+        odo = odometry(xy, heading, world.robot_xy_m, world.robot_heading_rad, world.tick_s)
         trace.falls += int(events.fell.sum())
         if math.isnan(trace.first_touch_s) and events.toucher[0] != NO_ROBOT:
             trace.first_touch_s = (t + 1) * world.tick_s

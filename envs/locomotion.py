@@ -61,3 +61,14 @@ def replay(actions: np.ndarray, walk_speed_mps: float, turn_rate_radps: float, w
         speed, turn, went[k], turned[k] = ramp_rates(speed, turn, want_speed[k], want_turn[k], stop[k],
                                                      walk_accel_mps2, turn_accel_radps2, dt_s)
     return went, turned
+
+
+def odometry(xy_before: np.ndarray, heading_before: np.ndarray, xy_after: np.ndarray, heading_after: np.ndarray,
+             dt_s: float) -> np.ndarray:
+    """(..., 2) what each robot's odometry says of a tick: forward speed along its heading at the tick's start
+    [m/s] and turn rate [rad/s, left positive], from its poses (..., 2) [m] and headings (...) [rad] before and
+    after. The same in both worlds, and the same in the mirror (a half turn changes neither)."""
+    moved = xy_after - xy_before
+    forward = moved[..., 0] * np.cos(heading_before) + moved[..., 1] * np.sin(heading_before)
+    turned = (heading_after - heading_before + np.pi) % (2.0 * np.pi) - np.pi
+    return np.stack([forward, turned], axis=-1) / dt_s

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .field import Field
+from .locomotion import odometry
 from .observation import ObservationBuilder
 from .possession import ball_controller, ball_distances_m
 from .referee import MATCH_LENGTH_S, Referee
@@ -48,6 +49,7 @@ class SoccerMatch:
         goals = np.array([[self.field.half_length_m, 0.0], [-self.field.half_length_m, 0.0]])
         self._target_goal = np.repeat(goals, n, axis=0)  # (R, 2) the goal each robot attacks
         self._rows = np.arange(self.num_matches)
+        self._odometry = np.zeros((self.num_matches, 2 * n, 2))  # each robot's, over the last tick (`observe`)
 
     def reset(self, mask: np.ndarray | None = None, seed: int | None = None) -> np.ndarray:
         """Start the masked matches (all by default) from kick-off; seed reseeds the world and the referee first
@@ -58,6 +60,7 @@ class SoccerMatch:
         mask = np.ones(self.num_matches, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self.referee.start_match(self.world, mask)
         self.stats.reset(mask)
+        self._odometry[mask] = 0.0
         return self.observe()[0]
 
     def observe(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,16 +70,22 @@ class SoccerMatch:
         standing = ~w.robot_fallen
         controller = ball_controller(dist, standing)
         obs = self.observer.build(w.robot_xy_m, w.robot_heading_rad, w.ball_xy_m, controller,
-                                  w.robot_busy | ~standing)
+                                  w.robot_busy | ~standing, self._odometry)
         return obs, dist, controller
 
     def step(self, primitives: np.ndarray) -> MatchTick:
         """One decision tick: actions (B, R) `envs.actions.Action` values for every robot."""
         w = self.world
         prev_ball = w.ball_xy_m.copy()
+        xy, heading = w.robot_xy_m.copy(), w.robot_heading_rad
         events = w.step(primitives)
+        xy_after, heading_after = w.robot_xy_m.copy(), w.robot_heading_rad
         shot = self._shots(events.kicker)
         scorer, out = self.referee.officiate(w, prev_ball, events.toucher)
+        self._odometry = odometry(xy, heading, xy_after, heading_after, w.tick_s)
+        # a robot the referee set down (kick-off, a fallen one placed) starts from standing
+        placed = (w.robot_xy_m != xy_after).any(axis=-1) | (w.robot_heading_rad != heading_after)
+        self._odometry[placed] = 0.0
         obs, dist, controller = self.observe()
         to_goal = w.robot_xy_m - self._target_goal
         goal_dist = np.sqrt(to_goal[..., 0] ** 2 + to_goal[..., 1] ** 2)

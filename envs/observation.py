@@ -11,6 +11,10 @@ of N (team frame: the team attacks +x; team 1's frame is the world turned half a
 | P_oppo | 2N | opponents' (x, y) [m] in index order |
 | heading | 2 | cos, sin of this robot's heading in the team frame |
 | busy | 1 | 1 while a walk-up kick is in progress, from the tick it is told (commands are ignored), also while fallen |
+| odometry | 2 | this robot's forward speed [m/s] and turn rate [rad/s, left +] over the last tick (`envs.locomotion`) |
+
+The odometry is what the robot's own legs tell it (a NAO's walk reports it): a turn still running after the
+robot was told to walk is in it, which the positions alone do not show.
 """
 
 from __future__ import annotations
@@ -22,10 +26,14 @@ import numpy as np
 
 from .field import MAX_TEAM_SIZE, MIN_TEAM_SIZE, Field
 
+# the odometry's bounds: forward speed [m/s], turn rate [rad/s] (a robot pushed apart or bounced may exceed the
+# walk's own rates; the observation is not clipped to them)
+ODOMETRY_BOUNDS = np.array([5.0, 20.0], dtype=np.float32)
+
 
 @dataclass(frozen=True)
 class ObservationLayout:
-    """Where each part of s_t sits in a robot's observation vector (length 6N + 5)."""
+    """Where each part of s_t sits in a robot's observation vector (length 6N + 7)."""
 
     team_size: int
 
@@ -57,8 +65,13 @@ class ObservationLayout:
         return 6 * self.team_size + 4
 
     @property
+    def odometry(self) -> slice:
+        s = 6 * self.team_size + 5
+        return slice(s, s + 2)
+
+    @property
     def size(self) -> int:
-        return 6 * self.team_size + 5
+        return 6 * self.team_size + 7
 
     def bounds(self, field: Field) -> tuple[np.ndarray, np.ndarray]:
         """Low and high of every entry: positions within the field and its border strip [m]."""
@@ -70,6 +83,8 @@ class ObservationLayout:
         low = -high
         low[self.control] = 0.0
         low[self.busy] = 0.0
+        high[self.odometry] = ODOMETRY_BOUNDS
+        low[self.odometry] = -ODOMETRY_BOUNDS
         return low, high
 
 
@@ -77,11 +92,11 @@ _TEAM_SIZE_OF_LENGTH = {ObservationLayout(n).size: n for n in range(MIN_TEAM_SIZ
 
 
 def team_size_of(observations: np.ndarray) -> int:
-    """N from the length of observation rows (..., 6N + 5), the inverse of `ObservationLayout.size`, or a
+    """N from the length of observation rows (..., 6N + 7), the inverse of `ObservationLayout.size`, or a
     ValueError."""
     d = observations.shape[-1]
     if d not in _TEAM_SIZE_OF_LENGTH:
-        raise ValueError(f"observation length {d} is not 6N + 5 for a team size N in {MIN_TEAM_SIZE}..{MAX_TEAM_SIZE}")
+        raise ValueError(f"observation length {d} is not 6N + 7 for a team size N in {MIN_TEAM_SIZE}..{MAX_TEAM_SIZE}")
     return _TEAM_SIZE_OF_LENGTH[d]
 
 
@@ -98,7 +113,7 @@ def viewing_order(team_size: int) -> np.ndarray:
 
 
 class ObservationBuilder:
-    """Builds (B, 2N, 6N + 5) float32 observations for every robot of B matches with one gather.
+    """Builds (B, 2N, 6N + 7) float32 observations for every robot of B matches with one gather.
 
     Per match, a source row holds every number any robot sees, in both teams' frames; a fixed (2N, D)
     index table says which source entry fills each robot's each observation entry.
@@ -110,13 +125,13 @@ class ObservationBuilder:
         self._team = np.repeat(np.arange(2), team_size)
         self._heading_offset = np.where(self._team == 1, math.pi, 0.0)
         # source row: xy world (2R) | xy team 1 (2R) | ball world (2) | ball team 1 (2) | control (R)
-        #             | cos, sin in own frame (2R) | busy (R)
-        self._src = np.zeros((num_matches, 9 * r + 4), dtype=np.float32)
+        #             | cos, sin in own frame (2R) | busy (R) | odometry (2R)
+        self._src = np.zeros((num_matches, 10 * r + 4), dtype=np.float32)
         self._index = self._index_table(team_size)
 
     def _index_table(self, team_size: int) -> np.ndarray:
         lay, r = self.layout, 2 * team_size
-        xy0, xy1, ball0, ctrl, head, busy = 0, 2 * r, 4 * r, 4 * r + 4, 5 * r + 4, 7 * r + 4
+        xy0, xy1, ball0, ctrl, head, busy, odo = 0, 2 * r, 4 * r, 4 * r + 4, 5 * r + 4, 7 * r + 4, 8 * r + 4
         order = viewing_order(team_size)
         table = np.zeros((r, lay.size), dtype=np.int64)
         for i in range(r):
@@ -128,11 +143,12 @@ class ObservationBuilder:
             table[i, lay.control] = ctrl + order[i]
             table[i, lay.heading] = head + 2 * i + np.arange(2)
             table[i, lay.busy] = busy + i
+            table[i, lay.odometry] = odo + 2 * i + np.arange(2)
         return table
 
     def build(self, robot_xy_m: np.ndarray, heading_rad: np.ndarray, ball_xy_m: np.ndarray,
-              controller: np.ndarray, busy: np.ndarray) -> np.ndarray:
-        """A fresh (B, 2N, D) array. controller (B,) index or -1; busy (B, 2N) bool."""
+              controller: np.ndarray, busy: np.ndarray, odometry: np.ndarray) -> np.ndarray:
+        """A fresh (B, 2N, D) array. controller (B,) index or -1; busy (B, 2N) bool; odometry (B, 2N, 2)."""
         src, b, r = self._src, robot_xy_m.shape[0], robot_xy_m.shape[1]
         xy = robot_xy_m.reshape(b, 2 * r)
         src[:, : 2 * r] = xy
@@ -145,4 +161,5 @@ class ObservationBuilder:
         np.cos(h, out=head[..., 0])
         np.sin(h, out=head[..., 1])
         src[:, 7 * r + 4: 8 * r + 4] = busy
+        src[:, 8 * r + 4: 10 * r + 4] = odometry.reshape(b, 2 * r)
         return np.take(src, self._index, axis=1)

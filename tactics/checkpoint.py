@@ -16,6 +16,7 @@ from pathlib import Path
 import torch as th
 
 from envs.actions import ACTION_NAMES
+from tactics.features import FEATURE_SIZE
 
 FORMAT = "nao-soccer-tactics"
 FORMAT_VERSION = 1
@@ -24,6 +25,8 @@ ALGOS = ("dqn", "ppo", "hrl", "ac", "mfac")
 
 # What a checkpoint without an "actions" entry was trained on: the paper's five primitives, before PASS.
 PAPER_ACTIONS = ("walk", "turn_left", "turn_right", "kick", "stay")
+# ... and one without a "features" entry saw: the features before the odometry (2026-12-24)
+FEATURES_BEFORE_ODOMETRY = 40
 
 
 class CheckpointError(ValueError):
@@ -31,12 +34,19 @@ class CheckpointError(ValueError):
 
 
 def check_action_space(metadata: dict, path: str | Path = "the checkpoint") -> None:
-    """A CheckpointError naming both action spaces when a checkpoint's is not this code's (`envs.actions`)."""
+    """A CheckpointError naming both when a checkpoint's action space (`envs.actions`) or the size of the features
+    it reads (`tactics.features`) is not this code's."""
     actions = tuple(metadata.get("actions", PAPER_ACTIONS))
     if actions != ACTION_NAMES:
         raise CheckpointError(
             f"{path} was trained on the action space {list(actions)} ({len(actions)} actions); this code's is "
             f"{list(ACTION_NAMES)} ({len(ACTION_NAMES)}): retrain it with `python -m tactics.train` (the models "
+            "shipped in models/ are on this code's)")
+    features = int(metadata.get("features", FEATURES_BEFORE_ODOMETRY))
+    if features != FEATURE_SIZE:
+        raise CheckpointError(
+            f"{path} was trained on {features} observation features; this code's policies read {FEATURE_SIZE} "
+            "(since 2026-12-24 with the robot's odometry): retrain it with `python -m tactics.train` (the models "
             "shipped in models/ are on this code's)")
 
 

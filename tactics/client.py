@@ -130,7 +130,7 @@ class PolicyClient:
     # -- acting -----------------------------------------------------------------------------------------------
 
     def act(self, observation: np.ndarray, tick: int | None = None) -> int:
-        """This tick's primitive for the observation (6N + 5 floats), or STAY if none comes within timeout_s."""
+        """This tick's primitive for the observation (6N + 7 floats), or STAY if none comes within timeout_s."""
         return self.receive(self.send(observation, tick))
 
     def send(self, observation: np.ndarray, tick: int | None = None) -> int:

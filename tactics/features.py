@@ -16,10 +16,11 @@ field's half length, so the numbers stay near [-1, 1] on any scaled field.
 | busy | 1 | walking up to kick, kicking, or fallen |
 | control | 3 | this robot / a teammate / an opponent controls the ball |
 | ball rank | 1 | share of teammates nearer the ball than this robot (0: it is the nearest) |
+| odometry | 2 | forward speed over ODOMETRY_SCALE[0], turn rate over ODOMETRY_SCALE[1], over the last tick |
 | teammates | 3K | the K nearest teammates: body-frame (x, y) and distance, nearest first (see below) |
 | opponents | 3K | the K nearest opponents, likewise |
 
-K = NEIGHBOURS = 3, so the size (FEATURE_SIZE = 40) does not depend on the team size. A team of fewer than K + 1
+K = NEIGHBOURS = 3, so the size (FEATURE_SIZE = 42) does not depend on the team size. A team of fewer than K + 1
 (2 v 2, 3 v 3) fills the missing neighbours with its farthest one, so a policy trained at 4 v 4 sees neighbours
 where neighbours can stand. A ghost straight behind, as before, put every method trained at 4 v 4 off its
 training distribution, and they lost small matches they now win (RESULTS.md, "Team size").
@@ -34,7 +35,8 @@ from envs.observation import ObservationLayout, team_size_of
 
 NEIGHBOURS = 3  # nearest teammates and nearest opponents a robot sees, each
 PAD_DISTANCE = 2.0  # with no neighbour at all (a team of one), each sits this far, in half lengths, straight behind
-FEATURE_SIZE = 3 + 3 + 3 + 2 + 4 + 2 + 1 + 3 + 1 + 6 * NEIGHBOURS
+ODOMETRY_SCALE = (0.3, 2.0)  # about the walk's speed [m/s] and the turn's rate [rad/s]
+FEATURE_SIZE = 3 + 3 + 3 + 2 + 4 + 2 + 1 + 3 + 1 + 2 + 6 * NEIGHBOURS
 BUSY_FEATURE = 17  # index of the busy flag
 
 
@@ -63,7 +65,7 @@ def _nearest(body_xy: np.ndarray, k: int) -> np.ndarray:
 
 
 def robot_features(observations: np.ndarray) -> np.ndarray:
-    """(M, 6N + 5) team-frame observations -> (M, FEATURE_SIZE) float32 features (module docstring)."""
+    """(M, 6N + 7) team-frame observations -> (M, FEATURE_SIZE) float32 features (module docstring)."""
     obs = np.asarray(observations, dtype=np.float32)
     n = team_size_of(obs)
     lay = ObservationLayout(n)
@@ -90,6 +92,7 @@ def robot_features(observations: np.ndarray) -> np.ndarray:
         me * scale, ball * scale, obs[:, lay.heading], obs[:, lay.busy: lay.busy + 1],
         control[:, :1], control[:, 1:n].max(axis=1, keepdims=True, initial=0.0),
         control[:, n:].max(axis=1, keepdims=True), rank,
+        obs[:, lay.odometry] / np.array(ODOMETRY_SCALE, dtype=np.float32),
         _nearest(body(mates), NEIGHBOURS), _nearest(body(foes), NEIGHBOURS),
     ]
     return np.concatenate(parts, axis=1).astype(np.float32)

@@ -8,6 +8,7 @@ import torch as th
 
 from envs.actions import ACTION_NAMES
 from tactics.checkpoint import check_action_space, check_algo, load_checkpoint, save_checkpoint
+from tactics.features import FEATURE_SIZE
 from tactics.hierarchy import HIGH_LEVELS, HighLevel, HighLevelSettings
 from tactics.options import DELTA_TICKS, OptionVecEnv
 from tactics.sb3_baselines import DQNSettings, PaperPPO, PPOSettings, make_dqn
@@ -38,7 +39,7 @@ class Learner:
     def policy_metadata(self) -> dict:
         """What `tactics.policy.policy_from_checkpoint` needs besides the weights."""
         return {"algo": self.algo, "hidden": self.hidden, "delta_ticks": self.delta_ticks,
-                "decision_ticks": self.decision_ticks, "actions": list(ACTION_NAMES)}
+                "decision_ticks": self.decision_ticks, "actions": list(ACTION_NAMES), "features": FEATURE_SIZE}
 
 
 def build_learner(algo: str, opponent: str, seed: int, num_matches: int, hidden: int = 64,

@@ -1,4 +1,4 @@
-"""Team policies the match and server layers call: act(observations (M, 6N + 5)) -> primitives (M,), any method.
+"""Team policies the match and server layers call: act(observations (M, 6N + 7)) -> primitives (M,), any method.
 
 `load_policy(path_or_name)` gives one for a checkpoint file, a shipped method ("ppo", ...: models/<algo>/)
 or a scripted team ("formation", ...). Rows are robots grouped by team in robot order (M = k N for k

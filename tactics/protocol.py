@@ -36,7 +36,7 @@ connection still lives when another connection asks for that robot: a robot igno
 for. Decoding (the `msgpack` C extension) builds nothing but msgpack's plain types: no ext types (timestamps
 included), no pickle, map keys str or bytes only, strings valid UTF-8, exactly one object per message, at most
 MAX_ENTRIES per map or array and nesting within msgpack's depth limit; the observation is read with
-numpy.frombuffer from a bin of the exact length (6N + 5 floats). Every check that fails raises ProtocolError
+numpy.frombuffer from a bin of the exact length (6N + 7 floats). Every check that fails raises ProtocolError
 with a code from ERROR_CODES, which the server sends back as an error reply.
 """
 
@@ -110,7 +110,7 @@ class Observation:
     team: str
     robot: int
     tick: int
-    values: np.ndarray = field(repr=False)  # (6N + 5,) float32 or float64
+    values: np.ndarray = field(repr=False)  # (6N + 7,) float32 or float64
     type = "obs"
 
     def fields(self) -> dict:
@@ -293,11 +293,11 @@ _PARSERS = {"hello": _parse_hello, "obs": _parse_observation, "bye": _parse_bye,
 
 
 def check_observation(values: np.ndarray, team_size: int) -> None:
-    """A ProtocolError unless values is a flat vector of 6N + 5 finite floats."""
+    """A ProtocolError unless values is a flat vector of 6N + 7 finite floats."""
     expected = ObservationLayout(team_size).size
     if values.ndim != 1 or values.shape[0] != expected:
         raise ProtocolError("bad_observation", f"observation of shape {values.shape}; expected ({expected},) "
-                            f"= 6N + 5 for team size {team_size}")
+                            f"= 6N + 7 for team size {team_size}")
 
 
 def robot_name(team: str, robot: int) -> str:

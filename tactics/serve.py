@@ -612,7 +612,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--sync-timeout-s", type=float, default=DEFAULT_SYNC_TIMEOUT_S,
                         help="sync: drop robots silent this long into a round [s]")
     parser.add_argument("--token", help=f"shared token (default: ${TOKEN_ENV} if set; never shown here)")
-    parser.add_argument("--team-size", type=int, default=4, help="robots per team, N (observations are 6N + 5)")
+    parser.add_argument("--team-size", type=int, default=4, help="robots per team, N (observations are 6N + 7)")
     parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"],
                         help="log verbosity")
     args = parser.parse_args(argv)

@@ -86,4 +86,4 @@ def test_vec_env_slots_seeding_and_auto_reset():
 def test_vec_env_self_play_has_all_robots():
     vec = make_vec_env(2, team_size=3, seed=0)
     assert vec.num_envs == 2 * 6
-    assert vec.reset().shape == (12, 6 * 3 + 5)
+    assert vec.reset().shape == (12, 6 * 3 + 7)

@@ -38,5 +38,5 @@ def test_registry_order_and_unknown_name():
 
 
 def test_bad_observation_length():
-    with pytest.raises(ValueError, match="6N \\+ 5"):
+    with pytest.raises(ValueError, match="6N \\+ 7"):
         scripted_team("chaser").act(np.zeros((4, 12)))

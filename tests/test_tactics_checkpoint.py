@@ -11,6 +11,7 @@ import torch as th
 from envs import make_match
 from envs.actions import ACTION_COUNT
 from tactics.checkpoint import ALGOS, CheckpointError, load_checkpoint, save_checkpoint
+from tactics.features import FEATURE_SIZE
 from tactics.methods import build_learner, learner_state, restore_learner, save_learner
 from tactics.policy import load_policy, policy_from_checkpoint
 
@@ -122,3 +123,20 @@ def test_a_checkpoint_of_another_action_space_names_both(actions, tmp_path):
         load_policy(path)
     with pytest.raises(CheckpointError, match="action space"):
         restore_learner(build_learner("ppo", "static", seed=1, num_matches=1), path)
+
+
+def test_a_checkpoint_from_before_the_odometry_names_both_feature_sizes(tmp_path):
+    """A model that read the 40 features before the odometry (no "features" entry) is refused by name, not by a
+    shape error from torch, at loading and at resuming."""
+    learner = build_learner("mfac", "static", seed=1, num_matches=1)
+    path = tmp_path / "old.pt"
+    save_learner(path, learner, {})
+    state, meta = load_checkpoint(path)
+    assert meta["features"] == FEATURE_SIZE
+    meta.pop("features")
+    save_checkpoint(path, "mfac", state, meta)
+    with pytest.raises(CheckpointError, match=rf"trained on 40 observation features; this code's policies read "
+                                              rf"{FEATURE_SIZE}"):
+        load_policy(path)
+    with pytest.raises(CheckpointError, match="observation features"):
+        restore_learner(build_learner("mfac", "static", seed=1, num_matches=1), path)

@@ -52,7 +52,7 @@ FORMATION = scripted_team("formation")
 
 @pytest.fixture(scope="module")
 def rollout() -> list[np.ndarray]:
-    """(8, 29) observations of 12 ticks of a self-play formation match, blue_0 .. red_3 (varied, realistic)."""
+    """(8, 31) observations of 12 ticks of a self-play formation match, blue_0 .. red_3 (varied, realistic)."""
     env = envs.make("tactical", team_size=TEAM_SIZE, seed=3)
     obs, _ = env.reset(seed=3)
     frames = []
@@ -204,10 +204,10 @@ BAD_PAYLOADS = {
     "missing robot": (pack(type="hello", team="blue"), "malformed"),
     "negative tick": (pack(**{**obs_fields(GOOD_OBS), "tick": -1}), "malformed"),
     "float tick": (pack(**{**obs_fields(GOOD_OBS), "tick": 1.5}), "malformed"),
-    "obs is a list": (pack(**{**obs_fields(GOOD_OBS), "obs": [0.0] * 29}), "malformed"),
+    "obs is a list": (pack(**{**obs_fields(GOOD_OBS), "obs": [0.0] * 31}), "malformed"),
     "bad dtype": (pack(**{**obs_fields(GOOD_OBS), "dtype": "i8"}), "bad_observation"),
     "partial float": (pack(**{**obs_fields(GOOD_OBS), "obs": b"\x00" * 13}), "bad_observation"),
-    "nan": (pack(**obs_fields(np.full(29, np.nan))), "bad_observation"),
+    "nan": (pack(**obs_fields(np.full(31, np.nan))), "bad_observation"),
     "version 2": (msgpack.packb({"v": 2, "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
     "version '1'": (msgpack.packb({"v": "1", "type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
     "no version": (msgpack.packb({"type": "hello", "team": "blue", "robot": 0}), "wrong_version"),
@@ -515,7 +515,7 @@ def test_client_refuses_bad_observations_locally(start_server, connect, rollout)
     with pytest.raises(ValueError, match="6N"):
         c.act(rollout[0][0][:-2])
     with pytest.raises(ValueError, match="finite"):
-        c.act(np.full(29, np.inf))
+        c.act(np.full(31, np.inf))
 
 
 def test_client_errors_are_clear(start_server):
@@ -601,7 +601,7 @@ def test_command_line_server_serves_and_stops_on_sigterm():
         assert line.startswith("serving static (realtime) on tcp://127.0.0.1:"), line + process.stderr.read()
         port = int(line.rsplit(":", 1)[1])
         with PolicyClient("127.0.0.1", port, 3, "red", timeout_s=WAIT_S, connect_timeout_s=WAIT_S) as c:
-            assert c.act(np.zeros(29)) == STAY and not c.last_command.default
+            assert c.act(np.zeros(31)) == STAY and not c.last_command.default
         process.terminate()
         assert process.wait(WAIT_S) == 0
     finally:
