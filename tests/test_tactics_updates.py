@@ -9,6 +9,7 @@ import torch as th
 from envs import make_match
 from envs.scripted import scripted_team
 from envs.vec_env import SoccerVecEnv
+from tactics.features import FEATURE_SIZE
 from tactics.hierarchy import (
     HighLevelSettings,
     MeanFieldActorCritic,
@@ -50,7 +51,7 @@ def _constant_critic(module: th.nn.Sequential, value: float) -> None:
 def test_smdp_td_error_uses_the_option_discount():
     high = SMDPActorCritic(seed=0)
     _constant_critic(high.critic, 3.0)  # V = 3 everywhere
-    batch = {"state": th.zeros(2, 40), "next_state": th.zeros(2, 40),
+    batch = {"state": th.zeros(2, FEATURE_SIZE), "next_state": th.zeros(2, FEATURE_SIZE),
              "option_return": th.tensor([1.0, -1.0]), "discount": th.tensor([0.5, 0.25])}
     delta = high.td_error(batch)
     # delta = R + gamma^k V' - V = 1 + 1.5 - 3 and -1 + 0.75 - 3
@@ -60,7 +61,7 @@ def test_smdp_td_error_uses_the_option_discount():
 def test_q_critic_target_is_the_policy_weighted_q():
     high = QActorCritic(seed=0)
     _constant_critic(high.critic, 2.0)  # Q(s, o) = 2 for every option, so V(s') = 2 whatever pi
-    batch = {"next_state": th.zeros(1, 40), "mean_now": th.zeros(1, OPTION_COUNT)}
+    batch = {"next_state": th.zeros(1, FEATURE_SIZE), "mean_now": th.zeros(1, OPTION_COUNT)}
     assert float(high.next_state_value(batch)) == pytest.approx(2.0)
 
 
@@ -108,7 +109,7 @@ def test_mean_action_size_does_not_depend_on_team_size(team_size):
 
 def test_mean_field_actor_and_critic_read_the_mean_option():
     high = MeanFieldActorCritic(seed=0)
-    state = th.zeros(1, 40)
+    state = th.zeros(1, FEATURE_SIZE)
     a, b = th.zeros(1, OPTION_COUNT), th.zeros(1, OPTION_COUNT)
     a[0, 0], b[0, 5] = 1.0, 1.0
     assert not th.allclose(high.logits(state, a), high.logits(state, b))
@@ -178,7 +179,7 @@ def test_full_time_hands_sb3_the_terminal_observation_with_the_option_held():
     assert dones.all()
     terminal = np.stack([info["terminal_observation"] for info in infos])
     assert terminal.shape == (env.num_envs, LOW_LEVEL_INPUT_SIZE)
-    assert np.array_equal(terminal[:, 40:48].argmax(axis=1), held)
+    assert np.array_equal(terminal[:, FEATURE_SIZE:FEATURE_SIZE + OPTION_COUNT].argmax(axis=1), held)
     assert len(env.take_batch()["option"]) == 2 * env.num_envs  # one full period, one cut short by full time
 
 
