@@ -28,7 +28,8 @@ _NO_WALK_UP = -1
 class TacticalWorld:
     """B matches, 2N disc-shaped robots and a ball each; every step is array arithmetic over (B, 2N).
 
-    WALK moves a robot along its heading at walk speed, TURN_* turn it in place. SHOOT and PASS are the
+    WALK moves a robot along its heading, TURN_* turn it in place, both through the body's delay and ramps
+    (`envs.locomotion`). SHOOT and PASS are the
     walk-up kick (`envs.actions`): a robot within reach of the ball steps toward its kick pose behind the ball
     on the line to the target (round the ball, if it stands in front of it) and turns onto that line, busy
     (committed) until it gives up or lines up; then it is busy for the kick's duration and, at the foot's
