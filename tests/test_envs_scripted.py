@@ -42,11 +42,13 @@ def test_bad_observation_length():
         scripted_team("chaser").act(np.zeros((4, 12)))
 
 
-def ticks_to_reach(tolerance_rad: float, bearing_rad: float, ticks: int = 100) -> int:
-    """Decision ticks robot 0 of a tactical 4 v 4 takes to steer (`envs.scripted.steer`) to a point 2 m away,
-    bearing_rad off its heading (the others parked far off, the ball too); `ticks` if it never gets there."""
+def ticks_to_reach(monkeypatch, tolerance_rad: float, bearing_rad: float, ticks: int = 100) -> int:
+    """Decision ticks robot 0 of a tactical 4 v 4 takes to steer (`envs.scripted.steer`, walking within
+    tolerance_rad) to a point 2 m away, bearing_rad off its heading (the others parked far off, the ball too);
+    `ticks` if it never gets there."""
     import envs.scripted as scripted
 
+    monkeypatch.setattr(scripted, "STEER_TOLERANCE_RAD", tolerance_rad)
     match = make_match(team_size=N, num_matches=1, seed=0)
     match.reset()
     w = match.world
@@ -55,23 +57,19 @@ def ticks_to_reach(tolerance_rad: float, bearing_rad: float, ticks: int = 100) -
     w.place_ball(np.array([True]), np.array([[1.5, -2.0]]))
     target = np.array([[-1.0 + 2.0 * np.cos(bearing_rad), 2.0 * np.sin(bearing_rad)]])
     stay = int(scripted.STAY)
-    saved, scripted.STEER_TOLERANCE_RAD = scripted.STEER_TOLERANCE_RAD, tolerance_rad
-    try:
-        for k in range(ticks):
-            action = scripted.steer(scripted._View(match.observe()[0][0, :1]), target)
-            if action[0] == stay:
-                return k
-            match.step(np.concatenate([action, np.full(2 * N - 1, stay)])[None])
-    finally:
-        scripted.STEER_TOLERANCE_RAD = saved
+    for k in range(ticks):
+        action = scripted.steer(scripted._View(match.observe()[0][0, :1]), target)
+        if action[0] == stay:
+            return k
+        match.step(np.concatenate([action, np.full(2 * N - 1, stay)])[None])
     return ticks
 
 
 @pytest.mark.parametrize("bearing_rad", [1.0, 2.0, -2.5])
-def test_the_steer_reaches_a_point_off_its_heading_although_the_turn_coasts(bearing_rad):
+def test_the_steer_reaches_a_point_off_its_heading_although_the_turn_coasts(bearing_rad, monkeypatch):
     """The body's turn goes on after the robot is told to walk (`envs.locomotion`): a steer that walks only
     within 0.3 rad of its target circles, as it did on the body; the shipped tolerance gets there in 20 s."""
     from envs.scripted import STEER_TOLERANCE_RAD
 
-    assert ticks_to_reach(STEER_TOLERANCE_RAD, bearing_rad) < 100
-    assert ticks_to_reach(0.3, bearing_rad) == 100
+    assert ticks_to_reach(monkeypatch, STEER_TOLERANCE_RAD, bearing_rad) < 100
+    assert ticks_to_reach(monkeypatch, 0.3, bearing_rad) == 100
