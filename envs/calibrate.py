@@ -1,7 +1,7 @@
 """Measure the tactical world's parameters from the body: the primitives of nao_wbc run in MuJoCo.
 
-    python -m envs.calibrate [--kicks 24] [--falls 16] [--seed 0] [--ramp-s 120] [--out envs/calibration.json]
-                             [--json]
+    python -m envs.calibrate [--kicks 24] [--falls 16] [--seed 0] [--ramp-s 120] [--match-s 1920]
+                             [--out envs/calibration.json] [--json]
 
 Experiments, each on its own floor (one robot unless stated):
   - walk: WALK for 14 s; speed along the heading from 4 s on (the start-up is not the gait);
@@ -25,8 +25,12 @@ Experiments, each on its own floor (one robot unless stated):
     ball positions still kicked (ball travel > KICKED_TRAVEL_M) give reach and cone;
   - bounce: a ball rolled at a standing robot's feet; restitution = speed out / speed in (the ball
     runs up the toe box and rolls back, which returns about all of its speed);
-  - collisions: two robots walking head-on (three lateral offsets); falls per robot per decision tick
-    in contact. With no fall seen the chance is written as 0 and the note gives the 95% upper bound;
+  - falls in play: `--match-s` of scripted 4 v 4 matches (`formation` v `formation` and `chaser` v
+    `formation` in turn, 120 s each, seeded), on a full pitch; for every standing robot and decision tick,
+    whether another robot is within CONTACT_RANGE_M (in contact), the speed at which it and the nearest one
+    closed in over the tick before (`envs.tactical.nearest_contact`), and whether it fell in the next tick.
+    The chance alone is falls / ticks out of contact; in contact, the chance a + b x closing speed of most
+    likelihood (a, b >= 0). With no fall seen a chance is written as 0 and the note gives the 95% upper bound;
   - get-ups: `--falls` pushes that topple a standing robot, forward and backward in turn (seeded impulse and
     direction), every other pair of them with a second robot standing 0.45-0.75 m away where it falls (most
     failed tries in matches are robots lying against another); per fall, the time out of play (the fall to
@@ -56,6 +60,7 @@ from nao_wbc.squad import GETUP_TRIES, KICK_BALL_GAP_M, Squad
 
 from .actions import Action
 from .calibration import (
+    CONTACT_RANGE_M,
     DEFAULT_CALIBRATION_PATH,
     ROBOT_RADIUS_M,
     Calibration,
@@ -63,8 +68,10 @@ from .calibration import (
     write_calibration,
 )
 from .locomotion import replay
-from .physics import SOFTEST_WALK_KICK_M, STRONGEST_KICK_M
-from .tactical import DECISION_TICK_S
+from .match import SoccerMatch
+from .physics import SOFTEST_WALK_KICK_M, STRONGEST_KICK_M, PhysicsWorld
+from .scripted import scripted_team
+from .tactical import DECISION_TICK_S, RobotPairs, nearest_contact
 
 KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
 BALL_STILL_MPS = 0.01  # a rolling ball slower than this has stopped
@@ -77,6 +84,9 @@ RAMP_WINDOW_TICKS = 5  # the ramps are fitted to the distance and turn over 1 s 
 RAMP_DELAYS_TICKS = (0, 1, 2)  # the command delays tried
 WALK_ACCEL_GRID_MPS2 = np.round(np.arange(0.05, 3.0001, 0.05), 3)
 TURN_ACCEL_GRID_RADPS2 = np.round(np.arange(0.25, 12.0001, 0.25), 3)
+PLAY_PAIRINGS = (("formation", "formation"), ("chaser", "formation"))  # the fidelity report's 4 v 4 matches
+PLAY_MATCH_S = 120.0  # falls in play: each match this long (the last one what is left of --match-s)
+PLACED_STEP_M = 0.3  # a robot that moved farther in a tick was set down by the referee: no closing speed then
 
 
 @dataclass
@@ -116,6 +126,16 @@ class FallRecord:
 
 
 @dataclass
+class PlayTicks:
+    """Standing robot decision ticks of the scripted matches (falls in play), one entry each."""
+
+    contact: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # another robot within range
+    closing_mps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # ... closing in this fast
+    fell: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # it fell in the next tick
+    seconds: float = 0.0  # of play
+
+
+@dataclass
 class Measurements:
     walk_speed_mps: float = 0.0
     turn_rates_radps: list[float] = field(default_factory=list)
@@ -125,8 +145,8 @@ class Measurements:
     walk_pushes_mps: list[float] = field(default_factory=list)
     ramp_ticks: list[tuple[int, float, float]] = field(default_factory=list)  # (Action, distance [m], turn [rad])
     ramp_fell: bool = False
-    contact_ticks: int = 0
-    collision_falls: int = 0
+    walk_round: list[tuple[float, float]] = field(default_factory=list)  # (gap ahead [m], side speed [m/s])
+    play: PlayTicks = field(default_factory=PlayTicks)
     falls: list[FallRecord] = field(default_factory=list)
 
 
@@ -381,26 +401,105 @@ def measure_walk_pushes(bar: tqdm) -> list[float]:
     return out
 
 
-# ----------------------------------------------------------------- robots on robots
-def measure_collisions(bar: tqdm) -> tuple[int, int]:
-    """Two robots walk into each other for 8 s; (robot decision ticks in contact, falls)."""
-    contact_ticks, falls = 0, 0
+# ----------------------------------------------------------------- walking round a robot
+WALK_ROUND_OFFSETS_M = (0.0, 0.06, 0.12)  # the standing robot's offset across the walking one's path
+WALK_ROUND_S = 6.0
+WALK_ROUND_CORRIDOR_M = 0.4  # a robot this far across the walking one's path or nearer is in its way
+
+
+def walk_round_once(offset_m: float) -> tuple[float, float]:
+    """A robot walking (WALK) from 0.6 m behind a standing one, offset_m across its path: (the least distance
+    ahead to the standing one's centre while in its way [m], its mean side speed while within 0.1 m of that)."""
+    squad = Squad(2)
+    squad.stand_robot(0, -0.5, 0.0, 0.0)
+    squad.stand_robot(1, 0.1, offset_m, math.pi)
+    squad.set_command(0, Command(Primitive.WALK))
+    ahead, across, sideways = [], [], []
     per_tick = round(DECISION_TICK_S / CONTROL_DT_S)
-    for offset in (0.0, 0.08, 0.16):
-        squad = Squad(2)
-        squad.stand_robot(0, 0.0, 0.0, 0.0)
-        squad.stand_robot(1, 0.9, offset, math.pi)
-        for i in range(2):
-            squad.set_command(i, Command(Primitive.WALK))
-        for tick in range(round(8.0 / CONTROL_DT_S)):
+    for _ in range(round(WALK_ROUND_S / DECISION_TICK_S)):
+        start = squad.robots[0].position_xy()
+        for _ in range(per_tick):
             squad.tick()
-            if tick % per_tick == 0:
-                gap = np.linalg.norm(squad.robots[0].position_xy() - squad.robots[1].position_xy())
-                standing = sum(not r.down for r in squad.records)
-                contact_ticks += standing if gap < 2 * ROBOT_RADIUS_M + 0.02 else 0
-        falls += squad.falls
+        nao = squad.robots[0]
+        yaw = nao.yaw_rad()
+        h, left = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+        rel = squad.robots[1].position_xy() - nao.position_xy()
+        ahead.append(float(rel @ h))
+        across.append(float(rel @ left))
+        sideways.append(abs(float((nao.position_xy() - start) @ left)) / DECISION_TICK_S)
+    ahead, across, sideways = np.array(ahead), np.array(across), np.array(sideways)
+    in_way = (ahead > 0.0) & (np.abs(across) < WALK_ROUND_CORRIDOR_M)
+    if not in_way.any():
+        raise RuntimeError(f"the walking robot never had the standing one ahead (offset {offset_m} m)")
+    gap = float(ahead[in_way].min())
+    return gap, float(sideways[in_way & (ahead < gap + 0.1)].mean())
+
+
+def measure_walk_round(bar: tqdm) -> list[tuple[float, float]]:
+    out = []
+    for offset in WALK_ROUND_OFFSETS_M:
+        out.append(walk_round_once(offset))
         bar.update()
-    return contact_ticks, falls
+    return out
+
+
+# ----------------------------------------------------------------- falls in play
+def play_one(seconds: float, seed: int, k: int, blue: str, red: str) -> PlayTicks:
+    """Match k of the seed, `blue` v `red` for `seconds` in physics: every standing robot's decision ticks."""
+    world = PhysicsWorld(team_size=4, seed=seed)
+    match = SoccerMatch(world, match_length_s=seconds, seed=seed, first_match=k)
+    obs = match.reset(seed=seed)
+    n, pairs = world.team_size, RobotPairs.of_team_size(world.team_size)
+    teams = [scripted_team(blue), scripted_team(red)]
+    contact, closing, fell = [], [], []
+    before = world.robot_xy_m.copy()
+    while True:
+        xy, standing = world.robot_xy_m.copy(), ~world.robot_fallen[0]
+        v = (xy - before) / world.tick_s
+        v[np.hypot(v[..., 0], v[..., 1]) * world.tick_s > PLACED_STEP_M] = 0.0
+        near, closes = nearest_contact(xy, v, pairs)
+        falls = [r.falls for r in world.squad.records]
+        a = np.concatenate([teams[0].act(obs[0, :n]), teams[1].act(obs[0, n:])])
+        tick = match.step(a[None])
+        obs, before = tick.observation, xy
+        contact.append((near[0] < CONTACT_RANGE_M)[standing])
+        closing.append(closes[0][standing])
+        fell.append((np.array([r.falls for r in world.squad.records]) > falls)[standing])
+        if tick.full_time[0]:
+            return PlayTicks(np.concatenate(contact), np.concatenate(closing), np.concatenate(fell), seconds)
+
+
+def measure_play_falls(seconds: float, seed: int, bar: tqdm) -> PlayTicks:
+    """`seconds` of scripted 4 v 4 physics matches (PLAY_PAIRINGS in turn, PLAY_MATCH_S each)."""
+    parts, k = [], 0
+    while seconds - k * PLAY_MATCH_S > 1e-9:
+        blue, red = PLAY_PAIRINGS[k % len(PLAY_PAIRINGS)]
+        parts.append(play_one(min(PLAY_MATCH_S, seconds - k * PLAY_MATCH_S), seed, k, blue, red))
+        k += 1
+        bar.update()
+    return PlayTicks(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("contact", "closing_mps", "fell")),
+                     sum(p.seconds for p in parts))
+
+
+def fit_contact_falls(closing_mps: np.ndarray, fell: np.ndarray, alone: float) -> tuple[float, float]:
+    """(a, b) >= 0 of most likelihood for falls in contact with chance alone + a + b x closing speed, over a grid
+    refined three times about the best point (the speeds binned to 0.01 m/s)."""
+    if not fell.any():
+        return 0.0, 0.0
+    speeds, index = np.unique(np.round(closing_mps, 2), return_inverse=True)
+    ticks, falls = np.bincount(index, minlength=speeds.size), np.bincount(index, fell, minlength=speeds.size)
+    rate = fell.mean()
+    a_range, b_range = (0.0, 4.0 * rate), (0.0, 4.0 * rate / max(float(closing_mps.mean()), 1e-3))
+    for _ in range(4):
+        a = np.linspace(*a_range, 41)[:, None, None]
+        b = np.linspace(*b_range, 41)[None, :, None]
+        p = np.clip(alone + a + b * speeds, 1e-12, 1.0 - 1e-12)
+        loglik = (falls * np.log(p) + (ticks - falls) * np.log1p(-p)).sum(axis=2)
+        i, j = np.unravel_index(np.argmax(loglik), loglik.shape)
+        best_a, best_b = float(a[i, 0, 0]), float(b[0, j, 0])
+        da, db = (a_range[1] - a_range[0]) / 10, (b_range[1] - b_range[0]) / 10
+        a_range, b_range = (max(0.0, best_a - da), best_a + da), (max(0.0, best_b - db), best_b + db)
+    return best_a, best_b
 
 
 # ----------------------------------------------------------------- getting up
@@ -445,9 +544,12 @@ def measure_falls(n: int, rng: np.random.Generator, bar: tqdm) -> list[FallRecor
 
 
 # ----------------------------------------------------------------- the file
-def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True, ramp_s: float = 120.0) -> Measurements:
+def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True, ramp_s: float = 120.0,
+            match_s: float = 1920.0) -> Measurements:
     rng = np.random.default_rng(seed)
-    steps = 4 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + len(WALK_PUSH_OFFSETS_M) + 3 + falls
+    matches = math.ceil(match_s / PLAY_MATCH_S - 1e-9)
+    steps = (4 + kicks + len(REACH_GAPS_M) + len(CONE_OFFSETS_M) - 1 + 3 + len(WALK_PUSH_OFFSETS_M)
+             + len(WALK_ROUND_OFFSETS_M) + matches + falls)
     m = Measurements()
     with tqdm(total=steps, desc="calibrating", unit="trial", disable=not progress, file=sys.stderr) as bar:
         m.walk_speed_mps = measure_walk_speed()
@@ -461,7 +563,8 @@ def measure(kicks: int, seed: int, falls: int = 16, progress: bool = True, ramp_
         m.reach_hits = measure_reach(bar)
         m.restitutions = measure_restitution(bar)
         m.walk_pushes_mps = measure_walk_pushes(bar)
-        m.contact_ticks, m.collision_falls = measure_collisions(bar)
+        m.walk_round = measure_walk_round(bar)
+        m.play = measure_play_falls(match_s, seed, bar)
         m.falls = measure_falls(falls, np.random.default_rng([seed, 1]), bar)  # its own stream: kicks stay as they were
     return m
 
@@ -489,6 +592,22 @@ def getup_table(falls: list[FallRecord]) -> str:
     return "; ".join(rows)
 
 
+def _upper_bound(falls: int, ticks: int) -> str:
+    return f"; none seen, 95% upper bound {3.0 / max(ticks, 1):.2g}" if falls == 0 else ""
+
+
+CLOSING_BANDS_MPS = (0.0, 0.15, math.inf)  # the note's bands of closing speed
+
+
+def _closing_table(play: PlayTicks) -> str:
+    """Falls / ticks in contact per band of closing speed, as the note gives them."""
+    out = []
+    for lo, hi in zip(CLOSING_BANDS_MPS[:-1], CLOSING_BANDS_MPS[1:], strict=True):
+        band = play.contact & (play.closing_mps >= lo) & (play.closing_mps < hi)
+        out.append(f"closing {lo:g}-{hi:g} m/s: {int(play.fell[band].sum())} in {int(band.sum())}")
+    return "; ".join(out)
+
+
 def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     """The tactical parameters, and a note per field saying how it was obtained."""
     good = [k for k in m.kicks if k.outcome == "kicked" and k.travel_m > KICKED_TRAVEL_M]
@@ -501,8 +620,12 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
     speed = float(np.median([k.pose_distance_m / k.walk_up_s for k in good]))
     reach_m = max(0.0, max(k.ball_from_torso_m for k in m.reach_hits) - ROBOT_RADIUS_M - BALL_RADIUS_M)
     cone = max(abs(k.ball_bearing_rad) for k in m.reach_hits)
-    n_contact = max(m.contact_ticks, 1)
-    fall_chance = m.collision_falls / n_contact
+    play = m.play
+    alone_ticks, alone_falls = int((~play.contact).sum()), int(play.fell[~play.contact].sum())
+    contact_ticks, contact_falls = int(play.contact.sum()), int(play.fell[play.contact].sum())
+    fall_alone = alone_falls / max(alone_ticks, 1)
+    fall_contact, fall_closing = fit_contact_falls(play.closing_mps[play.contact], play.fell[play.contact],
+                                                   fall_alone)
     restitution = float(np.mean(m.restitutions)) if m.restitutions else Calibration().ball_restitution
     if not m.falls:
         raise RuntimeError("no push toppled the robot: nothing to measure get-ups from")
@@ -545,7 +668,11 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
         walk_push_ratio=(float(np.mean(m.walk_pushes_mps)) / m.walk_speed_mps if m.walk_pushes_mps
                          else Calibration().walk_push_ratio),
         robot_radius_m=ROBOT_RADIUS_M,
-        fall_chance_per_contact_tick=fall_chance,
+        avoid_gap_m=float(np.mean([g for g, _ in m.walk_round])) if m.walk_round else Calibration().avoid_gap_m,
+        avoid_side_mps=float(np.mean([v for _, v in m.walk_round])) if m.walk_round else Calibration().avoid_side_mps,
+        fall_chance_per_tick=fall_alone,
+        fall_chance_per_contact_tick=fall_contact,
+        fall_chance_per_closing_mps=fall_closing,
         getup_try_s=sum(f.out_s for f in m.falls) / tries,
         getup_try_std_s=float(np.std(one_try, ddof=1)) if len(one_try) > 1 else 0.0,
         getup_failure_chance=failed / tries,
@@ -597,10 +724,24 @@ def calibration_from(m: Measurements) -> tuple[Calibration, dict[str, str]]:
                              f"trials, speed out / in = {np.mean(m.restitutions):.2f} (clipped to [0, 1]): the ball "
                              "runs up the toe and rolls back, it does not bounce") if m.restitutions else "default",
         "robot_radius_m": "geometry: half the NAO V5's 0.275 m width (Aldebaran datasheet)",
+        "avoid_gap_m": (f"measured: a robot walking (WALK) into a standing one {WALK_ROUND_S:g} s, the standing one "
+                        f"({', '.join(f'{o:g}' for o in WALK_ROUND_OFFSETS_M)}) m across its path: the mean of the "
+                        "least distance ahead to its centre while in the way ("
+                        + ", ".join(f"{g:.3f}" for g, _ in m.walk_round) + " m)") if m.walk_round else "default",
+        "avoid_side_mps": ("measured: the same walks, the mean side speed while within 0.1 m of that least distance ("
+                           + ", ".join(f"{v:.3f}" for _, v in m.walk_round) + " m/s)") if m.walk_round else "default",
+        "fall_chance_per_tick": (
+            f"measured: {alone_falls} falls in {alone_ticks} standing robot decision ticks out of contact (no robot "
+            f"within {CONTACT_RANGE_M} m) of {play.seconds:g} s of scripted 4 v 4 physics matches "
+            f"({' and '.join(' v '.join(p) for p in PLAY_PAIRINGS)} in turn); "
+            f"{int(play.fell.sum())} falls in {play.fell.size} ticks in all, "
+            f"{60.0 * play.fell.sum() / max(play.fell.size * DECISION_TICK_S, 1e-9):.3f} per robot-minute"
+            + _upper_bound(alone_falls, alone_ticks)),
         "fall_chance_per_contact_tick": (
-            f"measured: {m.collision_falls} falls in {m.contact_ticks} robot decision ticks in contact "
-            f"(two robots walking head-on, 3 offsets)"
-            + (f"; none seen, 95% upper bound {3.0 / n_contact:.3f}" if m.collision_falls == 0 else "")),
+            f"fitted: falls in contact, {contact_falls} in {contact_ticks} ticks ({_closing_table(play)}), "
+            "chance = fall_chance_per_tick + this + fall_chance_per_closing_mps x closing speed, most likely"
+            + _upper_bound(contact_falls, contact_ticks)),
+        "fall_chance_per_closing_mps": "fitted: as fall_chance_per_contact_tick, per m/s of closing speed",
         "getup_try_s": (f"measured: time out of play over get-up tries, {len(m.falls)} falls ({tries} tries); "
                         f"{getup_table(m.falls)}"),
         "getup_try_std_s": f"measured: sample std of the time out of play of the {len(one_try)} falls got up from "
@@ -622,6 +763,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the ball placement and push jitter")
     parser.add_argument("--ramp-s", type=float, default=120.0,
                         help="seconds of random commands the walk's ramps are fitted to (2..600)")
+    parser.add_argument("--match-s", type=float, default=1920.0,
+                        help="seconds of scripted 4 v 4 physics matches the fall chances are measured in (2..7200)")
     parser.add_argument("--out", type=Path, default=DEFAULT_CALIBRATION_PATH, help="calibration file to write")
     parser.add_argument("--json", action="store_true", help="print the written document as JSON on the last line")
     args = parser.parse_args(argv)
@@ -631,12 +774,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--falls must be in 2..200, got {args.falls}")
     if not 2.0 <= args.ramp_s <= 600.0:
         parser.error(f"--ramp-s must be in 2..600, got {args.ramp_s}")
+    if not 2.0 <= args.match_s <= 7200.0:
+        parser.error(f"--match-s must be in 2..7200, got {args.match_s}")
     if not args.out.parent.is_dir():
         parser.error(f"--out: folder {args.out.parent} does not exist")
-    m = measure(args.kicks, args.seed, args.falls, ramp_s=args.ramp_s)
+    m = measure(args.kicks, args.seed, args.falls, ramp_s=args.ramp_s, match_s=args.match_s)
     cal, notes = calibration_from(m)
     source = (f"measured by `python -m envs.calibrate --kicks {args.kicks} --falls {args.falls} --seed {args.seed} "
-              f"--ramp-s {args.ramp_s:g}` "
+              f"--ramp-s {args.ramp_s:g} --match-s {args.match_s:g}` "
               f"on {date.today()}: "
               "nao_wbc's primitives in MuJoCo (see each note)")
     write_calibration(args.out, cal, source, notes)

@@ -12,11 +12,14 @@ from nao_wbc.mujoco_model import BALL_RADIUS_M
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
 # 2: the walk-up kick (SHOOT, PASS); 3: get-up tries in place of a fixed recovery; 4: a pass's own timing (the kick
-# from a walk)
-CALIBRATION_SCHEMA_VERSION = 4
+# from a walk); 5: falls alone and in contact, by the contact's closing speed, and the walk round robots ahead
+CALIBRATION_SCHEMA_VERSION = 5
 
 _APPROACH = ApproachSettings()
 ROBOT_RADIUS_M = 0.275 / 2  # a NAO's footprint on the pitch: half its 0.275 m width (Aldebaran datasheet)
+# Two robots whose centres are this close are in contact for the fall model, in both worlds: arms and feet reach
+# past the footprint (a NAO walking head-on into a standing one stops with their centres 0.39-0.41 m apart).
+CONTACT_RANGE_M = 0.45
 
 
 @dataclass(frozen=True)
@@ -57,7 +60,17 @@ class Calibration:
     # the body, meets it (a footprint moving at the walk speed alone pushes it at (1 + restitution) times it)
     walk_push_ratio: float = 2.0
     robot_radius_m: float = ROBOT_RADIUS_M  # footprint: no two overlap; the ball bounces off it
-    fall_chance_per_contact_tick: float = 0.002  # a walking robot pushing another falls with this chance
+    # The body's walk round a robot in its way (`nao_wbc.avoidance`, its body points seen from the other's
+    # centre): a robot walking into a standing one stops with the other's centre this far ahead, and side-steps
+    # this fast while stopped
+    avoid_gap_m: float = 0.40
+    avoid_side_mps: float = 0.15
+    # A standing robot falls in a decision tick with chance fall_chance_per_tick, plus, with another robot within
+    # CONTACT_RANGE_M, fall_chance_per_contact_tick + fall_chance_per_closing_mps x the speed at which the two
+    # closed in over the last tick [m/s] (0 when they part)
+    fall_chance_per_tick: float = 0.0002
+    fall_chance_per_contact_tick: float = 0.002
+    fall_chance_per_closing_mps: float = 0.0
     # A fallen robot gets up by itself (nao_wbc.getup): each try takes getup_try_s (drawn, from the fall or the
     # failed try before to the try's end) and fails with getup_failure_chance; after getup_tries failed tries the
     # referee stands it up. It is out of play until then.
@@ -93,7 +106,11 @@ CALIBRATION_RANGES: dict[str, tuple[float, float]] = {
     "ball_restitution": (0.0, 1.0),
     "walk_push_ratio": (0.0, 10.0),
     "robot_radius_m": (0.05, 0.5),
+    "avoid_gap_m": (0.1, 1.5),
+    "avoid_side_mps": (0.0, 1.0),
+    "fall_chance_per_tick": (0.0, 1.0),
     "fall_chance_per_contact_tick": (0.0, 1.0),
+    "fall_chance_per_closing_mps": (0.0, 10.0),
     "getup_try_s": (0.2, 30.0),
     "getup_try_std_s": (0.0, 30.0),
     "getup_failure_chance": (0.0, 1.0),

@@ -33,7 +33,8 @@ import numpy as np
 from tqdm import tqdm
 
 from .actions import Action
-from .field import field_for_team_size
+from .calibration import CONTACT_RANGE_M
+from .field import MAX_TEAM_SIZE, MIN_TEAM_SIZE, field_for_team_size
 from .locomotion import odometry
 from .match import SoccerMatch
 from .observation import ObservationBuilder
@@ -41,6 +42,7 @@ from .possession import NO_ROBOT, ball_controller, ball_distances_m
 from .referee import goal_scored
 from .scripted import scripted_team
 from .seeding import match_rngs
+from .tactical import RobotPairs, TacticalWorld, nearest_contact
 
 KINDS = ("shots", "passes", "duels", "matches")
 WORLDS = ("tactical", "physics")
@@ -80,6 +82,8 @@ class PlayTrace:
     possession_changes: int = 0
     falls: int = 0
     first_touch_s: float = math.nan
+    standing_ticks: int = 0  # robot decision ticks standing ...
+    contact_ticks: int = 0  # ... and of them with another robot within CONTACT_RANGE_M (the fall model's contact)
 
 
 def _make_world(name: str, team_size: int):
@@ -88,7 +92,6 @@ def _make_world(name: str, team_size: int):
     if name == "physics":
         from .physics import PhysicsWorld  # MuJoCo loads only when asked for
         return PhysicsWorld(team_size=team_size, field=pitch)
-    from .tactical import TacticalWorld
     return TacticalWorld(1, team_size, field=pitch)
 
 
@@ -212,6 +215,16 @@ def play_duel(world, seconds: float) -> PlayTrace:
     return trace
 
 
+def _count_contacts(trace: PlayTrace, world) -> None:
+    near, _ = nearest_contact(world.robot_xy_m, np.zeros_like(world.robot_xy_m), _PAIRS[world.team_size])
+    standing = ~world.robot_fallen
+    trace.standing_ticks += int(standing.sum())
+    trace.contact_ticks += int((standing & (near < CONTACT_RANGE_M)).sum())
+
+
+_PAIRS = {n: RobotPairs.of_team_size(n) for n in range(MIN_TEAM_SIZE, MAX_TEAM_SIZE + 1)}
+
+
 def play_match(world, blue: str, red: str, seconds: float, seed: int, k: int) -> PlayTrace:
     """One scripted 4 v 4 match, match k of the seed, in `world`."""
     match = SoccerMatch(world, match_length_s=seconds, seed=seed, first_match=k)
@@ -224,6 +237,7 @@ def play_match(world, blue: str, red: str, seconds: float, seed: int, k: int) ->
         a = np.concatenate([teams[0].act(obs[0, :n].reshape(-1, d)), teams[1].act(obs[0, n:].reshape(-1, d))])
         tick = match.step(a[None])
         obs = tick.observation
+        _count_contacts(trace, world)
         c = int(match.observe()[2][0])
         if c != NO_ROBOT:
             if owner != NO_ROBOT and c // n != owner // n:
@@ -312,6 +326,8 @@ def figures(report: Report) -> dict[str, dict[str, float]]:
         put("passes attempted per minute", lambda w: _per_minute(m[w], "passes_attempted"))
         put("possession changes per minute", lambda w: _per_minute(m[w], "possession_changes"))
         put("falls per robot-minute", lambda w: _per_minute(m[w], "falls", per_robot=True))
+        put(f"standing robot-ticks in contact (a robot within {CONTACT_RANGE_M} m) [share]",
+            lambda w: sum(t.contact_ticks for t in m[w]) / max(1, sum(t.standing_ticks for t in m[w])))
     if "duels" in report.plays:
         d = report.plays["duels"]
         put("duels: time to first touch [s]", lambda w: _median(t.first_touch_s for t in d[w]))

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from nao_wbc import avoidance
 from nao_wbc.approach import ApproachSettings, ball_in_the_way
 
 from .actions import Action, KickRule, kick_targets, team_sign, within_kick_cone
-from .calibration import Calibration, load_calibration, validate_calibration
+from .calibration import CONTACT_RANGE_M, Calibration, load_calibration, validate_calibration
 from .field import Field, check_team_size, field_for_team_size
 from .locomotion import commanded_rates, ramp_rates
 from .observation import viewing_order
@@ -25,22 +27,61 @@ _APPROACH = ApproachSettings()  # the body's walk-up: where it lines up, how it 
 _NO_WALK_UP = -1
 
 
+@dataclass(frozen=True)
+class RobotPairs:
+    """Every pair (i < j) of R robots once, and for each robot the others as it sees them (teammates, then
+    opponents: an order the mirror maps onto itself), as (R, R - 1) indices into the pair list, with +1/-1 for
+    the side of the pair it is on."""
+
+    i: np.ndarray
+    j: np.ndarray
+    seen: np.ndarray
+    side: np.ndarray
+
+    @classmethod
+    def of_team_size(cls, team_size: int) -> RobotPairs:
+        r = 2 * team_size
+        i, j = np.triu_indices(r, k=1)
+        pair_of = np.zeros((r, r), dtype=np.int64)
+        pair_of[i, j] = pair_of[j, i] = np.arange(i.size)
+        others = viewing_order(team_size)[:, 1:]
+        return cls(i, j, pair_of[np.arange(r)[:, None], others], np.where(np.arange(r)[:, None] < others, 1.0, -1.0))
+
+
+def nearest_contact(xy: np.ndarray, v: np.ndarray, pairs: RobotPairs) -> tuple[np.ndarray, np.ndarray]:
+    """Each robot's nearest other robot, as the fall model sees it in both worlds: (distance [m], the speed at
+    which the two close in [m/s], 0 when they part), each (B, R), from positions xy and velocities v (B, R, 2).
+    A tie goes to the first in the order each robot sees the others (one the mirror keeps)."""
+    x, y, vx, vy = xy[..., 0], xy[..., 1], v[..., 0], v[..., 1]
+    dx, dy = x[:, pairs.j] - x[:, pairs.i], y[:, pairs.j] - y[:, pairs.i]  # (B, P) from i to j
+    d = np.sqrt(dx * dx + dy * dy)
+    closing = ((vx[:, pairs.i] - vx[:, pairs.j]) * dx + (vy[:, pairs.i] - vy[:, pairs.j]) * dy) / np.maximum(d, 1e-9)
+    near, near_closing = d[:, pairs.seen[:, 0]], closing[:, pairs.seen[:, 0]]
+    for k in range(1, pairs.seen.shape[1]):  # over the others, as seen (numpy's argmin on a short axis is slow)
+        dk = d[:, pairs.seen[:, k]]
+        nearer = dk < near
+        near, near_closing = np.where(nearer, dk, near), np.where(nearer, closing[:, pairs.seen[:, k]], near_closing)
+    return near, np.maximum(0.0, near_closing)
+
+
 class TacticalWorld:
     """B matches, 2N disc-shaped robots and a ball each; every step is array arithmetic over (B, 2N).
 
     WALK moves a robot along its heading, TURN_* turn it in place, both through the body's delay and ramps
-    (`envs.locomotion`). SHOOT and PASS are the
-    walk-up kick (`envs.actions`): a robot within reach of the ball steps toward its kick pose behind the ball
-    on the line to the target (round the ball, if it stands in front of it) and turns onto that line, busy
-    (committed) until it gives up or lines up; then it is busy for the kick's duration and, at the foot's
-    contact time, launches the ball along the line (strength, roll-out and direction drawn from the
-    calibration) if the ball is still within reach and in front. Footprints never overlap (pairs are pushed
-    apart); the ball rolls with constant deceleration, is swept against the footprints and bounces off them
-    with restitution relative to the robot's motion, so a robot walking into the ball pushes it ahead
-    (dribbling); a moving robot's footprint meets the ball at its feet's speed, `walk_push_ratio / (1 +
-    restitution)` times its own, so a ball walked into leaves at the calibrated push speed. A walking robot
-    pushing another may fall (calibrated chance), then lies while it gets up (tries of calibrated length and
-    failure chance). Robots stay on the field and its border strip; the ball
+    (`envs.locomotion`). SHOOT and PASS are the walk-up kick (`envs.actions`): a robot within reach of the ball
+    steps toward its kick pose behind the ball on the line to the target (round the ball, if it stands in front
+    of it) and turns onto that line, busy (committed) until it gives up or lines up; then it is busy for the
+    kick's duration and, at the foot's contact time, launches the ball along the line (strength, roll-out and
+    direction drawn from the calibration) if the ball is still within reach and in front. A robot stepping
+    forward (walking or walking up) slows and side-steps round a robot in its way, as the body's walk does
+    (`_walk_round`); footprints never overlap (pairs are pushed apart); the ball rolls with constant
+    deceleration, is swept against the footprints and bounces off them with restitution relative to the
+    robot's motion, so a robot walking into the ball pushes it ahead (dribbling); a moving robot's footprint
+    meets the ball at its feet's speed, `walk_push_ratio / (1 + restitution)` times its own, so a ball walked
+    into leaves at the calibrated push speed. A standing robot falls with a calibrated chance each tick, higher
+    in contact with another robot and the higher the faster the two closed in (`_fall_chances`), then lies
+    while it gets up (tries of calibrated length and failure
+    chance). Robots stay on the field and its border strip; the ball
     is left to the referee once it crosses a line.
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
@@ -110,15 +151,10 @@ class TacticalWorld:
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
 
     def _make_pairs(self, r: int) -> None:
-        """Every pair (i < j) of robots once, and for robot i the others as it sees them (teammates, then
-        opponents: an order the mirror maps onto itself), as (R, R - 1) indices into the pair list with +1/-1
-        for the side of the pair it is on."""
-        self._pair_i, self._pair_j = np.triu_indices(r, k=1)
-        pair_of = np.zeros((r, r), dtype=np.int64)
-        pair_of[self._pair_i, self._pair_j] = pair_of[self._pair_j, self._pair_i] = np.arange(self._pair_i.size)
-        others = viewing_order(self.team_size)[:, 1:]
-        self._pairs_seen = pair_of[np.arange(r)[:, None], others]
-        self._pair_side = np.where(np.arange(r)[:, None] < others, 1.0, -1.0)
+        self._pairs = RobotPairs.of_team_size(r // 2)
+        self._pair_i, self._pair_j = self._pairs.i, self._pairs.j
+        self._pairs_seen, self._pair_side = self._pairs.seen, self._pairs.side
+        self._others = viewing_order(self.team_size)[:, 1:]  # (R, R - 1) the other robots, as each sees them
 
     # --- the World interface ---
     @property
@@ -150,6 +186,9 @@ class TacticalWorld:
         team_rng[b][t], and only in ticks where that match needs them, so a match plays alike in any batch."""
         streams = [match_rngs(seed, self.num_matches, s, first_match) for s in TEAM_STREAMS]
         self.team_rng = list(zip(*streams, strict=True))
+        # each robot falls when the hazard it has run up (-log(1 - chance) a tick) passes a unit exponential draw:
+        # a fall in each tick with its chance, and a draw only after a fall (`_falls`; the first on the first tick)
+        self._fall_budget = None
 
     def place_robots(self, mask: np.ndarray, xy_m: np.ndarray, heading_rad: np.ndarray) -> None:
         """Stand the robots of the masked matches at xy_m (B or 1, R, 2), heading_rad; kicks and falls end."""
@@ -187,23 +226,23 @@ class TacticalWorld:
         free = (self._kick_left == 0) & (self._down_left == 0)
         a = np.where(self._walk_up_kind != _NO_WALK_UP, self._walk_up_kind, np.asarray(actions))  # committed
         start_xy = self._xy.copy()
-        walking = self._locomote(a, free)
-        walking |= self._walk_up(a, free)
-        pushed = self._separate_robots()
+        self._locomote(a, free)
+        self._walk_up(a, free)
+        self._separate_robots()
         self._keep_on_pitch()
         robot_v = (self._xy - start_xy) * (1.0 / self.tick_s)
         kicker, launched = self._kick_ball()
         passing = (kicker != NO_ROBOT) & self._kick_passing[np.arange(self.num_matches), np.maximum(kicker, 0)]
         toucher = self._roll_ball(robot_v)
         toucher = np.where(kicker != NO_ROBOT, kicker, toucher)
-        fell = self._falls(walking & pushed)
+        fell = self._falls(self._fall_chances(robot_v))
         self._kick_left -= self._kick_left > 0
         self._down_left -= self._down_left > 0
         return WorldEvents(kicker=kicker, toucher=toucher, fell=fell, launched=launched, passing=passing)
 
-    def _locomote(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
+    def _locomote(self, a: np.ndarray, free: np.ndarray) -> None:
         """WALK, TURN_* and STAY through the body's delay and ramps (`envs.locomotion`): turn, then step along
-        the new heading; (B, R) bool: the robots that stepped forward. A robot kicking, lying, or told SHOOT or
+        the new heading. A robot kicking, lying, or told SHOOT or
         PASS (it walks up, or stands) has stopped, and has STAY on the way to its walk."""
         c = self.calibration
         walks = free & (a != _SHOOT) & (a != _PASS)
@@ -222,14 +261,67 @@ class TacticalWorld:
             fx, fy = self._facing[turning, 0], self._facing[turning, 1]
             self._facing[turning] = _unit(np.stack([c_ * fx - s_ * fy, s_ * fx + c_ * fy], axis=-1))
         stepping = walks & (went > 0.0)
-        self._xy += np.where(stepping, went, 0.0)[..., None] * self._facing
-        return stepping
+        if stepping.any():
+            free, side = self._walk_round(stepping)
+            left = np.stack([-self._facing[..., 1], self._facing[..., 0]], axis=-1)
+            self._xy += (np.where(stepping, went * free, 0.0)[..., None] * self._facing
+                         + np.where(stepping, side, 0.0)[..., None] * left)
 
-    def _walk_up(self, a: np.ndarray, free: np.ndarray) -> np.ndarray:
+    def _walked_round(self, told: np.ndarray, b: np.ndarray, r: np.ndarray, xy_next: np.ndarray) -> np.ndarray:
+        """(K, 2) where the walking-up robots (b, r) step to, xy_next, with a forward step slowed and side-stepped
+        round a robot ahead as the body's walk-up is (`_walk_round`)."""
+        facing = self._facing[b, r]
+        step = xy_next - self._xy[b, r]
+        fwd = step[:, 0] * facing[:, 0] + step[:, 1] * facing[:, 1]
+        lat = step[:, 1] * facing[:, 0] - step[:, 0] * facing[:, 1]
+        forward = np.zeros_like(told)
+        forward[b, r] = fwd > 0.0
+        if not forward.any():
+            return xy_next
+        free, side = (v[b, r] for v in self._walk_round(forward))
+        slowed = (fwd > 0.0) & (free < 1.0)
+        fwd, lat = fwd * free, side
+        left = np.stack([-facing[:, 1], facing[:, 0]], axis=1)
+        # the others keep their step to the bit, so a match steps alike in any batch
+        return np.where(slowed[:, None], self._xy[b, r] + fwd[:, None] * facing + lat[:, None] * left, xy_next)
+
+    def _walk_round(self, stepping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The body's walk round robots ahead (`nao_wbc.avoidance`), for robots' centres: (B, R) the share of its
+        forward step each robot takes (in quarters, none with a robot's centre `avoid_gap_m` ahead in the corridor)
+        and (B, R) its side step this tick [m, left +], away from that robot's side while slowed. A robot beyond
+        the ball in the corridor does not count: it is contested, not walked round."""
+        # the body slows over LOOK_AHEAD_M - STOP_M in SPEED_LEVELS steps and takes no step in the last one, so a
+        # walker stops with the other's centre `avoid_gap_m` ahead when its slowing starts `band` farther in
+        band = (avoidance.LOOK_AHEAD_M - avoidance.STOP_M) / avoidance.SPEED_LEVELS
+        start = self.calibration.avoid_gap_m - band  # where free would reach zero
+        look = start + avoidance.LOOK_AHEAD_M - avoidance.STOP_M
+        # the body sees the other robot's body points: they reach half its width round its centre
+        reach = self.calibration.robot_radius_m
+        half_width = avoidance.CORRIDOR_HALF_WIDTH_M + reach
+        x, y = self._xy[..., 0], self._xy[..., 1]
+        fx, fy = self._facing[..., 0], self._facing[..., 1]
+
+        def ahead(px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            dx, dy = px - x, py - y
+            return dx * fx + dy * fy, dy * fx - dx * fy
+
+        bx, by = ahead(self._ball_xy[:, :1], self._ball_xy[:, 1:])
+        ball_ahead = (bx > 0.0) & (np.abs(by) < avoidance.CORRIDOR_HALF_WIDTH_M)
+        limit = np.where(ball_ahead, np.minimum(bx + reach, look), look)
+        near_x, near_y = np.full(x.shape, np.inf), np.zeros(x.shape)
+        for k in range(self._others.shape[1]):
+            ax, ay = ahead(x[:, self._others[:, k]], y[:, self._others[:, k]])
+            nearer = stepping & (ax > 0.0) & (np.abs(ay) < half_width) & (ax < limit) & (ax < near_x)
+            near_x, near_y = np.where(nearer, ax, near_x), np.where(nearer, ay, near_y)
+        free = np.clip((near_x - start) / (look - start), 0.0, 1.0)
+        free = np.floor(free * avoidance.SPEED_LEVELS) / avoidance.SPEED_LEVELS
+        side = np.where(near_y > 0.0, -1.0, 1.0) * self.calibration.avoid_side_mps * self.tick_s * (1.0 - free)
+        return free, side
+
+    def _walk_up(self, a: np.ndarray, free: np.ndarray) -> None:
         """Step the robots told to SHOOT or PASS, or walking up already, toward their kick poses; those lined up
         start the kick. A walk-up is committed until then, or until it gives up as the body's does: the ball out
-        of reach, moved away since the last tick, or not lined up in time (the robot stands that tick).
-        (B, R) bool: the robots that walked up (they may fall in contact, as walking ones do)."""
+        of reach, moved away since the last tick, or not lined up in time (the robot stands that tick)."""
         c = self.calibration
         told = free & ((a == _SHOOT) | (a == _PASS))
         going = self._walk_up_kind != _NO_WALK_UP
@@ -240,7 +332,7 @@ class TacticalWorld:
         self._walk_up_kind = np.where(told, a, _NO_WALK_UP).astype(np.int8)
         self._walk_up_ticks = np.where(told, self._walk_up_ticks + 1, 0)
         if not told.any():
-            return told
+            return
         self._walk_up_ball[told] = ball_all[told]
         b, r = np.nonzero(told)
         ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
@@ -249,7 +341,8 @@ class TacticalWorld:
         line = target - ball
         length = np.hypot(line[:, 0], line[:, 1])
         u = np.where((length > 1e-9)[:, None], line / np.maximum(length, 1e-9)[:, None], facing)
-        xy_next = _step_toward(xy, self._walk_up_waypoint(xy, ball, u), self._approach_step_m)
+        xy_next = self._walked_round(told, b, r, _step_toward(xy, self._walk_up_waypoint(xy, ball, u),
+                                                              self._approach_step_m))
         facing_next, error = _turn_toward(facing, u, self._approach_turn_rad)
         pose = ball - u * self._kick_pose_gap_m
         # lined up: on the pose to within half the kick's reach (so the foot meets a ball that stays put), and
@@ -266,7 +359,6 @@ class TacticalWorld:
         self._kick_strength_m[b[kick], r[kick]] = strength[kick]
         self._walk_up_kind[b[kick], r[kick]] = _NO_WALK_UP
         self._walk_up_ticks[b[kick], r[kick]] = 0
-        return told
 
     def _walk_up_waypoint(self, xy: np.ndarray, ball: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(K, 2) where a robot walking up goes next: its kick pose, or, while the ball is in its way (not yet
@@ -282,19 +374,18 @@ class TacticalWorld:
         pose = ball - u * self._kick_pose_gap_m
         return np.where(ball_in_the_way(along, across, _APPROACH)[:, None], around, pose)
 
-    def _separate_robots(self) -> np.ndarray:
-        """Push overlapping footprints apart, each by half the overlap; (B, R) bool: robots that were pushed.
-        Only the matches with a touching pair do the arithmetic (a few in a hundred)."""
+    def _separate_robots(self) -> None:
+        """Push overlapping footprints apart, each by half the overlap. Only the matches with a touching pair do
+        the arithmetic (a few in a hundred)."""
         i, j = self._pair_i, self._pair_j
         x, y = self._xy[..., 0], self._xy[..., 1]
         dx = x[:, i] - x[:, j]  # (B, P) from j to i, over the R (R - 1) / 2 pairs
         dy = y[:, i] - y[:, j]
         dist2 = dx * dx + dy * dy
         touching = dist2 < self._body_gap_m**2
-        pushed = np.zeros(self._xy.shape[:2], dtype=bool)
         rows = np.flatnonzero(touching.any(axis=1))
         if not rows.size:
-            return pushed
+            return
         dx, dy, touching = dx[rows], dy[rows], touching[rows]
         dist = np.sqrt(dist2[rows])
         apart = dist > 1e-9
@@ -307,8 +398,6 @@ class TacticalWorld:
             py = np.where(apart, py, part[..., 1])
         push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (M, R, R - 1, 2)
         self._xy[rows] += push.sum(axis=2)
-        pushed[rows] = touching[:, self._pairs_seen].any(axis=2)
-        return pushed
 
     def _parting_directions(self, rows: np.ndarray) -> np.ndarray:
         """(M, P, 2) unit direction in which pair (i, j) of the matches `rows` would move i away from j, were
@@ -437,16 +526,32 @@ class TacticalWorld:
         n = self.team_size
         return per_robot[:, :n].sum(axis=1) + per_robot[:, n:].sum(axis=1)
 
-    def _falls(self, pushing: np.ndarray) -> np.ndarray:
-        chance = self.calibration.fall_chance_per_contact_tick
-        if chance <= 0.0 or not pushing.any():
-            return np.zeros_like(pushing)
-        draws = self._team_draws(pushing.any(axis=1), lambda rng, n: rng.random(n), ())
-        fell = pushing & (draws < chance)
+    def _fall_chances(self, robot_v: np.ndarray) -> np.ndarray:
+        """(B, R) each standing robot's chance to fall this tick (the calibration's model): alone, plus, with
+        another robot within CONTACT_RANGE_M, the contact's and its closing speed's share. The nearest other robot
+        is the contact (a fallen one too: lying there, it is in the way); robot_v (B, R, 2) the robots'
+        velocities over the tick."""
+        c = self.calibration
+        near, closing = nearest_contact(self._xy, robot_v, self._pairs)
+        contact = near < CONTACT_RANGE_M
+        chance = c.fall_chance_per_tick + np.where(
+            contact, c.fall_chance_per_contact_tick + c.fall_chance_per_closing_mps * closing, 0.0)
+        return np.where(self._down_left == 0, np.minimum(chance, 1.0), 0.0)
+
+    def _falls(self, chance: np.ndarray) -> np.ndarray:
+        """Who falls this tick, each with its chance (B, R); those that do lie for their get-up and draw their
+        next fall's budget (from the team's stream, in the matches with a fall only)."""
+        if self._fall_budget is None:
+            self._fall_budget = self._team_draws(np.ones(self.num_matches, dtype=bool),
+                                                 lambda rng, n: rng.standard_exponential(n), ())
+        self._fall_budget -= -np.log1p(-np.minimum(chance, 1.0 - 1e-12))
+        fell = (chance > 0.0) & (self._fall_budget <= 0.0)
         if fell.any():
             self._down_left[fell] = self._getup_ticks(fell)[fell]
             self._kick_left[fell] = 0
             self._walk_up_kind[fell] = _NO_WALK_UP
+            budget = self._team_draws(fell.any(axis=1), lambda rng, n: rng.standard_exponential(n), ())
+            self._fall_budget[fell] = budget[fell]
         return fell
 
     def _getup_ticks(self, fell: np.ndarray) -> np.ndarray:

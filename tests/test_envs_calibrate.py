@@ -14,6 +14,7 @@ from envs.calibrate import (
     FallRecord,
     KickRecord,
     Measurements,
+    PlayTicks,
     WalkUpRecord,
     calibration_from,
     main,
@@ -47,12 +48,23 @@ def _walk_up(travel_m=3.0, v0=1.2, error=0.02, asked_m=2.5, outcome="kicked", sh
                         travel_m=travel_m)
 
 
+def _play(alone_falls=2, slow_falls=1, fast_falls=6) -> PlayTicks:
+    """100 ticks alone, 50 in contact closing at 0 m/s and 50 closing at 0.5 m/s, with these falls."""
+    contact = np.r_[np.zeros(100, bool), np.ones(100, bool)]
+    closing = np.r_[np.zeros(150), np.full(50, 0.5)]
+    fell = np.zeros(200, bool)
+    for start, count in ((0, alone_falls), (100, slow_falls), (150, fast_falls)):
+        fell[start:start + count] = True
+    return PlayTicks(contact, closing, fell, seconds=200 * DECISION_TICK_S / 8)
+
+
 def _measurements(**kw) -> Measurements:
     m = Measurements(walk_speed_mps=0.28, turn_rates_radps=[0.7, 0.8],
                      kicks=[_walk_up(v0=1.2), _walk_up(v0=1.4, error=-0.04, asked_m=3.75, shot=True)],
                      reach_hits=[_kick(ball_from_torso_m=0.25, bearing=0.1),
                                  _kick(ball_from_torso_m=0.2, bearing=-0.6)],
-                     restitutions=[0.5, 0.7], walk_pushes_mps=[0.84, 0.98], contact_ticks=40, collision_falls=2,
+                     restitutions=[0.5, 0.7], walk_pushes_mps=[0.84, 0.98], play=_play(),
+                     walk_round=[(0.36, 0.16), (0.40, 0.12)],
                      falls=[FallRecord(True, False, 3.0, 1, False), FallRecord(False, False, 5.0, 1, False),
                             FallRecord(True, True, 7.0, 2, False), FallRecord(True, True, 12.0, GETUP_TRIES, True)],
                      ramp_ticks=_ramp_ticks())
@@ -78,7 +90,14 @@ def test_parameters_follow_from_the_measurements():
     assert cal.kick_direction_std_rad == pytest.approx(math.sqrt((0.02**2 + 0.04**2) / 2))
     assert cal.kick_reach_m == pytest.approx(0.25 - ROBOT_RADIUS_M - BALL_RADIUS_M)
     assert cal.kick_cone_rad == pytest.approx(0.6)
-    assert cal.fall_chance_per_contact_tick == pytest.approx(2 / 40)
+    assert cal.avoid_gap_m == pytest.approx(0.38) and cal.avoid_side_mps == pytest.approx(0.14)
+    assert "(0.360, 0.400 m)" in notes["avoid_gap_m"]
+    # alone 2 in 100; in contact 1 in 50 at rest (so nothing more than alone), 6 in 50 closing at 0.5 m/s
+    assert cal.fall_chance_per_tick == pytest.approx(0.02)
+    assert cal.fall_chance_per_contact_tick == pytest.approx(0.0, abs=2e-4)
+    assert cal.fall_chance_per_closing_mps == pytest.approx((0.12 - 0.02) / 0.5, rel=0.02)
+    assert "7 in 100 ticks (closing 0-0.15 m/s: 1 in 50; closing 0.15-inf m/s: 6 in 50)" in notes[
+        "fall_chance_per_contact_tick"]
     assert cal.ball_restitution == pytest.approx(0.6)
     assert cal.walk_push_ratio == pytest.approx(0.91 / 0.28)  # the ball's push over the walk speed
     # get-ups: 1 + 1 + 2 + 3 tries over 27 s out of play; failed: the second fall's first try, all three of the last
@@ -101,9 +120,10 @@ def test_no_fall_toppled_is_an_error():
 
 
 def test_no_fall_seen_gives_zero_chance_and_states_the_upper_bound():
-    cal, notes = calibration_from(_measurements(collision_falls=0, contact_ticks=60))
-    assert cal.fall_chance_per_contact_tick == 0.0
-    assert "upper bound 0.050" in notes["fall_chance_per_contact_tick"]
+    cal, notes = calibration_from(_measurements(play=_play(alone_falls=0, slow_falls=0, fast_falls=0)))
+    assert cal.fall_chance_per_tick == cal.fall_chance_per_contact_tick == cal.fall_chance_per_closing_mps == 0.0
+    assert "upper bound 0.03" in notes["fall_chance_per_tick"]  # 3 / 100 ticks
+    assert "upper bound 0.03" in notes["fall_chance_per_contact_tick"]
 
 
 def test_kicks_that_missed_the_ball_or_gave_up_are_left_out():
@@ -128,6 +148,7 @@ def test_no_kick_at_all_is_an_error():
 @pytest.mark.parametrize("argv, message", [(["--kicks", "1"], "--kicks must be in 2..200"),
                                            (["--falls", "0"], "--falls must be in 2..200"),
                                            (["--ramp-s", "1"], "--ramp-s must be in 2..600"),
+                                           (["--match-s", "0"], "--match-s must be in 2..7200"),
                                            (["--out", "/no/such/folder/cal.json"], "does not exist")])
 def test_bad_arguments_are_named(argv, message, capsys):
     with pytest.raises(SystemExit):
@@ -137,7 +158,7 @@ def test_bad_arguments_are_named(argv, message, capsys):
 
 def test_a_real_run_writes_a_file_the_tactical_world_loads(tmp_path):
     out = tmp_path / "calibration.json"
-    assert main(["--kicks", "2", "--falls", "2", "--ramp-s", "4", "--out", str(out)]) == 0
+    assert main(["--kicks", "2", "--falls", "2", "--ramp-s", "4", "--match-s", "4", "--out", str(out)]) == 0
     cal = load_calibration(out)
     # the body's figures (issue 12): walk >= 0.30 m/s, turn >= 1.5 rad/s; a walk-up kick rolls the ball about
     # as far as asked and lines up within seconds

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from envs.actions import Action
-from envs.calibration import load_calibration
+from envs.calibration import CONTACT_RANGE_M, load_calibration
 from envs.field import field_for_team_size
 from envs.locomotion import replay
 from envs.possession import CONTROL_RADIUS_M
@@ -205,6 +205,32 @@ def test_a_ball_walked_into_leaves_at_the_calibrated_push_speed():
         assert top == pytest.approx(cal.walk_push_ratio * cal.walk_speed_mps, abs=cal.ball_rolling_decel_mps2 * 0.2)
 
 
+def test_a_robot_walking_into_a_standing_one_stops_short_and_side_steps_round_it():
+    """The body's walk round a robot in its way: the walker stops with the other's centre `avoid_gap_m` ahead
+    (never pushing it), side-steps away from the side it stands on, and walks on past it."""
+    w = TacticalWorld(1, 1, seed=0)
+    w.place_robots(np.ones(1, bool), np.array([[[-0.8, 0.0], [0.0, 0.05]]]), np.array([[0.0, math.pi]]))
+    w.place_ball(np.ones(1, bool), np.array([[3.0, 2.0]]))
+    ahead = []
+    for _ in range(40):
+        w.step(np.array([[WALK, STAY]]))
+        ahead.append(-w.robot_xy_m[0, 0, 0] if abs(w.robot_xy_m[0, 0, 1] - 0.05) < 0.3 else np.inf)
+    np.testing.assert_allclose(w.robot_xy_m[0, 1], [0.0, 0.05])  # not pushed
+    assert min(ahead) == pytest.approx(CAL.avoid_gap_m, abs=0.05)
+    assert w.robot_xy_m[0, 0, 1] < -0.2 and w.robot_xy_m[0, 0, 0] > 0.3  # round it on the right, and past
+
+
+def test_a_robot_beyond_the_ball_is_contested_not_walked_round():
+    """With the ball in the corridor ahead, an opponent on its far side does not slow the walk: the walker
+    reaches the ball (it controls it) where, with no ball, it would stop short of the opponent."""
+    w = TacticalWorld(1, 1, seed=0)
+    w.place_robots(np.ones(1, bool), np.array([[[-0.6, 0.0], [0.2, 0.0]]]), np.array([[0.0, math.pi]]))
+    w.place_ball(np.ones(1, bool), np.array([[-0.1, 0.0]]))
+    for _ in range(8):
+        w.step(np.array([[WALK, STAY]]))
+    assert np.hypot(*(w.robot_xy_m[0, 0] - w.ball_xy_m[0])) < CONTROL_RADIUS_M
+
+
 def walk_into_until_a_fall(w, ticks=10):
     """Robot 0 walks into robot 1 (standing) until one falls: that tick's events."""
     for _ in range(ticks):
@@ -214,17 +240,51 @@ def walk_into_until_a_fall(w, ticks=10):
     raise AssertionError(f"no fall in {ticks} ticks of walking into a robot")
 
 
-def test_fall_chance_one_makes_pushers_fall():
+def test_robots_in_contact_fall_with_the_contact_chance_and_lie_still():
+    """Chance one in contact: both robots within CONTACT_RANGE_M fall, the pusher and the pushed; a pair
+    farther apart with no chance alone never does; a robot lying does not move."""
     from dataclasses import replace
 
-    cal = replace(CAL, fall_chance_per_contact_tick=1.0)
-    w = TacticalWorld(1, 1, calibration=cal, seed=0)
-    w.place_robots(np.array([True]), np.array([[[0.0, 0.0], [0.3, 0.0]]]), np.zeros((1, 2)))
-    events = walk_into_until_a_fall(w)
-    assert events.fell[0].tolist() == [True, False] and w.robot_fallen[0, 0]
+    cal = replace(CAL, fall_chance_per_tick=0.0, fall_chance_per_contact_tick=1.0, fall_chance_per_closing_mps=0.0)
+    w = TacticalWorld(2, 1, calibration=cal, seed=0)
+    apart = CONTACT_RANGE_M - 0.1, CONTACT_RANGE_M + 0.4
+    w.place_robots(np.ones(2, bool), np.array([[[0.0, 0.0], [d, 0.0]] for d in apart]), np.zeros((2, 2)))
+    events = w.step(np.full((2, 2), STAY))
+    assert events.fell.tolist() == [[True, True], [False, False]]
+    for _ in range(10):
+        assert not w.step(np.full((2, 2), STAY)).fell[1].any()
     xy = w.robot_xy_m[0, 0].copy()
-    w.step(np.array([[WALK, STAY]]))
+    w.step(np.array([[WALK, STAY], [STAY, STAY]]))
     np.testing.assert_allclose(w.robot_xy_m[0, 0], xy)  # lies still
+
+
+def fall_share(cal, xy, actions, ticks=30, matches=400):
+    """Falls per standing robot-tick of `matches` matches of two robots placed at xy (2, 2) facing +x and -x."""
+    w = TacticalWorld(matches, 1, calibration=cal, seed=3)
+    w.place_robots(np.ones(matches, bool), np.broadcast_to(xy, (matches, 2, 2)), np.array([[0.0, math.pi]]))
+    falls = standing = 0
+    for _ in range(ticks):
+        standing += int((~w.robot_fallen).sum())
+        falls += int(w.step(np.broadcast_to(actions, (matches, 2))).fell.sum())
+    return falls / standing
+
+
+def test_falls_come_at_the_calibrated_rate_alone_and_with_the_closing_speed_in_contact():
+    """Alone: the chance a tick. In contact: robots standing together fall at the contact's chance, robots
+    walking into each other more, by the speed at which they close in."""
+    from dataclasses import replace
+
+    alone = replace(CAL, fall_chance_per_tick=0.02, fall_chance_per_contact_tick=0.0, fall_chance_per_closing_mps=0.0)
+    assert fall_share(alone, [[-2.0, 0.0], [2.0, 0.0]], [STAY, STAY]) == pytest.approx(0.02, rel=0.15)
+    closing = replace(CAL, fall_chance_per_tick=0.0, fall_chance_per_contact_tick=0.01, fall_chance_per_closing_mps=0.2)
+    together = [[-0.2, 0.0], [0.2, 0.0]]
+    assert fall_share(closing, together, [STAY, STAY]) == pytest.approx(0.01, rel=0.2)
+    w = TacticalWorld(1, 2, calibration=closing, seed=0)  # robots 0 and 1 in contact; 2, 3 far off
+    w.place_robots(np.ones(1, bool), np.array([[[0.0, 0.0], [0.3, 0.0], [3.0, 2.0], [-3.0, -2.0]]]), np.zeros((1, 4)))
+    v = np.zeros((1, 4, 2))
+    v[0, 0] = [0.3, 0.0]  # robot 0 walks into robot 1 at 0.3 m/s: both see the contact close in at 0.3 m/s
+    np.testing.assert_allclose(w._fall_chances(v)[0], [0.01 + 0.2 * 0.3] * 2 + [0.0, 0.0])
+    np.testing.assert_allclose(w._fall_chances(-v)[0], [0.01, 0.01, 0.0, 0.0])  # parting: the contact's alone
 
 
 @pytest.mark.parametrize("failure, ticks", [(0.0, 20), (1.0, 3 * 20)])
