@@ -23,7 +23,7 @@ from tactics import scripted_team
 SHOOT = int(Action.SHOOT)
 
 N = 4
-# The shipped calibration saw no fall in contact (chance 0): these tests need falls to check that they are fair.
+# The shipped chances are about 0.001 a contact tick: these tests need many falls to check that they are fair.
 FALLING = replace(load_calibration(), fall_chance_per_contact_tick=0.17)
 ATOL = 1e-12  # headings in radians go through atan2, whose h and h + pi round differently [rad]
 
