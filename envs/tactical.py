@@ -80,9 +80,8 @@ class TacticalWorld:
     meets the ball at its feet's speed, `walk_push_ratio / (1 + restitution)` times its own, so a ball walked
     into leaves at the calibrated push speed. A standing robot falls with a calibrated chance each tick, higher
     in contact with another robot and the higher the faster the two closed in (`_fall_chances`), then lies
-    while it gets up (tries of calibrated length and failure
-    chance). Robots stay on the field and its border strip; the ball
-    is left to the referee once it crosses a line.
+    while it gets up (tries of calibrated length and failure chance). Robots stay on the field and its border
+    strip; the ball is left to the referee once it crosses a line.
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
     once (a squeeze, two kicks) bounces off all of them and is credited to nobody (`envs.possession`); two
@@ -124,7 +123,8 @@ class TacticalWorld:
         self._walk_up_ball = np.zeros((b, r, 2))  # the ball where it last saw it
         self._ball_xy = np.zeros((b, 2))
         self._ball_v = np.zeros((b, 2))
-        self._make_pairs(r)
+        self._pairs = RobotPairs.of_team_size(self.team_size)
+        self._others = viewing_order(self.team_size)[:, 1:]  # (R, R - 1) the other robots, as each sees them
         self.seed(seed, first_match)
 
     def _derive_constants(self) -> None:
@@ -149,12 +149,6 @@ class TacticalWorld:
         self._cos_cone = math.cos(c.kick_cone_rad)
         self._x_limit_m = self.field.half_length_m + self.field.border_strip_m - c.robot_radius_m
         self._y_limit_m = self.field.half_width_m + self.field.border_strip_m - c.robot_radius_m
-
-    def _make_pairs(self, r: int) -> None:
-        self._pairs = RobotPairs.of_team_size(r // 2)
-        self._pair_i, self._pair_j = self._pairs.i, self._pairs.j
-        self._pairs_seen, self._pair_side = self._pairs.seen, self._pairs.side
-        self._others = viewing_order(self.team_size)[:, 1:]  # (R, R - 1) the other robots, as each sees them
 
     # --- the World interface ---
     @property
@@ -377,7 +371,7 @@ class TacticalWorld:
     def _separate_robots(self) -> None:
         """Push overlapping footprints apart, each by half the overlap. Only the matches with a touching pair do
         the arithmetic (a few in a hundred)."""
-        i, j = self._pair_i, self._pair_j
+        i, j = self._pairs.i, self._pairs.j
         x, y = self._xy[..., 0], self._xy[..., 1]
         dx = x[:, i] - x[:, j]  # (B, P) from j to i, over the R (R - 1) / 2 pairs
         dy = y[:, i] - y[:, j]
@@ -396,7 +390,7 @@ class TacticalWorld:
             part = self._parting_directions(rows) * half_overlap[..., None]
             px = np.where(apart, px, part[..., 0])
             py = np.where(apart, py, part[..., 1])
-        push = np.stack([px, py], axis=-1)[:, self._pairs_seen] * self._pair_side[..., None]  # (M, R, R - 1, 2)
+        push = np.stack([px, py], axis=-1)[:, self._pairs.seen] * self._pairs.side[..., None]  # (M, R, R - 1, 2)
         self._xy[rows] += push.sum(axis=2)
 
     def _parting_directions(self, rows: np.ndarray) -> np.ndarray:
@@ -404,7 +398,7 @@ class TacticalWorld:
         they on one spot: along the difference of their headings, else (facing alike) sideways to it, to the left
         for the lower-numbered teammate, and between opponents to the left for the one attacking the half the
         spot is in (none on the halfway line). Every choice maps onto itself in the mirror: no team is favoured."""
-        i, j = self._pair_i, self._pair_j
+        i, j = self._pairs.i, self._pairs.j
         facing, xy = self._facing[rows], self._xy[rows]
         u = facing[:, i] - facing[:, j]
         norm = np.sqrt(u[..., 0] ** 2 + u[..., 1] ** 2)
