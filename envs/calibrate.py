@@ -67,10 +67,9 @@ from .calibration import (
     validate_calibration,
     write_calibration,
 )
+from .fidelity import scripted_match
 from .locomotion import replay
-from .match import SoccerMatch
 from .physics import SOFTEST_WALK_KICK_M, STRONGEST_KICK_M, PhysicsWorld
-from .scripted import scripted_team
 from .tactical import DECISION_TICK_S, RobotPairs, nearest_contact
 
 KICKED_TRAVEL_M = 0.3  # a ball that moved less than this was not kicked
@@ -444,29 +443,32 @@ def measure_walk_round(bar: tqdm) -> list[tuple[float, float]]:
 
 
 # ----------------------------------------------------------------- falls in play
+def _tick_start(world, pairs: RobotPairs, xy_before: np.ndarray) -> tuple:
+    """What a decision tick begins with: who stands, each robot's nearest contact (distance, closing speed over
+    the tick before, from xy_before) and every robot's falls so far."""
+    xy = world.robot_xy_m.copy()
+    v = (xy - xy_before) / world.tick_s
+    v[np.hypot(v[..., 0], v[..., 1]) * world.tick_s > PLACED_STEP_M] = 0.0
+    near, closes = nearest_contact(xy, v, pairs)
+    return xy, ~world.robot_fallen[0], near[0], closes[0], np.array([r.falls for r in world.squad.records])
+
+
 def play_one(seconds: float, seed: int, k: int, blue: str, red: str) -> PlayTicks:
     """Match k of the seed, `blue` v `red` for `seconds` in physics: every standing robot's decision ticks."""
     world = PhysicsWorld(team_size=4, seed=seed)
-    match = SoccerMatch(world, match_length_s=seconds, seed=seed, first_match=k)
-    obs = match.reset(seed=seed)
-    n, pairs = world.team_size, RobotPairs.of_team_size(world.team_size)
-    teams = [scripted_team(blue), scripted_team(red)]
+    pairs = RobotPairs.of_team_size(world.team_size)
     contact, closing, fell = [], [], []
-    before = world.robot_xy_m.copy()
-    while True:
-        xy, standing = world.robot_xy_m.copy(), ~world.robot_fallen[0]
-        v = (xy - before) / world.tick_s
-        v[np.hypot(v[..., 0], v[..., 1]) * world.tick_s > PLACED_STEP_M] = 0.0
-        near, closes = nearest_contact(xy, v, pairs)
-        falls = [r.falls for r in world.squad.records]
-        a = np.concatenate([teams[0].act(obs[0, :n]), teams[1].act(obs[0, n:])])
-        tick = match.step(a[None])
-        obs, before = tick.observation, xy
-        contact.append((near[0] < CONTACT_RANGE_M)[standing])
-        closing.append(closes[0][standing])
+    start = None
+    for _, tick in scripted_match(world, blue, red, seconds, seed, k):
+        if tick is None:  # the kick-off: robots at rest
+            start = _tick_start(world, pairs, world.robot_xy_m.copy())
+            continue
+        xy, standing, near, closes, falls = start
+        contact.append((near < CONTACT_RANGE_M)[standing])
+        closing.append(closes[standing])
         fell.append((np.array([r.falls for r in world.squad.records]) > falls)[standing])
-        if tick.full_time[0]:
-            return PlayTicks(np.concatenate(contact), np.concatenate(closing), np.concatenate(fell), seconds)
+        start = _tick_start(world, pairs, xy)
+    return PlayTicks(np.concatenate(contact), np.concatenate(closing), np.concatenate(fell), seconds)
 
 
 def measure_play_falls(seconds: float, seed: int, bar: tqdm) -> PlayTicks:

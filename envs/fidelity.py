@@ -225,26 +225,37 @@ def _count_contacts(trace: PlayTrace, world) -> None:
 _PAIRS = {n: RobotPairs.of_team_size(n) for n in range(MIN_TEAM_SIZE, MAX_TEAM_SIZE + 1)}
 
 
-def play_match(world, blue: str, red: str, seconds: float, seed: int, k: int) -> PlayTrace:
-    """One scripted 4 v 4 match, match k of the seed, in `world`."""
+def scripted_match(world, blue: str, red: str, seconds: float, seed: int, k: int):
+    """Match k of the seed, `blue` v `red` (scripted teams) for `seconds` in `world`: yields (match, None) at the
+    kick-off, then (match, tick) after every decision tick, the last at full time."""
     match = SoccerMatch(world, match_length_s=seconds, seed=seed, first_match=k)
     obs = match.reset(seed=seed)
     n, d = world.team_size, obs.shape[-1]
     teams = [scripted_team(blue), scripted_team(red)]
-    trace = PlayTrace(seconds=seconds, robots=2 * n)
-    owner = NO_ROBOT
+    yield match, None
     while True:
         a = np.concatenate([teams[0].act(obs[0, :n].reshape(-1, d)), teams[1].act(obs[0, n:].reshape(-1, d))])
         tick = match.step(a[None])
         obs = tick.observation
+        yield match, tick
+        if tick.full_time[0]:
+            return
+
+
+def play_match(world, blue: str, red: str, seconds: float, seed: int, k: int) -> PlayTrace:
+    """One scripted 4 v 4 match, match k of the seed, in `world`."""
+    n = world.team_size
+    trace = PlayTrace(seconds=seconds, robots=2 * n)
+    owner = NO_ROBOT
+    for match, tick in scripted_match(world, blue, red, seconds, seed, k):
+        if tick is None:
+            continue
         _count_contacts(trace, world)
         c = int(match.observe()[2][0])
         if c != NO_ROBOT:
             if owner != NO_ROBOT and c // n != owner // n:
                 trace.possession_changes += 1
             owner = c
-        if tick.full_time[0]:
-            break
     summary = match.stats.summary(0)
     for team in summary["teams"]:
         trace.goals += team["goals_for"]
