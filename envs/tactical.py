@@ -81,7 +81,8 @@ class TacticalWorld:
     into leaves at the calibrated push speed. A standing robot falls with a calibrated chance each tick, higher
     in contact with another robot and the higher the faster the two closed in (`_fall_chances`), then lies
     while it gets up (tries of calibrated length and failure chance). Robots stay on the field and its border
-    strip; the ball is left to the referee once it crosses a line.
+    strip; the ball is left to the referee once it crosses a line, but a ball rolled into a goal stops in its
+    net as the physics goal's walls stop it (`_catch_in_net`; in a match the referee restarts play at once).
 
     Fair by construction: no rule looks at a robot's index or team. A ball met by robots of both teams at
     once (a squeeze, two kicks) bounces off all of them and is credited to nobody (`envs.possession`); two
@@ -227,7 +228,9 @@ class TacticalWorld:
         robot_v = (self._xy - start_xy) * (1.0 / self.tick_s)
         kicker, launched = self._kick_ball()
         passing = (kicker != NO_ROBOT) & self._kick_passing[np.arange(self.num_matches), np.maximum(kicker, 0)]
+        ball_before = self._ball_xy.copy()
         toucher = self._roll_ball(robot_v)
+        self._catch_in_net(ball_before)
         toucher = np.where(kicker != NO_ROBOT, kicker, toucher)
         fell = self._falls(self._fall_chances(robot_v))
         self._kick_left -= self._kick_left > 0
@@ -452,6 +455,27 @@ class TacticalWorld:
         c, s = np.cos(turn), np.sin(turn)
         fx, fy = self._kick_line[rows, :, 0], self._kick_line[rows, :, 1]
         return speed[..., None] * np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1)
+
+    def _catch_in_net(self, ball_before: np.ndarray) -> None:
+        """A ball in a goal (past the goal line between the posts, and not behind the net a tick ago) stays in it:
+        the back wall, goal_depth_m behind the line, takes its speed, and the side walls keep it in. It matters
+        only where no referee restarts play (the fidelity scenarios): there the physics ball lies in the net 5 s
+        after a goal, where a tactical ball without one rolled on 1-2 m (the median error at 5 s was 1.17 m)."""
+        f, r = self.field, self.ball_radius_m
+        x, y = self._ball_xy[:, 0], self._ball_xy[:, 1]
+        back = f.half_length_m + f.goal_depth_m - r
+        was_in = (np.abs(ball_before[:, 0]) > f.half_length_m) & (np.abs(ball_before[:, 1]) < f.goal_half_width_m)
+        inside = ((np.abs(x) > f.half_length_m) & ((np.abs(y) < f.goal_half_width_m) | was_in)
+                  & (np.abs(ball_before[:, 0]) <= back))
+        if not inside.any():
+            return
+        at_back = inside & (np.abs(x) >= back)
+        side = f.goal_half_width_m - r
+        at_side = inside & (np.abs(y) > side)
+        self._ball_xy[:, 0] = np.where(at_back, np.copysign(back, x), x)
+        self._ball_xy[:, 1] = np.where(at_side, np.copysign(side, y), y)
+        self._ball_v[at_back] = 0.0
+        self._ball_v[at_side & ~at_back, 1] = 0.0
 
     def _roll_ball(self, robot_v: np.ndarray) -> np.ndarray:
         """Roll the ball one tick, swept against the footprints; (B,) index of a robot it bounced off, or -1."""

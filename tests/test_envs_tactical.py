@@ -339,3 +339,24 @@ def test_a_robot_on_the_goal_side_walks_round_the_ball_and_kicks(ball, offset):
         assert len(kicked) < 100
     assert any(kicked)
     assert w.ball_velocity_mps[0, 0] > 0.5  # toward the attacked goal
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_ball_rolled_into_a_goal_stops_in_its_net(side):
+    """No referee here: a ball shot into either goal lies at the net's back wall, inside the posts, at rest (the
+    physics goal's walls stop it); one rolled past the goal line beside the posts rolls on."""
+    f = field_for_team_size(4)
+    w = world()
+    w.place_robots(np.array([True]), np.array([[[0.0, -1.5], [0.0, 1.5]]]), np.zeros((1, 2)))
+    w.place_ball(np.array([True]), np.array([[side * (f.half_length_m - 0.5), 0.3]]))
+    w._ball_v[0] = (side * 4.0, 0.6)
+    for _ in range(15):
+        w.step(np.array([[STAY, STAY]]))
+    x, y = w.ball_xy_m[0]
+    assert side * x == pytest.approx(f.half_length_m + f.goal_depth_m - w.ball_radius_m)
+    assert abs(y) < f.goal_half_width_m and np.all(w.ball_velocity_mps[0] == 0.0)
+    w.place_ball(np.array([True]), np.array([[side * (f.half_length_m - 0.5), f.goal_half_width_m + 0.3]]))
+    w._ball_v[0] = (side * 4.0, 0.0)
+    for _ in range(15):
+        w.step(np.array([[STAY, STAY]]))
+    assert side * w.ball_xy_m[0, 0] > f.half_length_m + f.goal_depth_m
