@@ -2,8 +2,8 @@
 
 Rules (SPL 2020 where it has one, simplified where a 2-D world has nothing to decide):
 - Goal: the whole ball is over the goal line (centre beyond it by a ball radius) and it crossed between
-  the posts (its centre, where it crossed, is between the posts' inner faces). Posts and nets are not
-  bodies in the tactical world.
+  the posts (its centre, where it crossed, is between the posts' inner faces). Posts are not bodies in the
+  tactical world; its nets only keep a ball that no referee restarts (`TacticalWorld._catch_in_net`).
 - Kick-off: the team that wins the coin toss (seeded, one per match) kicks off the match; after a goal the
   conceding team kicks off; every robot and the ball go back to the kick-off positions
   (`envs.field.kickoff_positions`).
