@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 from scipy import stats as scipy_stats
@@ -89,6 +90,20 @@ class Evaluation:
                 jobs.append(((blue, red, self.seed, first, size, self.team_size, self.match_length_s, self.world),
                              side))
         return jobs
+
+    def match_order(self) -> list[tuple[int, int]]:
+        """(match index, the team's side) of each of `evaluate_all`'s rows for this evaluation, in their order."""
+        as_blue = math.ceil(self.matches / 2)
+        return [(k, 0) for k in range(as_blue)] + [(k, 1) for k in range(self.matches - as_blue)]
+
+
+def side_pairs(rows: list[dict], key: str) -> list[float]:
+    """Per match seed played from both sides, the mean of `key` over its two matches (the unpaired last one of
+    an odd count is left out). The two halves replay the same seeds, so a seed's two matches share its kick-off
+    toss and every draw of the world: the pairs, not the matches, are the independent samples."""
+    half = len(rows) // 2
+    first = math.ceil(len(rows) / 2)
+    return [0.5 * (rows[k][key] + rows[first + k][key]) for k in range(half)]
 
 
 def batches(count: int, split: int) -> list[tuple[int, int]]:
@@ -222,6 +237,8 @@ class EvaluateArgs:
     ray_address: str = ""
     """host:port of a Ray cluster's head (or auto) to play the matches on; --workers then says how many ways to
     split them"""
+    rows_out: str = ""
+    """write every match's numbers, one JSON line a match (method, match, side), to this file"""
 
     def __post_init__(self):
         for name in ("matches", "crossplay_matches", "workers"):
@@ -230,6 +247,9 @@ class EvaluateArgs:
         require(MIN_TEAM_SIZE <= self.team_size <= MAX_TEAM_SIZE, "team_size",
                 f"a whole number from {MIN_TEAM_SIZE} to {MAX_TEAM_SIZE}", self.team_size)
         check_ray_address(self.ray_address or None)
+        if self.rows_out:  # before the matches, not after them
+            require(Path(self.rows_out).resolve().parent.is_dir(), "rows_out", "a file in an existing folder",
+                    self.rows_out)
 
 
 def evaluate_main(args: EvaluateArgs) -> dict:
@@ -249,13 +269,24 @@ def evaluate_main(args: EvaluateArgs) -> dict:
     address = args.ray_address or None
     evaluations = {a: Evaluation(make, partial(load_policy, args.opponent), args.matches, args.seed, args.team_size,
                                  args.match_length_s, args.world) for a, make in makers.items()}
-    tables = {a: summarise(rows) for a, rows in evaluate_all(evaluations, args.workers, address, True).items()}
+    rows = evaluate_all(evaluations, args.workers, address, True)
+    tables = {a: summarise(r) for a, r in rows.items()}
+    if args.rows_out:
+        write_rows(args.rows_out, rows, evaluations, args)
     print(f"World: {args.world}, {args.team_size} v {args.team_size}.")
     if args.world == "physics":
         print("Physics match k is seeded seed + k and varies with it (`envs.variation`); the two halves of a "
               "side-balanced evaluation replay the same seeds with the sides swapped, so the matches come in pairs "
-              "and the intervals below, which treat them as independent, overstate what they show.")
+              "and the intervals below, which treat them as independent, overstate what they show; the goal "
+              "difference over the pairs follows the table.")
     print(results_table(tables, args.opponent, args.matches, args.seed, args.match_length_s))
+    if args.world == "physics" and args.matches >= 4:
+        print()
+        print(f"Goal difference a match over the {args.matches // 2} seeds played from both sides (each seed's two "
+              "matches averaged; mean ± 95% CI):")
+        print()
+        for a, r in rows.items():
+            print(f"- {a}: {signed_cell(mean_ci95(side_pairs(r, 'goal_difference')))}")
     if args.crossplay:
         teams = {**makers, **{name: partial(load_policy, name) for name in SCRIPTED_TEAMS}}
         print()
@@ -265,6 +296,17 @@ def evaluate_main(args: EvaluateArgs) -> dict:
     if args.json:
         print(json.dumps(result))
     return tables
+
+
+def write_rows(path: str, rows: dict[str, list[dict]], evaluations: dict, args: EvaluateArgs) -> None:
+    """Every match's row as one JSON line: the method, the world, the opponent, the match's index and seed
+    offset, the side the method played, and the table's numbers (for paired or per-match analyses)."""
+    with open(path, "w") as out:
+        for algo, algo_rows in rows.items():
+            for (match, side), row in zip(evaluations[algo].match_order(), algo_rows, strict=True):
+                out.write(json.dumps({"algo": algo, "world": args.world, "opponent": args.opponent,
+                                      "seed": args.seed, "match": match, "side": side,
+                                      "match_length_s": args.match_length_s, **row}) + "\n")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,6 +22,7 @@ from tactics.evaluate import (
     evaluate_main,
     match_row,
     mean_ci95,
+    side_pairs,
 )
 from tactics.policy import load_policy, shipped_policy_path
 
@@ -144,3 +145,23 @@ def test_side_balanced_evaluation_gives_the_team_half_the_opening_kick_offs():
     evaluate_against(lambda: team, lambda: scripted_team("static"), 16, seed=3, match_length_s=1.0)
     assert team.matches == 16
     assert team.kick_offs == 8  # the coin tosses of the blue half fall the other way in the red half
+
+
+def test_rows_out_writes_every_match_with_its_seed_and_side_and_pairs_the_sides(tmp_path, capsys):
+    """--rows-out: one JSON line a match, in the order the table averages them; a seed's two sides pair up."""
+    path = tmp_path / "rows.jsonl"
+    tables = evaluate_main(EvaluateArgs(algo="ppo", opponent="chaser", matches=4, seed=0, match_length_s=20.0,
+                                        rows_out=str(path)))
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [(r["match"], r["side"]) for r in lines] == [(0, 0), (1, 0), (0, 1), (1, 1)]
+    assert {r["algo"] for r in lines} == {"ppo"} and {r["opponent"] for r in lines} == {"chaser"}
+    gd = [r["goal_difference"] for r in lines]
+    assert np.mean(gd) == pytest.approx(tables["ppo"]["goal_difference"]["mean"])
+    pairs = side_pairs(lines, "goal_difference")
+    assert pairs == [0.5 * (gd[0] + gd[2]), 0.5 * (gd[1] + gd[3])]
+    assert side_pairs(lines[:3], "goal_difference") == [0.5 * (gd[0] + gd[2])]  # an odd count: the last is left out
+
+
+def test_rows_out_in_a_missing_folder_is_refused_before_any_match(tmp_path):
+    with pytest.raises(ValueError, match="--rows-out"):
+        EvaluateArgs(algo="ppo", rows_out=str(tmp_path / "no" / "rows.jsonl"))
