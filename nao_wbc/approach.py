@@ -60,6 +60,12 @@ class ApproachSettings:
     ball_moved_m: float = 0.15  # a sighting this far from the last one: the ball has moved away
     timeout_s: float = 10.0  # not lined up by then: give up
     switch_foot_m: float = 0.05  # the other foot takes over only if its pose is this much nearer
+    # Lined up while walking (at a strength the kick from a walk serves), the walk goes on, held on the pose, for
+    # this many swings of the kicking foot, to kick from one, before it stops and kicks standing. Stopping at once,
+    # the stop's slowed turn carried the feet off the line and the robot stood and stepped to kick: kick_at trials
+    # at 2.5 m, seeds 0-3, balls 0.5 m or farther met in 3.15-3.34 s median before, 2.90-3.11 after (one swing:
+    # 2.90-3.00 on seeds 0 and 1, and more of the circling walk-ups stopped).
+    walk_on_kick_swings: int = 2
 
 
 def ball_in_the_way(along_m, across_m, settings: ApproachSettings):
@@ -97,9 +103,10 @@ class BallApproach:
         self.foot_in_stance = foot_in_stance
         self.elapsed_s = 0.0
         self.kick_left: bool | None = None
-        self.committed = False  # lined up: the robot stops and kicks, whatever it is told
+        self.committed = False  # lined up: the robot kicks (from the walk, or it stops first), whatever it is told
         self.walked = False  # it stepped toward the ball: the kick's strength comes from the walk-up table
         self.stepped = False  # lined up standing, it stepped in place to kick from the step (tried once a ball)
+        self.kick_swings_left = 0  # lined up walking: the kicking foot's swings left to kick from (the walk goes on)
         self.sight(ball_xy, target_xy, stance)
 
     # ------------------------------------------------------------------ what it aims for

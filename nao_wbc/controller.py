@@ -475,7 +475,8 @@ class WholeBodyController:
     def step(self, sensors: SensorReading) -> np.ndarray:
         """One 100 Hz tick: joint position targets [rad] in `motor_names` order."""
         t0 = time.perf_counter()
-        pose = self.stance_pose() if self.walking_up else None  # once a tick: nothing before the solve moves the feet
+        # once a tick: nothing before the solve moves the feet
+        pose = self.stance_pose() if self.walking_up or self._walking_on_to_kick else None
         self._follow_approach(pose)
         wanted = self._wanted_step(pose)
         if self.mode == "stand":
@@ -532,6 +533,16 @@ class WholeBodyController:
             # ball, step up again, and commit again in the same place. A ball at the foot is kicked at once.
             approach.committed = True
             self._kick_request = Command(Primitive.KICK)  # the kick takes the ball from the approach
+            if self.mode == "walk" and self._can_kick_from_walk():
+                approach.kick_swings_left = self.approach_settings.walk_on_kick_swings
+
+    @property
+    def _walking_on_to_kick(self) -> bool:
+        """Lined up while walking, at a strength the kick from a walk serves: the walk goes on, held on the kick
+        pose, until the kicking foot's next swing kicks (`ApproachSettings.walk_on_kick_swings`), then stops."""
+        a = self._approach
+        return (self.mode == "walk" and a is not None and a.committed and self._kick_request is not None
+                and a.kick_swings_left > 0)
 
     def _walked_up(self) -> bool:
         """The kick about to start follows steps toward the ball (not a ball at the foot kicked at once)."""
@@ -569,7 +580,7 @@ class WholeBodyController:
                 return away if any(away) else None
         if self._stepping_to_kick:
             return (0.0, 0.0, 0.0)
-        if self.walking_up:
+        if self.walking_up or self._walking_on_to_kick:
             step = step_for_velocity(s, *self._approach.velocity(pose, s.ramp_decel))
         elif self._kick_request is not None:
             return None
@@ -686,11 +697,17 @@ class WholeBodyController:
         line, this swing kicks it (`kick.InWalkKick`) and the walk then stops; otherwise the walk-up goes on."""
         flying = None if traj.support_is_both(self.t) else str(traj.support_side(self.t)) != "left"  # True: left
         new_swing, self._flying_left = flying is not None and flying != self._flying_left, flying
-        a, s = self._approach, self.kick_settings.in_walk
-        # walking up, or lined up and stopping (the stop's closing step can kick too), or stepping to kick
+        a = self._approach
+        # walking up, or lined up and walking on or stopping (the stop's closing step can kick too), or stepping
         if not (new_swing and a is not None and self.in_walk_kick is None and flying == a.kick_left
                 and (not a.committed or self._kick_request is not None)):
             return
+        if not self._kick_from_this_swing(traj, a, flying) and a.committed:
+            a.kick_swings_left = max(0, a.kick_swings_left - 1)  # none left: the walk stops
+
+    def _kick_from_this_swing(self, traj, a: BallApproach, flying: bool) -> bool:
+        """The kicking foot's swing begins: kick the ball from it if its planned swing passes behind the ball."""
+        s = self.kick_settings.in_walk
         self._stepping_to_kick = False  # this swing kicks, or the step in place stops and the robot kicks standing
         t0, t1 = self.t, traj.get_part_t_end(self.t)
         t_peak = t0 + s.peak_phase * (t1 - t0)
@@ -700,20 +717,24 @@ class WholeBodyController:
         facing_error = abs(wrap_rad(a.direction_rad - yaw_rad(T_support)))
         speed = in_walk_contact_speed(self._kick_strength_m, s)
         if speed is None or abs(across) > s.max_across_m or facing_error > s.max_facing_error_rad:
-            return
+            return False
         kick = InWalkKick(t0, t1, flying, yaw_rad(T_support), gap, speed, s)
         if not kick.within_reach:
-            return
+            return False
         self.in_walk_kick = kick
         a.committed = True
         self._kick_request = None
         self.stats.kicks += 1
         self.stats.in_walk_kicks += 1
+        return True
+
+    def _can_kick_from_walk(self) -> bool:
+        """The strength asked is one the kick from a walk serves (the strongest kick stops and kicks standing)."""
+        return in_walk_contact_speed(self._kick_strength_m, self.kick_settings.in_walk) is not None
 
     def _can_step_to_kick(self) -> bool:
         """Lined up standing, at a strength the kick from a walk serves, and not tried yet for this ball."""
-        a = self._approach
-        return not a.stepped and in_walk_contact_speed(self._kick_strength_m, self.kick_settings.in_walk) is not None
+        return not self._approach.stepped and self._can_kick_from_walk()
 
     def _step_to_kick(self) -> None:
         """A ball at the foot: step in place, kicking foot first, and kick from that step (B-Human kicks a ball

@@ -437,6 +437,35 @@ def test_a_kick_from_a_walk_meets_the_ball_within_its_swing_and_sends_it_as_aske
 
 
 
+WALK_ON_CONTACT_S = 2.0  # ball 0.35 m away, 40 deg off, kicked 50 deg off the facing: met 1.55 s after the command
+
+
+@pytest.mark.parametrize("ball, target_deg", [((0.268, 0.225), 50.0), ((0.268, -0.225), -50.0)])
+def test_lined_up_while_walking_the_robot_walks_on_and_kicks_from_the_walk(ball, target_deg):
+    """Lined up in mid-walk, the walk goes on, held on the kick pose, and the kicking foot's next swing kicks: no
+    stop, no stand (before, it stopped, and the stop that slowed its turn carried the feet off the line: it stood,
+    stepped in place and met the ball 2.5 s after the command). The pair are mirror images."""
+    squad, ball0, aim, target = ball_and_target(ball, target_deg)
+    ctrl = squad.controllers[0]
+    check_upright, hops = bounded_hopping(-0.001, WALK_UP_TILT_BOUND_RAD)
+    seen = {"walked": False, "stood": False, "contact_s": None}
+
+    def check(b, squad):
+        check_upright(b, squad)
+        seen["walked"] |= ctrl.mode == "walk"
+        seen["stood"] |= seen["walked"] and ctrl.mode == "stand" and ctrl.kick_outcome is None
+        if seen["contact_s"] is None and np.linalg.norm(squad.ball_xy(0) - ball0) > 0.005:
+            seen["contact_s"] = squad.time_s
+
+    walk_up_and_kick(squad, target, 2.5, check)
+    run(squad, squad.time_s + 3.0, check)
+    assert ctrl.kick_outcome == "kicked" and ctrl.kicked_from_walk and not seen["stood"]
+    assert seen["contact_s"] < WALK_ON_CONTACT_S
+    rolled = squad.ball_xy(0) - ball0
+    assert abs(wrap_rad(math.atan2(rolled[1], rolled[0]) - aim)) < math.radians(10.0)
+    assert hops["ticks"] <= IN_WALK_AIRBORNE_TICKS and squad.falls == 0
+
+
 STEP_KICK_CONTACT_S = 0.6  # the issue's: a ball within 0.15 m in front met within 0.6 s of the command
 
 
