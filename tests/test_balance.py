@@ -436,7 +436,6 @@ def test_a_kick_from_a_walk_meets_the_ball_within_its_swing_and_sends_it_as_aske
     assert squad.falls == 0
 
 
-
 WALK_ON_CONTACT_S = 2.0  # ball 0.35 m away, 40 deg off, kicked 50 deg off the facing: met 1.55 s after the command
 
 
