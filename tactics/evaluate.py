@@ -156,7 +156,7 @@ def signed_cell(stat: dict) -> str:
     return f"{stat['mean']:+.2f}" + (f" ± {stat['ci95']:.2f}" if stat["ci95"] is not None else "")
 
 
-def _cell(stat: dict, digits: int = 2, unit: str = "") -> str:
+def cell(stat: dict, digits: int = 2, unit: str = "") -> str:
     if stat["mean"] is None:
         return "-"
     ci = f" ± {stat['ci95']:.{digits}f}" if stat["ci95"] is not None else ""
@@ -171,15 +171,15 @@ def results_table(tables: dict[str, dict], opponent: str, matches: int, seed: in
              "| Method | Goals for | Goals against | Goal difference | Ball control | Passes | Passing accuracy |",
              "|---|---|---|---|---|---|---|"]
     for algo, t in tables.items():
-        lines.append(f"| {algo} | {_cell(t['goals_for'])} | {_cell(t['goals_against'])} | "
-                     f"{_cell(t['goal_difference'])} | {_cell(t['ball_control'], 1, '%')} | {_cell(t['passes'])} | "
-                     f"{_cell(t['passing_accuracy'], 1, '%')} |")
+        lines.append(f"| {algo} | {cell(t['goals_for'])} | {cell(t['goals_against'])} | "
+                     f"{cell(t['goal_difference'])} | {cell(t['ball_control'], 1, '%')} | {cell(t['passes'])} | "
+                     f"{cell(t['passing_accuracy'], 1, '%')} |")
     robots = sorted(k for k in next(iter(tables.values())) if k.startswith("distance_R"))
     lines += ["", "Mean distance to the ball [m]:", "",
               "| Method | " + " | ".join(r.replace("distance_", "") for r in robots) + " |",
               "|---|" + "---|" * len(robots)]
     for algo, t in tables.items():
-        lines.append(f"| {algo} | " + " | ".join(_cell(t[r], 3) for r in robots) + " |")
+        lines.append(f"| {algo} | " + " | ".join(cell(t[r], 3) for r in robots) + " |")
     return "\n".join(lines)
 
 
@@ -200,7 +200,7 @@ def crossplay_matrix(teams: dict, matches: int, seed: int, match_length_s: float
     lines = [f"Goal difference of the row team, {matches} side-balanced matches per pair, seed {seed}:", "",
              "| | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     for a in names:
-        lines.append(f"| {a} | " + " | ".join(_cell(grid[a][b], 1) for b in names) + " |")
+        lines.append(f"| {a} | " + " | ".join(cell(grid[a][b], 1) for b in names) + " |")
     return "\n".join(lines), grid
 
 

@@ -17,9 +17,12 @@ from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
+import numpy as np
+from scipy import stats as scipy_stats
+
 from tactics.checkpoint import check_algo, load_checkpoint
 from tactics.cli import parse_into, parse_numbers, require
-from tactics.evaluate import Evaluation, evaluate_all, mean_ci95, signed_cell, summarise
+from tactics.evaluate import Evaluation, cell, evaluate_all, mean_ci95, signed_cell, summarise
 from tactics.runner import check_ray_address, run_jobs
 from tactics.train import TrainArgs, train
 
@@ -115,37 +118,102 @@ def plan_runs(a: SweepArgs) -> list[TrainArgs]:
     return todo
 
 
-def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], seeds: list[int],
-               matches: int) -> tuple[str, dict]:
-    """The markdown of RESULTS.md's seed section and its JSON: each run against each opponent (goal difference
-    with its interval, goals for and against, ball control), then each method's mean over seeds."""
-    lines = [f"{matches} side-balanced matches of 600 s per run and opponent (match seed: "
-             + ", ".join(f"{o} {s}" for o, s in SEED_EVALUATIONS) + "); mean ± 95% CI.", "",
-             "| Method | Training seed | Opponent | Goal difference | Goals for | Goals against | Ball control |",
-             "|---|---|---|---|---|---|---|"]
-    runs: dict[str, dict] = {}
+SEED_METRICS = ("goal_difference", "goals_for", "goals_against", "ball_control", "passes", "passing_accuracy")
+METRIC_CELLS = {"goal_difference": signed_cell, "goals_for": cell, "goals_against": cell,
+                "ball_control": partial(cell, digits=1, unit="%"), "passes": cell,
+                "passing_accuracy": partial(cell, digits=1, unit="%")}
+
+
+def run_summaries(rows: dict[tuple[str, int, str], list[dict]], algos: list[str],
+                  seeds: list[int]) -> dict[str, dict]:
+    """{"<algo>_s<seed>_<opponent>": {metric: mean_ci95 over that run's matches}} for SEED_METRICS."""
+    runs = {}
     for algo in algos:
         for seed in seeds:
             for opponent, _ in SEED_EVALUATIONS:
                 t = summarise(rows[(algo, seed, opponent)])
-                runs[f"{algo}_s{seed}_{opponent}"] = {k: t[k] for k in ("goal_difference", "goals_for",
-                                                                        "goals_against", "ball_control")}
-                lines.append(f"| {algo} | {seed} | {opponent} | {signed_cell(t['goal_difference'])} | "
-                             f"{t['goals_for']['mean']:.2f} | {t['goals_against']['mean']:.2f} | "
-                             f"{t['ball_control']['mean']:.1f}% |")
-    lines += ["", f"Goal difference, mean over the {len(seeds)} training seeds (95% CI, t with {len(seeds) - 1} "
-              "degrees of freedom; no interval from one seed):", "",
-              "| Method | " + " | ".join(f"vs {o}" for o, _ in SEED_EVALUATIONS) + " |",
+                runs[f"{algo}_s{seed}_{opponent}"] = {k: t[k] for k in SEED_METRICS}
+    return runs
+
+
+def run_means(runs: dict[str, dict], algo: str, seeds: list[int], opponent: str, metric: str) -> list:
+    """The metric's match mean of each seed's run of algo against opponent (None where it has none)."""
+    return [runs[f"{algo}_s{s}_{opponent}"][metric]["mean"] for s in seeds]
+
+
+def over_seeds(runs: dict[str, dict], algos: list[str], seeds: list[int]) -> dict[str, dict]:
+    """{"<algo>_<opponent>": {metric: mean_ci95 over the seeds' run means}}: a training seed is one sample."""
+    return {f"{algo}_{opponent}": {m: mean_ci95(run_means(runs, algo, seeds, opponent, m)) for m in SEED_METRICS}
+            for algo in algos for opponent, _ in SEED_EVALUATIONS}
+
+
+def compare_methods(runs: dict[str, dict], a: str, b: str, seeds: list[int], opponent: str) -> dict:
+    """a's goal difference minus b's, over the seeds: the difference of the seed means with Welch's 95%
+    interval (the two methods' runs are independent samples; no pairing by seed number, which shares nothing
+    between methods), and the verdict: "a" or "b" where the interval leaves out zero, else "level"."""
+    x, y = (run_means(runs, m, seeds, opponent, "goal_difference") for m in (a, b))
+    difference = float(np.mean(x) - np.mean(y))
+    if len(seeds) < 2:
+        return {"difference": difference, "low": None, "high": None, "verdict": "no interval"}
+    low, high = scipy_stats.ttest_ind(x, y, equal_var=False).confidence_interval(0.95)
+    verdict = a if low > 0 else b if high < 0 else "level"
+    return {"difference": difference, "low": float(low), "high": float(high), "verdict": verdict}
+
+
+def ordering(means: dict[str, dict], comparisons: dict[str, dict], algos: list[str], opponent: str) -> str:
+    """The methods by mean goal difference, best first, joined by ">" where the pair's interval separates
+    them and by "~" where it does not: "mfac > ac ~ ppo > dqn"."""
+    ranked = sorted(algos, key=lambda m: -means[f"{m}_{opponent}"]["goal_difference"]["mean"])
+    text = ranked[0]
+    for hi, lo in zip(ranked, ranked[1:], strict=False):
+        c = comparisons.get(f"{hi}-{lo}_{opponent}") or comparisons[f"{lo}-{hi}_{opponent}"]
+        text += (" > " if c["verdict"] == hi else " ~ ") + lo
+    return text
+
+
+def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], seeds: list[int],
+               matches: int) -> tuple[str, dict]:
+    """The markdown of RESULTS.md's seed section and its JSON: each run against each opponent, each method's
+    mean over seeds of every metric with its interval, the pairwise goal-difference comparisons, and the
+    ordering they support."""
+    runs = run_summaries(rows, algos, seeds)
+    means = over_seeds(runs, algos, seeds)
+    comparisons = {f"{a}-{b}_{o}": compare_methods(runs, a, b, seeds, o)
+                   for i, a in enumerate(algos) for b in algos[i + 1:] for o, _ in SEED_EVALUATIONS}
+    header = "| Goal difference | Goals for | Goals against | Ball control | Passes | Passing accuracy |"
+    rule = "|---|---|---|---|---|---|---|---|"
+    lines = [f"{matches} side-balanced matches of 600 s per run and opponent (match seed: "
+             + ", ".join(f"{o} {s}" for o, s in SEED_EVALUATIONS) + "); mean ± 95% CI over the matches.", "",
+             "| Method | Training seed | Opponent " + header, rule]
+    for key, run in runs.items():
+        algo, seed, opponent = key.split("_", 2)
+        lines.append(f"| {algo} | {seed[1:]} | {opponent} | "
+                     + " | ".join(METRIC_CELLS[m](run[m]) for m in SEED_METRICS) + " |")
+    lines += ["", f"Mean over the {len(seeds)} training seeds, each seed's run one sample (95% CI, Student t with "
+              f"{len(seeds) - 1} degrees of freedom; no interval from one seed):", "",
+              "| Method | Opponent " + header, rule]
+    for key, stat in means.items():
+        algo, opponent = key.split("_", 1)
+        lines.append(f"| {algo} | {opponent} | " + " | ".join(METRIC_CELLS[m](stat[m]) for m in SEED_METRICS) + " |")
+    lines += ["", "Goal difference of the first method minus the second, mean over seeds with Welch's 95% interval "
+              "(no correction for the number of pairs); the verdict names the method ahead where the interval "
+              "leaves out zero:", "",
+              "| Pair | " + " | ".join(f"vs {o}" for o, _ in SEED_EVALUATIONS) + " |",
               "|---|" + "---|" * len(SEED_EVALUATIONS)]
-    over_seeds: dict[str, dict] = {}
-    for algo in algos:
-        cells = []
-        for opponent, _ in SEED_EVALUATIONS:
-            stat = mean_ci95([runs[f"{algo}_s{s}_{opponent}"]["goal_difference"]["mean"] for s in seeds])
-            over_seeds[f"{algo}_{opponent}"] = stat
-            cells.append(signed_cell(stat))
-        lines.append(f"| {algo} | " + " | ".join(cells) + " |")
-    return "\n".join(lines), {"runs": runs, "over_seeds": over_seeds}
+    for i, a in enumerate(algos):
+        for b in algos[i + 1:]:
+            cells = [comparison_cell(comparisons[f"{a}-{b}_{o}"]) for o, _ in SEED_EVALUATIONS]
+            lines.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
+    orders = {o: ordering(means, comparisons, algos, o) for o, _ in SEED_EVALUATIONS}
+    lines += ["", "The ordering the intervals support (\">\": separated, \"~\": not), by mean goal difference:", ""]
+    lines += [f"- against `{o}`: {text}" for o, text in orders.items()]
+    return "\n".join(lines), {"runs": runs, "over_seeds": means, "comparisons": comparisons, "ordering": orders}
+
+
+def comparison_cell(c: dict) -> str:
+    if c["low"] is None:
+        return f"{c['difference']:+.2f} (no interval)"
+    return f"{c['difference']:+.2f} ({c['low']:+.2f} to {c['high']:+.2f}): {c['verdict']}"
 
 
 def sweep_main(a: SweepArgs) -> dict:

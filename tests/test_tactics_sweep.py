@@ -7,7 +7,17 @@ import json
 
 import pytest
 
-from tactics.sweep import SweepArgs, main, parse_seeds, shipped_recipe, sweep_main
+from tactics.sweep import (
+    SEED_METRICS,
+    SweepArgs,
+    compare_methods,
+    main,
+    ordering,
+    over_seeds,
+    parse_seeds,
+    shipped_recipe,
+    sweep_main,
+)
 from tactics.train import TrainArgs
 
 
@@ -41,7 +51,7 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
     model = tmp_path / "ppo_s0" / "model.pt"
     assert model.is_file() and (tmp_path / "ppo_s0" / "tb").is_dir()
     assert set(first["runs"]) == {"ppo_s0_formation", "ppo_s0_chaser"}
-    assert first["over_seeds"]["ppo_formation"]["ci95"] is None  # one seed: no interval
+    assert first["over_seeds"]["ppo_formation"]["goal_difference"]["ci95"] is None  # one seed: no interval
     with pytest.raises(SystemExit, match="pass --resume"):
         sweep_main(SweepArgs(seeds="0-1", **args))  # nothing is overwritten
     stamp = model.stat().st_mtime_ns
@@ -49,6 +59,29 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
     table = sweep_main(SweepArgs(seeds="0-1", resume=True, **args))
     assert "2 runs in" in capsys.readouterr().out and model.stat().st_mtime_ns == stamp  # seed 0 kept as it was
     assert (tmp_path / "ppo_s1" / "model.pt").is_file()
-    assert table["over_seeds"]["ppo_chaser"]["n"] == 2 and table["over_seeds"]["ppo_chaser"]["ci95"] is not None
+    chaser = table["over_seeds"]["ppo_chaser"]
+    assert chaser["goal_difference"]["n"] == 2 and chaser["goal_difference"]["ci95"] is not None
+    assert set(chaser) == set(SEED_METRICS)
     text = (tmp_path / "seeds.md").read_text()
     assert "| ppo | 1 | chaser |" in text and json.loads((tmp_path / "seeds.json").read_text()) == table
+
+
+def fake_runs(goal_differences: dict[str, list[float]]) -> dict[str, dict]:
+    """Sweep runs whose every metric is the seed's goal difference, for each method and opponent."""
+    return {f"{algo}_s{s}_{o}": {m: {"mean": gd, "ci95": 0.1, "n": 50} for m in SEED_METRICS}
+            for algo, gds in goal_differences.items() for s, gd in enumerate(gds) for o in ("formation", "chaser")}
+
+
+def test_methods_are_ordered_only_where_their_seeds_intervals_separate_them():
+    gds = {"mfac": [4.0, 4.4, 3.8, 4.2, 4.1], "ppo": [3.5, 5.0, 2.6, 3.4, 4.2], "dqn": [0.9, 1.1, 1.0, 1.3, 0.8]}
+    runs, seeds = fake_runs(gds), list(range(5))
+    ahead = compare_methods(runs, "mfac", "dqn", seeds, "formation")
+    assert ahead["verdict"] == "mfac" and ahead["low"] > 0 and abs(ahead["difference"] - 3.08) < 1e-9
+    behind = compare_methods(runs, "dqn", "mfac", seeds, "formation")  # the same pair the other way round
+    assert behind["verdict"] == "mfac" and abs(behind["low"] + ahead["high"]) < 1e-9
+    assert compare_methods(runs, "mfac", "ppo", seeds, "formation")["verdict"] == "level"  # ppo's seeds spread
+    comparisons = {f"{a}-{b}_formation": compare_methods(runs, a, b, seeds, "formation")
+                   for a, b in (("mfac", "ppo"), ("mfac", "dqn"), ("ppo", "dqn"))}
+    assert ordering(over_seeds(runs, list(gds), seeds), comparisons, list(gds), "formation") == "mfac ~ ppo > dqn"
+    one_seed = compare_methods(runs, "mfac", "dqn", [0], "formation")
+    assert one_seed["verdict"] == "no interval" and one_seed["low"] is None
