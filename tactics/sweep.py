@@ -1,12 +1,14 @@
-"""Seed sweep: python -m tactics.sweep --algo A[,B...] --seeds 0-4 [--workers N] [--ray-address ADDR] --out DIR.
+"""Seed sweep: python -m tactics.sweep --algo A[,B...] --seeds 0-4 [--opponents O,P] [--workers N] --out DIR.
 
 Trains every method at every seed with its shipped recipe (the `train_args` the shipped model records in
 models/<algo>/<algo>.pt: opponent, steps, evaluation and checkpoint intervals; --steps overrides the length),
 each run a job of the runner (`tactics.runner`: here with one worker, else Ray tasks), into DIR/<algo>_s<seed>/
 as `python -m tactics.train` writes it (checkpoints, TensorBoard, eval.jsonl, model.pt). Then evaluates every
 run as RESULTS.md's seed section does (50 side-balanced matches of 600 s against `formation`, match seed 0, and
-against `chaser`, match seed 1) and writes DIR/seeds.md (one row per run and opponent, then the mean over
-seeds with its 95% interval, Student t) and DIR/seeds.json. --resume continues the runs a killed sweep left:
+against `chaser`, match seed 1; --opponents formation for one of them) and writes DIR/seeds.md and
+DIR/seeds.json: one row per run and opponent, each method's mean over seeds of every metric with its 95%
+interval (Student t, a training seed one sample), Welch comparisons of every pair of methods, and the ordering
+they support. --resume continues the runs a killed sweep left:
 a finished run (model.pt at the asked steps) is kept, an unfinished one goes on from its checkpoint.
 """
 
@@ -27,7 +29,7 @@ from tactics.runner import check_ray_address, run_jobs
 from tactics.train import TrainArgs, train
 
 # RESULTS.md's seed section: (opponent, match seed) of each evaluation
-SEED_EVALUATIONS = (("formation", 0), ("chaser", 1))
+SEED_EVALUATIONS = {"formation": 0, "chaser": 1}
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -69,6 +71,8 @@ class SweepArgs:
     """host:port of a Ray cluster's head (or auto) to train on"""
     steps: int = 0
     """agent-steps per run (0: each method's shipped recipe)"""
+    opponents: str = "formation,chaser"
+    """scripted teams each run is evaluated against, separated by commas (formation: match seed 0, chaser: 1)"""
     eval_matches: int = 50
     """matches of each run against each opponent, half on each side"""
     resume: bool = False
@@ -76,6 +80,11 @@ class SweepArgs:
 
     def __post_init__(self):
         self.algos, self.seed_list = parse_algos(self.algo), parse_seeds(self.seeds)
+        self.opponent_list = [o.strip() for o in self.opponents.split(",")]
+        for o in self.opponent_list:
+            require(o in SEED_EVALUATIONS, "opponents", f"names among {list(SEED_EVALUATIONS)}", self.opponents)
+        require(len(set(self.opponent_list)) == len(self.opponent_list), "opponents", "each named once",
+                self.opponents)
         require(self.workers > 0, "workers", "a positive integer", self.workers)
         require(self.steps >= 0, "steps", ">= 0 (0: the shipped recipe's)", self.steps)
         require(self.eval_matches > 0, "eval_matches", "a positive integer", self.eval_matches)
@@ -124,13 +133,13 @@ METRIC_CELLS = {"goal_difference": signed_cell, "goals_for": cell, "goals_agains
                 "passing_accuracy": partial(cell, digits=1, unit="%")}
 
 
-def run_summaries(rows: dict[tuple[str, int, str], list[dict]], algos: list[str],
-                  seeds: list[int]) -> dict[str, dict]:
+def run_summaries(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], seeds: list[int],
+                  opponents: list[str]) -> dict[str, dict]:
     """{"<algo>_s<seed>_<opponent>": {metric: mean_ci95 over that run's matches}} for SEED_METRICS."""
     runs = {}
     for algo in algos:
         for seed in seeds:
-            for opponent, _ in SEED_EVALUATIONS:
+            for opponent in opponents:
                 t = summarise(rows[(algo, seed, opponent)])
                 runs[f"{algo}_s{seed}_{opponent}"] = {k: t[k] for k in SEED_METRICS}
     return runs
@@ -141,10 +150,10 @@ def run_means(runs: dict[str, dict], algo: str, seeds: list[int], opponent: str,
     return [runs[f"{algo}_s{s}_{opponent}"][metric]["mean"] for s in seeds]
 
 
-def over_seeds(runs: dict[str, dict], algos: list[str], seeds: list[int]) -> dict[str, dict]:
+def over_seeds(runs: dict[str, dict], algos: list[str], seeds: list[int], opponents: list[str]) -> dict[str, dict]:
     """{"<algo>_<opponent>": {metric: mean_ci95 over the seeds' run means}}: a training seed is one sample."""
     return {f"{algo}_{opponent}": {m: mean_ci95(run_means(runs, algo, seeds, opponent, m)) for m in SEED_METRICS}
-            for algo in algos for opponent, _ in SEED_EVALUATIONS}
+            for algo in algos for opponent in opponents}
 
 
 def compare_methods(runs: dict[str, dict], a: str, b: str, seeds: list[int], opponent: str) -> dict:
@@ -172,18 +181,18 @@ def ordering(means: dict[str, dict], comparisons: dict[str, dict], algos: list[s
 
 
 def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], seeds: list[int],
-               matches: int) -> tuple[str, dict]:
+               opponents: list[str], matches: int) -> tuple[str, dict]:
     """The markdown of RESULTS.md's seed section and its JSON: each run against each opponent, each method's
     mean over seeds of every metric with its interval, the pairwise goal-difference comparisons, and the
     ordering they support."""
-    runs = run_summaries(rows, algos, seeds)
-    means = over_seeds(runs, algos, seeds)
+    runs = run_summaries(rows, algos, seeds, opponents)
+    means = over_seeds(runs, algos, seeds, opponents)
     comparisons = {f"{a}-{b}_{o}": compare_methods(runs, a, b, seeds, o)
-                   for i, a in enumerate(algos) for b in algos[i + 1:] for o, _ in SEED_EVALUATIONS}
+                   for i, a in enumerate(algos) for b in algos[i + 1:] for o in opponents}
     header = "| Goal difference | Goals for | Goals against | Ball control | Passes | Passing accuracy |"
     rule = "|---|---|---|---|---|---|---|---|"
     lines = [f"{matches} side-balanced matches of 600 s per run and opponent (match seed: "
-             + ", ".join(f"{o} {s}" for o, s in SEED_EVALUATIONS) + "); mean ± 95% CI over the matches.", "",
+             + ", ".join(f"{o} {SEED_EVALUATIONS[o]}" for o in opponents) + "); mean ± 95% CI over the matches.", "",
              "| Method | Training seed | Opponent " + header, rule]
     for key, run in runs.items():
         algo, seed, opponent = key.split("_", 2)
@@ -198,13 +207,13 @@ def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], s
     lines += ["", "Goal difference of the first method minus the second, mean over seeds with Welch's 95% interval "
               "(no correction for the number of pairs); the verdict names the method ahead where the interval "
               "leaves out zero:", "",
-              "| Pair | " + " | ".join(f"vs {o}" for o, _ in SEED_EVALUATIONS) + " |",
-              "|---|" + "---|" * len(SEED_EVALUATIONS)]
+              "| Pair | " + " | ".join(f"vs {o}" for o in opponents) + " |",
+              "|---|" + "---|" * len(opponents)]
     for i, a in enumerate(algos):
         for b in algos[i + 1:]:
-            cells = [comparison_cell(comparisons[f"{a}-{b}_{o}"]) for o, _ in SEED_EVALUATIONS]
+            cells = [comparison_cell(comparisons[f"{a}-{b}_{o}"]) for o in opponents]
             lines.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
-    orders = {o: ordering(means, comparisons, algos, o) for o, _ in SEED_EVALUATIONS}
+    orders = {o: ordering(means, comparisons, algos, o) for o in opponents}
     lines += ["", "The ordering the intervals support (\">\": separated, \"~\": not), by mean goal difference:", ""]
     lines += [f"- against `{o}`: {text}" for o, text in orders.items()]
     return "\n".join(lines), {"runs": runs, "over_seeds": means, "comparisons": comparisons, "ordering": orders}
@@ -223,14 +232,16 @@ def sweep_main(a: SweepArgs) -> dict:
     todo = plan_runs(a)
     print(f"Sweep: {len(a.algos) * len(a.seed_list)} runs in {out}, {len(todo)} to train")
     run_jobs(train_run, [(run,) for run in todo], a.workers, address, desc="training runs", unit="run")
-    evaluations = {(algo, seed, opponent): Evaluation(partial(load_policy, str(run_dir(out, algo, seed) / "model.pt")),
-                                                      partial(load_policy, opponent), a.eval_matches, match_seed)
-                   for algo in a.algos for seed in a.seed_list for opponent, match_seed in SEED_EVALUATIONS}
+    evaluations = {(algo, seed, o): Evaluation(partial(load_policy, str(run_dir(out, algo, seed) / "model.pt")),
+                                               partial(load_policy, o), a.eval_matches, SEED_EVALUATIONS[o])
+                   for algo in a.algos for seed in a.seed_list for o in a.opponent_list}
     rows = evaluate_all(evaluations, a.workers, address, progress=True)
-    text, table = seed_table(rows, a.algos, a.seed_list, a.eval_matches)
+    text, table = seed_table(rows, a.algos, a.seed_list, a.opponent_list, a.eval_matches)
     (out / "seeds.md").write_text(f"# Training seeds {a.seeds} of {', '.join(a.algos)}\n\n"
                                   f"`python -m tactics.sweep --algo {a.algo} --seeds {a.seeds} --out {a.out}`"
-                                  + (f" --steps {a.steps}" if a.steps else "") + "\n\n" + text + "\n")
+                                  + (f" --steps {a.steps}" if a.steps else "")
+                                  + (f" --opponents {a.opponents}" if a.opponent_list != list(SEED_EVALUATIONS) else "")
+                                  + "\n\n" + text + "\n")
     (out / "seeds.json").write_text(json.dumps(table, indent=2))
     print(text)
     return table

@@ -34,7 +34,9 @@ def test_seed_ranges_and_bad_ones():
 
 def test_bad_sweep_options_are_usage_errors(capsys, tmp_path):
     for argv, says in ((["--seeds", "5-2"], "runs backwards"), (["--seeds", "0", "--workers", "0"], "--workers"),
-                       (["--seeds", "0", "--algo", "sac"], "unknown algorithm 'sac'")):
+                       (["--seeds", "0", "--algo", "sac"], "unknown algorithm 'sac'"),
+                       (["--seeds", "0", "--opponents", "formation,static"], "--opponents must be names among"),
+                       (["--seeds", "0", "--opponents", "chaser,chaser"], "--opponents must be each named once")):
         with pytest.raises(SystemExit) as exit_info:
             main(["--algo", "ppo", "--out", str(tmp_path), *argv])
         assert exit_info.value.code == 2 and says in capsys.readouterr().err
@@ -56,14 +58,16 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
         sweep_main(SweepArgs(seeds="0-1", **args))  # nothing is overwritten
     stamp = model.stat().st_mtime_ns
     capsys.readouterr()
-    table = sweep_main(SweepArgs(seeds="0-1", resume=True, **args))
+    table = sweep_main(SweepArgs(seeds="0-1", resume=True, opponents="chaser", **args))
     assert "2 runs in" in capsys.readouterr().out and model.stat().st_mtime_ns == stamp  # seed 0 kept as it was
     assert (tmp_path / "ppo_s1" / "model.pt").is_file()
+    assert set(table["over_seeds"]) == {"ppo_chaser"}  # the one opponent asked for
     chaser = table["over_seeds"]["ppo_chaser"]
     assert chaser["goal_difference"]["n"] == 2 and chaser["goal_difference"]["ci95"] is not None
     assert set(chaser) == set(SEED_METRICS)
     text = (tmp_path / "seeds.md").read_text()
-    assert "| ppo | 1 | chaser |" in text and json.loads((tmp_path / "seeds.json").read_text()) == table
+    assert "| ppo | 1 | chaser |" in text and "--opponents chaser" in text
+    assert json.loads((tmp_path / "seeds.json").read_text()) == table
 
 
 def fake_runs(goal_differences: dict[str, list[float]]) -> dict[str, dict]:
@@ -82,6 +86,7 @@ def test_methods_are_ordered_only_where_their_seeds_intervals_separate_them():
     assert compare_methods(runs, "mfac", "ppo", seeds, "formation")["verdict"] == "level"  # ppo's seeds spread
     comparisons = {f"{a}-{b}_formation": compare_methods(runs, a, b, seeds, "formation")
                    for a, b in (("mfac", "ppo"), ("mfac", "dqn"), ("ppo", "dqn"))}
-    assert ordering(over_seeds(runs, list(gds), seeds), comparisons, list(gds), "formation") == "mfac ~ ppo > dqn"
+    means = over_seeds(runs, list(gds), seeds, ["formation"])
+    assert ordering(means, comparisons, list(gds), "formation") == "mfac ~ ppo > dqn"
     one_seed = compare_methods(runs, "mfac", "dqn", [0], "formation")
     assert one_seed["verdict"] == "no interval" and one_seed["low"] is None
