@@ -6,7 +6,8 @@ each run a job of the runner (`tactics.runner`: here with one worker, else Ray t
 as `python -m tactics.train` writes it (checkpoints, TensorBoard, eval.jsonl, model.pt). Then evaluates every
 run as RESULTS.md's seed section does (50 side-balanced matches of 600 s against `formation`, match seed 0, and
 against `chaser`, match seed 1; --opponents formation for one of them) and writes DIR/seeds.md and
-DIR/seeds.json: one row per run and opponent, each method's mean over seeds of every metric with its 95%
+DIR/seeds.json (each run's evaluation is kept beside its model, and a resumed sweep plays only the missing
+ones): one row per run and opponent, each method's mean over seeds of every metric with its 95%
 interval (Student t, a training seed one sample), Welch comparisons of every pair of methods, and the ordering
 they support. --resume continues the runs a killed sweep left:
 a finished run (model.pt at the asked steps) is kept, an unfinished one goes on from its checkpoint.
@@ -14,6 +15,7 @@ a finished run (model.pt at the asked steps) is kept, an unfinished one goes on 
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, replace
 from functools import partial
@@ -225,6 +227,33 @@ def comparison_cell(c: dict) -> str:
     return f"{c['difference']:+.2f} ({c['low']:+.2f} to {c['high']:+.2f}): {c['verdict']}"
 
 
+def evaluation_file(out: Path, algo: str, seed: int, opponent: str) -> Path:
+    return run_dir(out, algo, seed) / f"evaluation_{opponent}.json"
+
+
+def model_digest(out: Path, algo: str, seed: int) -> str:
+    return hashlib.sha256((run_dir(out, algo, seed) / "model.pt").read_bytes()).hexdigest()
+
+
+def save_rows(out: Path, algo: str, seed: int, opponent: str, matches: int, rows: list[dict]) -> None:
+    """Keeps a run's evaluation beside its model, so a resumed sweep does not replay it."""
+    evaluation_file(out, algo, seed, opponent).write_text(json.dumps(
+        {"model_sha256": model_digest(out, algo, seed), "matches": matches,
+         "match_seed": SEED_EVALUATIONS[opponent], "rows": rows}))
+
+
+def saved_rows(out: Path, algo: str, seed: int, opponent: str, matches: int) -> list[dict] | None:
+    """The rows `save_rows` kept, if they are of this model, match count and match seed; else None. The
+    evaluation is deterministic (`tactics.evaluate`), so kept rows are the rows a replay would give."""
+    path = evaluation_file(out, algo, seed, opponent)
+    if not path.is_file():
+        return None
+    saved = json.loads(path.read_text())
+    same = (saved["model_sha256"] == model_digest(out, algo, seed) and saved["matches"] == matches
+            and saved["match_seed"] == SEED_EVALUATIONS[opponent])
+    return saved["rows"] if same else None
+
+
 def sweep_main(a: SweepArgs) -> dict:
     from tactics.policy import load_policy
 
@@ -232,10 +261,15 @@ def sweep_main(a: SweepArgs) -> dict:
     todo = plan_runs(a)
     print(f"Sweep: {len(a.algos) * len(a.seed_list)} runs in {out}, {len(todo)} to train")
     run_jobs(train_run, [(run,) for run in todo], a.workers, address, desc="training runs", unit="run")
+    keys = [(algo, seed, o) for algo in a.algos for seed in a.seed_list for o in a.opponent_list]
+    rows = {key: saved_rows(out, *key, a.eval_matches) for key in keys}
     evaluations = {(algo, seed, o): Evaluation(partial(load_policy, str(run_dir(out, algo, seed) / "model.pt")),
                                                partial(load_policy, o), a.eval_matches, SEED_EVALUATIONS[o])
-                   for algo in a.algos for seed in a.seed_list for o in a.opponent_list}
-    rows = evaluate_all(evaluations, a.workers, address, progress=True)
+                   for algo, seed, o in keys if rows[(algo, seed, o)] is None}
+    print(f"{len(keys) - len(evaluations)} evaluations kept from an earlier sweep, {len(evaluations)} to play")
+    for key, played in (evaluate_all(evaluations, a.workers, address, progress=True) if evaluations else {}).items():
+        rows[key] = played
+        save_rows(out, *key, a.eval_matches, played)
     text, table = seed_table(rows, a.algos, a.seed_list, a.opponent_list, a.eval_matches)
     (out / "seeds.md").write_text(f"# Training seeds {a.seeds} of {', '.join(a.algos)}\n\n"
                                   f"`python -m tactics.sweep --algo {a.algo} --seeds {a.seeds} --out {a.out}`"

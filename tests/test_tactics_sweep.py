@@ -1,5 +1,6 @@
 """The seed sweep (`tactics.sweep`): seed ranges, the shipped recipes, a tiny sweep that trains, evaluates and
-writes the seed table, and --resume that keeps finished runs and trains only what is missing."""
+writes the seed table, --resume that keeps finished runs and their evaluations and plays only what is missing,
+and the comparisons behind an ordering of methods."""
 
 from __future__ import annotations
 
@@ -59,7 +60,10 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
     stamp = model.stat().st_mtime_ns
     capsys.readouterr()
     table = sweep_main(SweepArgs(seeds="0-1", resume=True, opponents="chaser", **args))
-    assert "2 runs in" in capsys.readouterr().out and model.stat().st_mtime_ns == stamp  # seed 0 kept as it was
+    said = capsys.readouterr().out
+    assert "2 runs in" in said and model.stat().st_mtime_ns == stamp  # seed 0 kept as it was
+    assert "1 evaluations kept from an earlier sweep, 1 to play" in said  # seed 0's against chaser
+    assert table["runs"]["ppo_s0_chaser"] == first["runs"]["ppo_s0_chaser"]
     assert (tmp_path / "ppo_s1" / "model.pt").is_file()
     assert set(table["over_seeds"]) == {"ppo_chaser"}  # the one opponent asked for
     chaser = table["over_seeds"]["ppo_chaser"]
@@ -68,6 +72,8 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
     text = (tmp_path / "seeds.md").read_text()
     assert "| ppo | 1 | chaser |" in text and "--opponents chaser" in text
     assert json.loads((tmp_path / "seeds.json").read_text()) == table
+    again = sweep_main(SweepArgs(seeds="0-1", resume=True, opponents="chaser", **args))
+    assert "2 evaluations kept from an earlier sweep, 0 to play" in capsys.readouterr().out and again == table
 
 
 def fake_runs(goal_differences: dict[str, list[float]]) -> dict[str, dict]:
