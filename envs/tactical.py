@@ -16,6 +16,7 @@ from .field import Field, check_team_size, field_for_team_size
 from .locomotion import commanded_rates, ramp_rates
 from .observation import viewing_order
 from .possession import NO_ROBOT, tied_for_least, uncontested_robot
+from .referee import NO_TEAM, goal_scored
 from .seeding import TEAM_STREAMS, match_rngs
 from .variation import KICK_OFF_JITTER_M
 from .world import WorldEvents
@@ -457,23 +458,27 @@ class TacticalWorld:
         return speed[..., None] * np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1)
 
     def _catch_in_net(self, ball_before: np.ndarray) -> None:
-        """A ball in a goal (past the goal line between the posts, and not behind the net a tick ago) stays in it:
-        the back wall, goal_depth_m behind the line, takes its speed, and the side walls keep it in. It matters
-        only where no referee restarts play (the fidelity scenarios): there the physics ball lies in the net 5 s
-        after a goal, where a tactical ball without one rolled on 1-2 m (the median error at 5 s was 1.17 m)."""
+        """A ball in a goal (it crossed the goal line between the posts, by the referee's rule, and was not behind
+        the net a tick ago) stays in it: it stops where its path meets the back wall, goal_depth_m behind the
+        line, and once in, the side walls keep it in. Cut along its own path, a ball keeps the point where it
+        crossed the line, so the referee's call is the one its free roll gets (cut square at the wall, it moved
+        that point and counted balls that passed outside a post). It matters only where no referee restarts play
+        (the fidelity scenarios): there the physics ball lies in the net 5 s after a goal, where a tactical ball
+        without one rolled on 1-2 m (the median error at 5 s was 1.17 m)."""
         f, r = self.field, self.ball_radius_m
-        x, y = self._ball_xy[:, 0], self._ball_xy[:, 1]
+        x0, x1 = np.abs(ball_before[:, 0]), np.abs(self._ball_xy[:, 0])
         back = f.half_length_m + f.goal_depth_m - r
-        was_in = (np.abs(ball_before[:, 0]) > f.half_length_m) & (np.abs(ball_before[:, 1]) < f.goal_half_width_m)
-        inside = ((np.abs(x) > f.half_length_m) & ((np.abs(y) < f.goal_half_width_m) | was_in)
-                  & (np.abs(ball_before[:, 0]) <= back))
+        inside = (goal_scored(ball_before, self._ball_xy, f, r) != NO_TEAM) & (x0 <= back)
         if not inside.any():
             return
-        at_back = inside & (np.abs(x) >= back)
+        at_back = inside & (x1 >= back)
+        along = np.where(at_back, (back - x0) / np.maximum(x1 - x0, 1e-12), 1.0)[:, None]
+        self._ball_xy[:] = np.where(at_back[:, None], ball_before + along * (self._ball_xy - ball_before),
+                                    self._ball_xy)
         side = f.goal_half_width_m - r
-        at_side = inside & (np.abs(y) > side)
-        self._ball_xy[:, 0] = np.where(at_back, np.copysign(back, x), x)
-        self._ball_xy[:, 1] = np.where(at_side, np.copysign(side, y), y)
+        was_in = inside & (x0 > f.half_length_m + r)  # its crossing judged a tick ago
+        at_side = was_in & (np.abs(self._ball_xy[:, 1]) > side)
+        self._ball_xy[:, 1] = np.where(at_side, np.copysign(side, self._ball_xy[:, 1]), self._ball_xy[:, 1])
         self._ball_v[at_back] = 0.0
         self._ball_v[at_side & ~at_back, 1] = 0.0
 

@@ -10,6 +10,7 @@ from envs.calibration import CONTACT_RANGE_M, load_calibration
 from envs.field import field_for_team_size
 from envs.locomotion import replay
 from envs.possession import CONTROL_RADIUS_M
+from envs.referee import NO_TEAM, goal_scored
 from envs.tactical import TacticalWorld
 
 CAL = load_calibration()
@@ -360,3 +361,21 @@ def test_a_ball_rolled_into_a_goal_stops_in_its_net(side):
     for _ in range(15):
         w.step(np.array([[STAY, STAY]]))
     assert side * w.ball_xy_m[0, 0] > f.half_length_m + f.goal_depth_m
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+@pytest.mark.parametrize("vy", [-1.2, -1.8, -2.4])
+def test_the_net_keeps_the_referees_call(side, vy):
+    """A fast ball that crosses the goal line just outside a post, on a path into the net's box, is no goal:
+    the net's walls must not move the point where the referee sees the ball cross the line."""
+    f = field_for_team_size(4)
+    w = world()
+    w.place_robots(np.array([True]), np.array([[[0.0, -1.5], [0.0, 1.5]]]), np.zeros((1, 2)))
+    start = np.array([side * (f.half_length_m - 0.3), f.goal_half_width_m + 0.2])
+    w.place_ball(np.array([True]), start[None])
+    w._ball_v[0] = (side * 4.5, vy)
+    before = w.ball_xy_m.copy()
+    w.step(np.array([[STAY, STAY]]))
+    free = np.array([[side * (f.half_length_m + 1.0), before[0, 1] + vy / 4.5 * (1.0 + 0.3)]])
+    assert goal_scored(before, free, f, w.ball_radius_m)[0] == NO_TEAM  # the ball's own line misses the goal
+    assert goal_scored(before, w.ball_xy_m, f, w.ball_radius_m)[0] == NO_TEAM
