@@ -192,17 +192,17 @@ def seed_table(rows: dict[tuple[str, int, str], list[dict]], algos: list[str], s
     comparisons = {f"{a}-{b}_{o}": compare_methods(runs, a, b, seeds, o)
                    for i, a in enumerate(algos) for b in algos[i + 1:] for o in opponents}
     header = "| Goal difference | Goals for | Goals against | Ball control | Passes | Passing accuracy |"
-    rule = "|---|---|---|---|---|---|---|---|"
+    rule = "|---" * len(SEED_METRICS) + "|"  # the metric columns; each table adds its key columns in front
     lines = [f"{matches} side-balanced matches of 600 s per run and opponent (match seed: "
              + ", ".join(f"{o} {SEED_EVALUATIONS[o]}" for o in opponents) + "); mean ± 95% CI over the matches.", "",
-             "| Method | Training seed | Opponent " + header, rule]
+             "| Method | Training seed | Opponent " + header, "|---|---|---" + rule]
     for key, run in runs.items():
         algo, seed, opponent = key.split("_", 2)
         lines.append(f"| {algo} | {seed[1:]} | {opponent} | "
                      + " | ".join(METRIC_CELLS[m](run[m]) for m in SEED_METRICS) + " |")
     lines += ["", f"Mean over the {len(seeds)} training seeds, each seed's run one sample (95% CI, Student t with "
               f"{len(seeds) - 1} degrees of freedom; no interval from one seed):", "",
-              "| Method | Opponent " + header, rule]
+              "| Method | Opponent " + header, "|---|---" + rule]
     for key, stat in means.items():
         algo, opponent = key.split("_", 1)
         lines.append(f"| {algo} | {opponent} | " + " | ".join(METRIC_CELLS[m](stat[m]) for m in SEED_METRICS) + " |")
@@ -272,10 +272,10 @@ def sweep_main(a: SweepArgs) -> dict:
         save_rows(out, *key, a.eval_matches, played)
     text, table = seed_table(rows, a.algos, a.seed_list, a.opponent_list, a.eval_matches)
     (out / "seeds.md").write_text(f"# Training seeds {a.seeds} of {', '.join(a.algos)}\n\n"
-                                  f"`python -m tactics.sweep --algo {a.algo} --seeds {a.seeds} --out {a.out}`"
+                                  f"`python -m tactics.sweep --algo {a.algo} --seeds {a.seeds} --out {a.out}"
                                   + (f" --steps {a.steps}" if a.steps else "")
                                   + (f" --opponents {a.opponents}" if a.opponent_list != list(SEED_EVALUATIONS) else "")
-                                  + "\n\n" + text + "\n")
+                                  + "`\n\n" + text + "\n")
     (out / "seeds.json").write_text(json.dumps(table, indent=2))
     print(text)
     return table

@@ -70,10 +70,22 @@ def test_a_tiny_sweep_trains_evaluates_writes_the_table_and_resumes(tmp_path, ca
     assert chaser["goal_difference"]["n"] == 2 and chaser["goal_difference"]["ci95"] is not None
     assert set(chaser) == set(SEED_METRICS)
     text = (tmp_path / "seeds.md").read_text()
-    assert "| ppo | 1 | chaser |" in text and "--opponents chaser" in text
+    assert "| ppo | 1 | chaser |" in text and "--opponents chaser`" in text  # the command whole, in one span
+    assert_tables_well_formed(text)
     assert json.loads((tmp_path / "seeds.json").read_text()) == table
     again = sweep_main(SweepArgs(seeds="0-1", resume=True, opponents="chaser", **args))
     assert "2 evaluations kept from an earlier sweep, 0 to play" in capsys.readouterr().out and again == table
+
+
+def assert_tables_well_formed(text: str) -> None:
+    """Every markdown table's rule has as many columns as its header (else it does not render as a table)."""
+    lines = text.splitlines()
+    rules = [k for k, line in enumerate(lines) if line.startswith("|---")]
+    assert len(rules) >= 3  # the runs, the means over seeds, the pairs
+    for k in rules:
+        assert lines[k].count("|") == lines[k - 1].count("|"), (lines[k - 1], lines[k])
+        body = [line for line in lines[k + 1:k + 3] if line.startswith("|")]  # one method has no pairs
+        assert all(line.count("|") == lines[k - 1].count("|") for line in body), (lines[k - 1], body)
 
 
 def fake_runs(goal_differences: dict[str, list[float]]) -> dict[str, dict]:
