@@ -468,6 +468,8 @@ class TacticalWorld:
         f, r = self.field, self.ball_radius_m
         x0, x1 = np.abs(ball_before[:, 0]), np.abs(self._ball_xy[:, 0])
         back = f.half_length_m + f.goal_depth_m - r
+        if not (x1 > f.half_length_m + r).any():  # no ball over a goal line: most ticks end here
+            return
         inside = (goal_scored(ball_before, self._ball_xy, f, r) != NO_TEAM) & (x0 <= back)
         if not inside.any():
             return
