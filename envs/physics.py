@@ -164,6 +164,7 @@ class PhysicsWorld:
         for i, nao in enumerate(self.squad.robots):
             self._robot_of_geom[list(nao.geom_ids)] = i
         self._commands: list[Action | None] = [None] * r
+        self._kick_kinds: list[Action | None] = [None] * r  # each robot's last SHOOT or PASS: the kick it makes
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
         # the targets rule's kicks are the body's own; its ball and robot speeds the calibrated ones
@@ -260,6 +261,7 @@ class PhysicsWorld:
         for i in range(2 * self.team_size):
             self.squad.stand_robot(i, float(xy[i, 0]), float(xy[i, 1]), float(heading[i]))
         self._commands = [None] * (2 * self.team_size)
+        self._kick_kinds = [None] * (2 * self.team_size)
 
     def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None:
         if not np.asarray(mask, dtype=bool).reshape(-1)[0]:
@@ -293,7 +295,8 @@ class PhysicsWorld:
                 if kicking[touched]:
                     kicker = touched
         fell = np.array([[r.falls > f for r, f in zip(self.squad.records, falls_before, strict=True)]])
-        passing = kicker != NO_ROBOT and self._commands[kicker] is Action.PASS
+        # not self._commands: that is None from the tick the robot commits to its kick until the kick ends
+        passing = kicker != NO_ROBOT and self._kick_kinds[kicker] is Action.PASS
         return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell,
                            launched=np.array([launched]), passing=np.array([passing]))
 
@@ -308,7 +311,7 @@ class PhysicsWorld:
             kick = self._walk_up_kick(i, action)
             if kick is not None:
                 ctrl.set_command(kick)  # every tick: the body re-sights the ball and the target
-                self._commands[i] = action
+                self._commands[i] = self._kick_kinds[i] = action
                 return
             action = Action.STAY  # out of reach: the robot stands, as in the tactical world
         if action != self._commands[i]:

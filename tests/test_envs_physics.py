@@ -113,6 +113,24 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
     assert w._walk_up_kick(3, Action.SHOOT) is None  # out of reach: the robot stands, as in the tactical world
 
 
+def test_a_pass_kicked_after_the_robot_commits_is_reported_as_a_pass():
+    # the walk-up lines up, commits and kicks over several decision ticks; the kick must still count as a PASS
+    # (it was reported as none, so physics matches counted almost no passes: 1 of 69 PASS walk-ups in 20 minutes)
+    w = PhysicsWorld(team_size=2, variation=None)
+    xy = np.array([[[0.0, 0.0], [2.0, 0.3], [-2.0, 2.0], [-2.0, -2.0]]])
+    w.place_robots(np.ones(1, bool), xy, np.array([[0.0, math.pi, 0.0, 0.0]]))
+    w.place_ball(np.ones(1, bool), np.array([[0.35, 0.0]]))
+    committed_before_contact = False
+    for _ in range(40):
+        events = w.step(np.array([[int(Action.PASS), int(Action.STAY), int(Action.STAY), int(Action.STAY)]]))
+        if events.kicker[0] == 0:
+            break
+        committed_before_contact |= w.squad.controllers[0].busy
+    assert events.kicker[0] == 0, "no kick in 8 s"
+    assert committed_before_contact  # the case this test is about: a kick from a committed robot
+    assert events.passing[0]
+
+
 def test_a_ball_on_its_aim_point_is_still_kicked_toward_it(world):
     # the ball 4 cm before the goal line at the goal's centre: the shot's aim point lies 4 cm from it (a
     # match once ended here with the body's 'target on the ball' error)
