@@ -165,6 +165,7 @@ class PhysicsWorld:
             self._robot_of_geom[list(nao.geom_ids)] = i
         self._commands: list[Action | None] = [None] * r
         self._kick_kinds: list[Action | None] = [None] * r  # each robot's last SHOOT or PASS: the kick it makes
+        self._kick_met = [-1] * r  # each robot's last kick (its controller's count) that has met the ball
         self.control_tick_listeners: list = []  # called with (data, time_s) after every 10 ms tick (recording)
         self.variation = variation  # None: exact placements, true sensors, every robot and ball as built
         # the targets rule's kicks are the body's own; its ball and robot speeds the calibrated ones
@@ -287,18 +288,27 @@ class PhysicsWorld:
             touching = np.isfinite(depth)
             if not touching.any():  # most control ticks: nobody at the ball
                 continue
-            kicking = touching & np.array([c.kicking for c in self.squad.controllers])
+            kicking = touching & self._kicking_afresh()
             launched |= bool(kicking.any())
             touched = int(uncontested_robot(depth[None], self.team_size)[0])
             if touched != NO_ROBOT:
                 toucher = touched
                 if kicking[touched]:
                     kicker = touched
+            for i in np.flatnonzero(kicking):
+                self._kick_met[i] = self.squad.controllers[i].stats.kicks
         fell = np.array([[r.falls > f for r, f in zip(self.squad.records, falls_before, strict=True)]])
         # not self._commands: that is None from the tick the robot commits to its kick until the kick ends
         passing = kicker != NO_ROBOT and self._kick_kinds[kicker] is Action.PASS
         return WorldEvents(kicker=np.array([kicker]), toucher=np.array([toucher]), fell=fell,
                            launched=np.array([launched]), passing=np.array([passing]))
+
+    def _kicking_afresh(self) -> np.ndarray:
+        """(R,) bool: robots in a kick's swing that has not met the ball yet. One kick is one launch, as in the
+        tactical world: a swing's foot often stays on the ball across a decision tick, or meets it again, and each
+        tick it did was reported as a kick (a shot counted twice)."""
+        return np.array([c.kicking and c.stats.kicks != met
+                         for c, met in zip(self.squad.controllers, self._kick_met, strict=True)])
 
     def _command(self, i: int, action: Action) -> None:
         ctrl = self.squad.controllers[i]

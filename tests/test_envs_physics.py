@@ -113,6 +113,23 @@ def test_shoot_and_pass_are_walk_up_kicks_at_the_rules_targets():
     assert w._walk_up_kick(3, Action.SHOOT) is None  # out of reach: the robot stands, as in the tactical world
 
 
+@pytest.mark.parametrize("gap_m", [0.10, 0.14, 0.20])
+def test_one_kick_is_one_launch(world, gap_m):
+    # a swing's foot can stay on the ball into the next decision tick: that is still the one kick (a ball 10 cm
+    # off the toe was reported kicked on two ticks running, and a shot so counted twice)
+    world.place_robots(np.ones(1, bool), np.array([[[0.0, 0.0], [0.5, 1.5]]]), np.array([[0.0, math.pi]]))
+    foot = world.data.site_xpos[world.model.site("r0/left_foot").id]
+    world.place_ball(np.ones(1, bool), np.array([[foot[0] + gap_m, foot[1]]]))
+    kick_ticks = []
+    for t in range(40):
+        events = world.step(np.array([[int(Action.SHOOT), int(Action.STAY)]]))
+        if events.kicker[0] == 0:
+            kick_ticks.append(t)
+        elif kick_ticks:
+            break  # the kick is over once the ball has left the foot; a new SHOOT would walk up again
+    assert len(kick_ticks) == 1, f"kick events on ticks {kick_ticks}"
+
+
 def test_a_pass_kicked_after_the_robot_commits_is_reported_as_a_pass():
     # the walk-up lines up, commits and kicks over several decision ticks; the kick must still count as a PASS
     # (it was reported as none, so physics matches counted almost no passes: 1 of 69 PASS walk-ups in 20 minutes)
