@@ -1,7 +1,7 @@
 """How far the tactical world is from physics: the same seeded scenarios played in both, side by side.
 
     python -m envs.fidelity --scenarios 50 --seed 0 [--kinds shots,passes,duels,matches] [--json]
-                            [--match-s 120] [--out results/fidelity.md]
+                            [--match-s 120] [--matches 1] [--out results/fidelity.md]
 
 Scenarios (scenario k of a kind draws its layout from (seed, k), and each world is seeded (seed, k) too, so a
 physics scenario varies as its seed says, `envs.variation`):
@@ -12,12 +12,15 @@ physics scenario varies as its seed says, `envs.variation`):
   `RECEIVED_M` of the receiver within 8 s), the ball's closest approach to the receiver, the ball after the kick;
 - duels: 1 v 1 for a loose ball 1-2 m from each robot, both playing `chaser` for `DUEL_S`: time to the first
   touch, possession changes and falls;
-- matches: 4 v 4 scripted matches, `chaser` v `formation` and `formation` v `formation`, `--match-s` each.
+- matches: 4 v 4 scripted matches, `chaser` v `formation` and `formation` v `formation`, `--matches` of each
+  pair, `--match-s` long.
 Every scenario plays on the 4 v 4 pitch; robots not in a scenario stand in the far corners, facing the field.
 
 Each figure is {"tactical": x, "physics": y, "ratio": y / x}; rates are per minute of play (falls per
-robot-minute), from the matches. The ball position error compares the two worlds' balls, each measured from its
-own world's kick. The markdown report goes to --out; --json prints the figures on the last line.
+robot-minute), from the matches, and also carry each world's count of events and an exact 95% interval on the
+ratio (`rate_ratio_interval`): a miss is told from the noise of a few events. The ball position error compares
+the two worlds' balls, each measured from its own world's kick. The markdown report goes to --out; --json prints
+the figures on the last line.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy import stats as scipy_stats
 from tqdm import tqdm
 
 from .actions import Action
@@ -274,9 +278,11 @@ class Report:
     plays: dict[str, dict[str, list[PlayTrace]]] = field(default_factory=dict)  # "duels"/"matches" -> world ->
 
 
-def run(scenarios: int, seed: int, kinds: tuple[str, ...], match_s: float, progress: bool = True) -> Report:
+def run(scenarios: int, seed: int, kinds: tuple[str, ...], match_s: float, progress: bool = True,
+        matches: int = 1) -> Report:
+    """Every kind in both worlds; `matches` of each scripted pair (match k of the seed: pair k % 2)."""
     report = Report()
-    total = sum(scenarios if k != "matches" else len(MATCH_PAIRS) for k in kinds) * len(WORLDS)
+    total = sum(scenarios if k != "matches" else matches * len(MATCH_PAIRS) for k in kinds) * len(WORLDS)
     with tqdm(total=total, desc="fidelity", unit="scenario", disable=not progress, file=sys.stderr) as bar:
         for kind in kinds:
             for name in WORLDS:
@@ -303,16 +309,37 @@ def run(scenarios: int, seed: int, kinds: tuple[str, ...], match_s: float, progr
                 else:
                     world = _make_world(name, 4)
                     traces = []
-                    for k, (blue, red) in enumerate(MATCH_PAIRS):
+                    for k in range(matches * len(MATCH_PAIRS)):
+                        blue, red = MATCH_PAIRS[k % len(MATCH_PAIRS)]
                         traces.append(play_match(world, blue, red, match_s, seed, k))
                         bar.update()
                     report.plays.setdefault(kind, {})[name] = traces
     return report
 
 
+def _minutes(traces: list[PlayTrace], per_robot: bool = False) -> float:
+    return sum(t.seconds for t in traces) / 60.0 * (traces[0].robots if per_robot else 1) if traces else 0.0
+
+
 def _per_minute(traces: list[PlayTrace], attr: str, per_robot: bool = False) -> float:
-    minutes = sum(t.seconds for t in traces) / 60.0 * (traces[0].robots if per_robot else 1)
+    minutes = _minutes(traces, per_robot)
     return sum(getattr(t, attr) for t in traces) / minutes if minutes else math.nan
+
+
+def rate_ratio_interval(k_tactical: int, minutes_tactical: float, k_physics: int, minutes_physics: float,
+                        level: float = 0.95) -> tuple[float, float]:
+    """Exact interval on the ratio of two Poisson rates (physics / tactical): given the k_t + k_p events, the
+    physics share is binomial, and its Clopper-Pearson bounds give the ratio's. No events at all: (0, inf)."""
+    a = 0.5 * (1.0 - level)
+    n = k_tactical + k_physics
+    low = scipy_stats.beta.ppf(a, k_physics, n - k_physics + 1) if k_physics > 0 else 0.0
+    high = scipy_stats.beta.ppf(1.0 - a, k_physics + 1, n - k_physics) if k_tactical > 0 else 1.0
+    exposure = minutes_tactical / minutes_physics
+
+    def odds(p: float) -> float:
+        return math.inf if p >= 1.0 else float(p / (1.0 - p)) * exposure
+
+    return odds(low), odds(high)
 
 
 def _median(values) -> float:
@@ -320,30 +347,39 @@ def _median(values) -> float:
     return float(np.median(v)) if v else math.nan
 
 
-def figures(report: Report) -> dict[str, dict[str, float]]:
-    """{figure: {"tactical": x, "physics": y, "ratio": y / x}}."""
-    out: dict[str, dict[str, float]] = {}
+def figures(report: Report) -> dict[str, dict]:
+    """{figure: {"tactical": x, "physics": y, "ratio": y / x}}; a rate also has "counts" ({world: events}) and
+    "ratio_95" ([low, high], the exact 95% interval on its ratio)."""
+    out: dict[str, dict] = {}
 
     def put(name: str, value_of) -> None:
         tac, phys = value_of("tactical"), value_of("physics")
         ratio = phys / tac if tac and math.isfinite(tac) and math.isfinite(phys) else math.nan
         out[name] = {"tactical": tac, "physics": phys, "ratio": ratio}
 
+    def put_rate(name: str, plays: dict[str, list[PlayTrace]], attr: str, per_robot: bool = False) -> None:
+        """A per-minute rate, with each world's count of events and the exact 95% interval on the ratio."""
+        put(name, lambda w: _per_minute(plays[w], attr, per_robot))
+        counts = {w: sum(getattr(t, attr) for t in plays[w]) for w in WORLDS}
+        out[name]["counts"] = counts
+        out[name]["ratio_95"] = list(rate_ratio_interval(counts["tactical"], _minutes(plays["tactical"], per_robot),
+                                                         counts["physics"], _minutes(plays["physics"], per_robot)))
+
     if "matches" in report.plays:
         m = report.plays["matches"]
-        put("goals per minute", lambda w: _per_minute(m[w], "goals"))
-        put("shots per minute", lambda w: _per_minute(m[w], "shots"))
-        put("passes completed per minute", lambda w: _per_minute(m[w], "passes_completed"))
-        put("passes attempted per minute", lambda w: _per_minute(m[w], "passes_attempted"))
-        put("possession changes per minute", lambda w: _per_minute(m[w], "possession_changes"))
-        put("falls per robot-minute", lambda w: _per_minute(m[w], "falls", per_robot=True))
+        put_rate("goals per minute", m, "goals")
+        put_rate("shots per minute", m, "shots")
+        put_rate("passes completed per minute", m, "passes_completed")
+        put_rate("passes attempted per minute", m, "passes_attempted")
+        put_rate("possession changes per minute", m, "possession_changes")
+        put_rate("falls per robot-minute", m, "falls", per_robot=True)
         put(f"standing robot-ticks in contact (a robot within {CONTACT_RANGE_M} m) [share]",
             lambda w: sum(t.contact_ticks for t in m[w]) / max(1, sum(t.standing_ticks for t in m[w])))
     if "duels" in report.plays:
         d = report.plays["duels"]
         put("duels: time to first touch [s]", lambda w: _median(t.first_touch_s for t in d[w]))
-        put("duels: possession changes per minute", lambda w: _per_minute(d[w], "possession_changes"))
-        put("duels: falls per robot-minute", lambda w: _per_minute(d[w], "falls", per_robot=True))
+        put_rate("duels: possession changes per minute", d, "possession_changes")
+        put_rate("duels: falls per robot-minute", d, "falls", per_robot=True)
     for kind in ("shots", "passes"):
         if kind not in report.kicks:
             continue
@@ -373,8 +409,8 @@ def _ball_errors(report: Report) -> list[list[float]]:
     return rows
 
 
-def markdown(figs: dict[str, dict[str, float]], command: str, scenarios: int, seed: int, match_s: float,
-             kinds: tuple[str, ...] = KINDS) -> str:
+def markdown(figs: dict[str, dict], command: str, scenarios: int, seed: int, match_s: float,
+             kinds: tuple[str, ...] = KINDS, matches: int = 1) -> str:
     def cell(x: float) -> str:
         return "-" if not math.isfinite(x) else f"{x:.3g}"
 
@@ -383,15 +419,33 @@ def markdown(figs: dict[str, dict[str, float]], command: str, scenarios: int, se
     if scenario_kinds:
         played.append(f"{scenarios} seeded scenarios of each kind ({', '.join(scenario_kinds)})")
     if "matches" in kinds:
-        played.append(f"the scripted 4 v 4 matches {', '.join(f'`{b}` v `{r}`' for b, r in MATCH_PAIRS)} of "
+        each = f", {matches} of each," if matches > 1 else ""
+        played.append(f"the scripted 4 v 4 matches {', '.join(f'`{b}` v `{r}`' for b, r in MATCH_PAIRS)}{each} of "
                       f"{match_s:g} s")
     lines = ["# Fidelity: the tactical world against physics", "",
              f"`{command}`: {', and '.join(played)}, seed {seed}, played in both worlds (`envs.fidelity` says how "
              "each is set up).", "",
-             "| figure | tactical | physics | physics / tactical |", "|---|---|---|---|"]
+             "| figure | tactical | physics | physics / tactical | 95% interval |", "|---|---|---|---|---|"]
     for name, f in figs.items():
-        lines.append(f"| {name} | {cell(f['tactical'])} | {cell(f['physics'])} | {cell(f['ratio'])} |")
+        tac, phys = cell(f["tactical"]), cell(f["physics"])
+        if "counts" in f:  # a rate: its events beside it, and the interval on the ratio
+            tac, phys = f"{tac} ({f['counts']['tactical']})", f"{phys} ({f['counts']['physics']})"
+        interval = f"{cell(f['ratio_95'][0])}-{cell(f['ratio_95'][1])}" if "ratio_95" in f else "-"
+        lines.append(f"| {name} | {tac} | {phys} | {cell(f['ratio'])} | {interval} |")
+    if any("counts" in f for f in figs.values()):
+        lines += ["", "A rate's events are in brackets; its interval is exact for the ratio of two Poisson counts "
+                  "over the minutes played (`envs.fidelity.rate_ratio_interval`): a rate whose interval misses "
+                  "0.75-1.25 differs between the worlds by more than the events' noise."]
     return "\n".join(lines) + "\n"
+
+
+def _finite_or_null(x):
+    """NaN and infinity (not measured, no ratio, an unbounded interval) as JSON null."""
+    if isinstance(x, dict):
+        return {k: _finite_or_null(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite_or_null(v) for v in x]
+    return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
 def parse_kinds(text: str) -> tuple[str, ...]:
@@ -409,12 +463,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated, from {', '.join(KINDS)}")
     parser.add_argument("--match-s", type=float, default=120.0, help="length of each scripted 4 v 4 match [s]")
+    parser.add_argument("--matches", type=int, default=1, help="scripted 4 v 4 matches of each pair")
     parser.add_argument("--out", type=Path, default=REPORT_PATH, help="markdown report to write")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON on the last line")
     parser.add_argument("--no-progress", dest="progress", action="store_false")
     args = parser.parse_args(argv)
     if args.scenarios < 1:
         parser.error(f"--scenarios must be a positive count, got {args.scenarios}")
+    if args.matches < 1:
+        parser.error(f"--matches must be a positive count, got {args.matches}")
     if not (math.isfinite(args.match_s) and args.match_s > 0):
         parser.error(f"--match-s must be a positive number of seconds, got {args.match_s}")
     try:
@@ -423,15 +480,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--kinds: {err}")
     if not args.out.parent.is_dir():
         parser.error(f"--out: folder {args.out.parent} does not exist")
-    report = run(args.scenarios, args.seed, kinds, args.match_s, args.progress)
+    report = run(args.scenarios, args.seed, kinds, args.match_s, args.progress, args.matches)
     figs = figures(report)
     command = "python -m envs.fidelity " + " ".join(sys.argv[1:] if argv is None else argv)
-    text = markdown(figs, command.strip(), args.scenarios, args.seed, args.match_s, kinds)
+    text = markdown(figs, command.strip(), args.scenarios, args.seed, args.match_s, kinds, args.matches)
     args.out.write_text(text)
     print(text)
     print(f"wrote {args.out}")
     if args.json:  # NaN (not measured, or no ratio) as null
-        print(json.dumps({k: {w: (v if math.isfinite(v) else None) for w, v in f.items()} for k, f in figs.items()}))
+        print(json.dumps(_finite_or_null(figs)))
     return 0
 
 

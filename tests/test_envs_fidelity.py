@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import binom
 
 from envs.fidelity import (
     KINDS,
@@ -19,6 +20,7 @@ from envs.fidelity import (
     markdown,
     parse_kinds,
     pass_layout,
+    rate_ratio_interval,
     shot_layout,
 )
 from envs.field import field_for_team_size
@@ -28,6 +30,7 @@ from envs.field import field_for_team_size
     (["--scenarios", "0"], "--scenarios must be a positive count"),
     (["--kinds", "shots,penalties"], "unknown scenario kind(s) ['penalties']"),
     (["--match-s", "nan"], "--match-s must be a positive number"),
+    (["--matches", "0"], "--matches must be a positive count"),
     (["--out", "/no/such/folder/f.md"], "does not exist"),
 ])
 def test_bad_input_is_named_before_any_simulation(argv, message, capsys):
@@ -59,7 +62,11 @@ def test_figures_pair_the_worlds_with_their_ratio():
     kicks = {"tactical": [KickTrace(kicked=True, touch_s=2.0, goal=True, ball_after_kick=[[0, 0], [1, 0], [2, 0]])],
              "physics": [KickTrace(kicked=True, touch_s=3.0, goal=False, ball_after_kick=[[0, 0.3], [1, 0], [3, 0]])]}
     figs = figures(Report(kicks={"shots": kicks}, plays={"matches": plays}))
-    assert figs["goals per minute"] == {"tactical": 2.0, "physics": 0.5, "ratio": 0.25}
+    goals = figs["goals per minute"]
+    assert {k: goals[k] for k in ("tactical", "physics", "ratio")} == {"tactical": 2.0, "physics": 0.5, "ratio": 0.25}
+    assert goals["counts"] == {"tactical": 2, "physics": 1}
+    low, high = goals["ratio_95"]
+    assert 0.0 < low < 0.25 < high  # three events: the interval is wide, and holds the ratio
     assert figs["possession changes per minute"]["ratio"] == pytest.approx(1.5)
     assert figs["falls per robot-minute"]["physics"] == pytest.approx(4 / 16)
     assert math.isnan(figs["falls per robot-minute"]["ratio"])  # no falls in the tactical world: no ratio
@@ -70,9 +77,26 @@ def test_figures_pair_the_worlds_with_their_ratio():
     assert not [name for name in matches_only if "after a kick" in name]  # no kicks played: no kick figures
 
 
+def test_the_rate_ratio_interval_is_exact_and_narrows_with_more_events():
+    # equal minutes, 6 tactical and 19 physics events: the physics share p of the 25 is binomial, and at each bound
+    # of the ratio p / (1 - p) the chance of a count at least (at most) as far out is 2.5% (Clopper-Pearson)
+    low, high = rate_ratio_interval(6, 20.0, 19, 20.0)
+    p_low, p_high = low / (1 + low), high / (1 + high)
+    assert binom.sf(18, 25, p_low) == pytest.approx(0.025, rel=1e-6)
+    assert binom.cdf(19, 25, p_high) == pytest.approx(0.025, rel=1e-6)
+    assert low < 19 / 6 < high
+    wide, narrow = rate_ratio_interval(3, 10.0, 3, 10.0), rate_ratio_interval(300, 10.0, 300, 10.0)
+    assert wide[0] < narrow[0] < 1.0 < narrow[1] < wide[1]
+    assert rate_ratio_interval(10, 5.0, 10, 10.0) == pytest.approx(tuple(0.5 * x for x in rate_ratio_interval(
+        10, 10.0, 10, 10.0)))  # twice the physics minutes for the same events: half the rate
+    assert rate_ratio_interval(0, 10.0, 4, 10.0)[1] == math.inf  # no tactical events: no upper bound
+    assert rate_ratio_interval(4, 10.0, 0, 10.0)[0] == 0.0
+
+
 def test_the_report_names_only_the_kinds_it_played():
     text = markdown({}, "python -m envs.fidelity --kinds matches", 50, 0, 600.0, ("matches",))
-    assert "of 600 s" in text and "scenarios" not in text
+    assert "of 600 s" in text and "scenarios" not in text and "of each" not in text
+    assert ", 3 of each, of 600 s" in markdown({}, "", 50, 0, 600.0, ("matches",), matches=3)
     text = markdown({}, "python -m envs.fidelity --kinds shots,duels", 50, 0, 600.0, ("shots", "duels"))
     assert "50 seeded scenarios of each kind (shots, duels)" in text and "4 v 4 matches" not in text
 
