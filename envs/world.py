@@ -12,7 +12,7 @@ import numpy as np
 class WorldEvents:
     """What happened to the bodies in one decision tick, batched over B matches (R = 2N robots)."""
 
-    kicker: np.ndarray  # (B,) int: robot whose kick launched the ball this tick, -1 if none
+    kicker: np.ndarray  # (B,) int: robot whose kick launched the ball this tick (a kick launches once), else -1
     toucher: np.ndarray  # (B,) int: last robot to touch the ball this tick (kick or bounce), -1 if none
     fell: np.ndarray  # (B, R) bool: robots that fell this tick
     launched: np.ndarray  # (B,) bool: a kick met the ball this tick (kicker is -1 when both teams' kicks did)
