@@ -315,8 +315,10 @@ class PhysicsWorld:
         if self.squad.records[i].down or ctrl.busy:
             self._commands[i] = None  # a fallen or kicking robot takes its next command afresh
             return
-        if self._commands[i] in KICK_ACTIONS and ctrl.walking_up:
-            action = self._commands[i]  # a walk-up is committed (`envs.actions`): it goes on, whatever it is told
+        if ctrl.walking_up and self._kick_kinds[i] is not None:
+            # a walk-up is committed (`envs.actions`): it goes on, whatever it is told; also one the body took up
+            # again after a stop off the line (its command was dropped at the commit)
+            action = self._kick_kinds[i]
         if int(action) in KICK_ACTIONS:
             kick = self._walk_up_kick(i, action)
             if kick is not None:

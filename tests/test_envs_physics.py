@@ -148,6 +148,19 @@ def test_a_pass_kicked_after_the_robot_commits_is_reported_as_a_pass():
     assert events.passing[0]
 
 
+def test_a_walk_up_that_steps_up_again_stays_committed(world):
+    # the body calls a kick off when its stop carried the feet off the line, and walks up again; the world had
+    # dropped the robot's command while it was committed, so the next command of any kind replaced the walk-up
+    world.place_robots(np.ones(1, bool), np.array([[[0.0, 0.0], [-1.0, 1.5]]]), np.array([[0.0, 0.0]]))
+    world.place_ball(np.ones(1, bool), np.array([[0.6, 0.0]]))
+    world.step(np.array([[int(Action.SHOOT), int(Action.STAY)]]))
+    ctrl = world.squad.controllers[0]
+    assert ctrl.walking_up
+    world._commands[0] = None  # as a commit leaves it, when the body then steps up again
+    world.step(np.array([[int(Action.WALK), int(Action.STAY)]]))
+    assert ctrl.command.primitive is Primitive.KICK and ctrl.walking_up  # the WALK is ignored
+
+
 def test_a_ball_on_its_aim_point_is_still_kicked_toward_it(world):
     # the ball 4 cm before the goal line at the goal's centre: the shot's aim point lies 4 cm from it (a
     # match once ended here with the body's 'target on the ball' error)
