@@ -434,8 +434,8 @@ def markdown(figs: dict[str, dict], command: str, scenarios: int, seed: int, mat
         lines.append(f"| {name} | {tac} | {phys} | {cell(f['ratio'])} | {interval} |")
     if any("counts" in f for f in figs.values()):
         lines += ["", "A rate's events are in brackets; its interval is exact for the ratio of two Poisson counts "
-                  "over the minutes played (`envs.fidelity.rate_ratio_interval`): a rate whose interval misses "
-                  "0.75-1.25 differs between the worlds by more than the events' noise."]
+                  "over the minutes played (`envs.fidelity.rate_ratio_interval`): a rate whose whole interval lies "
+                  "above 1.25 or below 0.75 differs between the worlds by more than 25%, beyond its events' noise."]
     return "\n".join(lines) + "\n"
 
 
