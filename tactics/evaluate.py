@@ -151,9 +151,9 @@ def summarise(rows: list[dict]) -> dict:
     return {key: mean_ci95([r[key] for r in rows]) for key in rows[0]}
 
 
-def signed_cell(stat: dict) -> str:
+def signed_cell(stat: dict, digits: int = 2) -> str:
     """A goal difference's cell: "+1.23 ± 0.45" (no interval from a single value)."""
-    return f"{stat['mean']:+.2f}" + (f" ± {stat['ci95']:.2f}" if stat["ci95"] is not None else "")
+    return f"{stat['mean']:+.{digits}f}" + (f" ± {stat['ci95']:.{digits}f}" if stat["ci95"] is not None else "")
 
 
 def cell(stat: dict, digits: int = 2, unit: str = "") -> str:

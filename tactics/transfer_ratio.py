@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tactics.evaluate import mean_ci95, side_pairs
+from tactics.evaluate import mean_ci95, side_pairs, signed_cell
 
 RESAMPLES = 20_000
+ROW_KEYS = {"algo", "goal_difference", "match_length_s"}  # what the ratio reads of a row
 
 
 def read_rows(path: Path, algo: str | None = None) -> dict[str, list[dict]]:
@@ -34,12 +35,13 @@ def read_rows(path: Path, algo: str | None = None) -> dict[str, list[dict]]:
             continue
         try:
             row = json.loads(line)
-            key = row["algo"]
-            row["goal_difference"], row["match_length_s"]
-        except (json.JSONDecodeError, KeyError, TypeError) as err:
+        except json.JSONDecodeError as err:
             raise ValueError(f"{path}:{n}: not an evaluation row ({err})") from err
-        if algo is None or key == algo:
-            rows.setdefault(key, []).append(row)
+        missing = ROW_KEYS - set(row) if isinstance(row, dict) else ROW_KEYS
+        if missing:
+            raise ValueError(f"{path}:{n}: not an evaluation row (no {', '.join(sorted(missing))})")
+        if algo is None or row["algo"] == algo:
+            rows.setdefault(row["algo"], []).append(row)
     if algo is not None and algo not in rows:
         raise ValueError(f"{path}: no rows for {algo!r}")
     return rows
@@ -85,19 +87,15 @@ def seed_by_seed(after_rows: list[dict], before_rows: list[dict]) -> dict:
     return mean_ci95([a - b for a, b in zip(after, before, strict=True)])
 
 
-def _signed(stat: dict, digits: int = 3) -> str:
-    return f"{stat['mean']:+.{digits}f} ± {stat['ci95']:.{digits}f}"
-
-
 def describe(algo: str, r: dict, change: dict | None = None) -> str:
     low, high = r["ratio_95"]
     interval = "unbounded" if low is None else f"{low:.2f} to {high:.2f}"
     ratio = "-" if r["ratio"] is None else f"{r['ratio']:.2f}"
-    line = (f"{algo}: physics {_signed(r['physics'])} a minute ({r['physics']['n']} seed pairs), tactical "
-            f"{_signed(r['tactical'])} ({r['tactical']['n']}); transfer ratio {ratio}, bootstrap 95% {interval} "
+    line = (f"{algo}: physics {signed_cell(r['physics'], 3)} a minute ({r['physics']['n']} seed pairs), tactical "
+            f"{signed_cell(r['tactical'], 3)} ({r['tactical']['n']}); transfer ratio {ratio}, bootstrap 95% {interval} "
             f"(tactical margin <= 0 in {100 * r['tactical_at_or_below_zero']:.0f}% of resamples)")
     if change is not None:
-        line += f"; physics after - before {_signed(change, 2)} a match by seed"
+        line += f"; physics after - before {signed_cell(change)} a match by seed"
     return line
 
 
