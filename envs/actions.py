@@ -141,13 +141,13 @@ def _line_clearance(start: np.ndarray, end: np.ndarray, foes: np.ndarray) -> np.
     seg_x, seg_y = (end - start[:, None, :]).transpose(2, 0, 1)  # (K, M) each
     seg_len2 = np.maximum(seg_x * seg_x + seg_y * seg_y, 1e-12)
     rel = foes - start[:, None, :]  # (K, N, 2)
-    nearest = None
+    nearest2 = np.full(seg_x.shape, np.inf)
     for n in range(rel.shape[1]):  # a loop over the few opponents: numpy reduces a short last axis slowly
         rx, ry = rel[:, n, 0, None], rel[:, n, 1, None]
         t = np.clip((seg_x * rx + seg_y * ry) / seg_len2, 0.0, 1.0)
-        gap = np.hypot(seg_x * t - rx, seg_y * t - ry)
-        nearest = gap if nearest is None else np.minimum(nearest, gap)
-    return nearest if nearest is not None else np.full(seg_x.shape, np.inf)
+        gx, gy = seg_x * t - rx, seg_y * t - ry
+        nearest2 = np.minimum(nearest2, gx * gx + gy * gy)
+    return np.sqrt(nearest2)
 
 
 def _shot_aim(ball: np.ndarray, foes: np.ndarray, field: Field) -> np.ndarray:

@@ -206,8 +206,9 @@ class TacticalWorld:
         matches only, in the team's own frame (so the mirror gets the mirrored spots); headings exact. Without
         it, a match in which nobody kicks or falls replays the same match whatever its seed."""
         xy = np.array(np.broadcast_to(xy_m, self._xy.shape), dtype=float)
-        jitter = self._team_draws(np.asarray(mask, dtype=bool), lambda rng, n: rng.uniform(-1.0, 1.0, (2, n)), (2,))
-        xy += KICK_OFF_JITTER_M * np.moveaxis(jitter, 0, -1) * team_sign(self.team_size)[None, :, None]
+        rows = np.flatnonzero(np.broadcast_to(mask, self.num_matches))
+        jitter = self._team_draws(rows, lambda rng, n: rng.uniform(-1.0, 1.0, (2, n)), (2,))
+        xy[rows] += KICK_OFF_JITTER_M * np.moveaxis(jitter, 0, -1) * team_sign(self.team_size)[None, :, None]
         return xy, heading_rad
 
     def place_ball(self, mask: np.ndarray, xy_m: np.ndarray) -> None:
@@ -258,36 +259,37 @@ class TacticalWorld:
             c_, s_ = np.cos(angle), np.sin(angle)
             fx, fy = self._facing[turning, 0], self._facing[turning, 1]
             self._facing[turning] = _unit(np.stack([c_ * fx - s_ * fy, s_ * fx + c_ * fy], axis=-1))
-        stepping = walks & (went > 0.0)
-        if stepping.any():
-            free, side = self._walk_round(stepping)
-            left = np.stack([-self._facing[..., 1], self._facing[..., 0]], axis=-1)
-            self._xy += (np.where(stepping, went * free, 0.0)[..., None] * self._facing
-                         + np.where(stepping, side, 0.0)[..., None] * left)
+        b, r = np.nonzero(walks & (went > 0.0))
+        if b.size:
+            free, side = self._walk_round(b, r)
+            fx, fy = self._facing[b, r, 0], self._facing[b, r, 1]
+            step = went[b, r] * free
+            self._xy[b, r] += np.stack([step * fx - side * fy, step * fy + side * fx], axis=-1)
 
-    def _walked_round(self, told: np.ndarray, b: np.ndarray, r: np.ndarray, xy_next: np.ndarray) -> np.ndarray:
+    def _walked_round(self, b: np.ndarray, r: np.ndarray, xy_next: np.ndarray) -> np.ndarray:
         """(K, 2) where the walking-up robots (b, r) step to, xy_next, with a forward step slowed and side-stepped
         round a robot ahead as the body's walk-up is (`_walk_round`)."""
         facing = self._facing[b, r]
         step = xy_next - self._xy[b, r]
         fwd = step[:, 0] * facing[:, 0] + step[:, 1] * facing[:, 1]
-        lat = step[:, 1] * facing[:, 0] - step[:, 0] * facing[:, 1]
-        forward = np.zeros_like(told)
-        forward[b, r] = fwd > 0.0
-        if not forward.any():
+        k = np.flatnonzero(fwd > 0.0)
+        if not k.size:
             return xy_next
-        free, side = (v[b, r] for v in self._walk_round(forward))
-        slowed = (fwd > 0.0) & (free < 1.0)
-        fwd, lat = fwd * free, side
-        left = np.stack([-facing[:, 1], facing[:, 0]], axis=1)
+        free, side = self._walk_round(b[k], r[k])
+        k, free, side = k[free < 1.0], free[free < 1.0], side[free < 1.0]
         # the others keep their step to the bit, so a match steps alike in any batch
-        return np.where(slowed[:, None], self._xy[b, r] + fwd[:, None] * facing + lat[:, None] * left, xy_next)
+        xy_next = xy_next.copy()
+        fk, start = facing[k], self._xy[b[k], r[k]]
+        ahead = fwd[k] * free
+        xy_next[k, 0] = start[:, 0] + ahead * fk[:, 0] + side * -fk[:, 1]
+        xy_next[k, 1] = start[:, 1] + ahead * fk[:, 1] + side * fk[:, 0]
+        return xy_next
 
-    def _walk_round(self, stepping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The body's walk round robots ahead (`nao_wbc.avoidance`), for robots' centres: (B, R) the share of its
-        forward step each robot takes (in quarters, none with a robot's centre `avoid_gap_m` ahead in the corridor)
-        and (B, R) its side step this tick [m, left +], away from that robot's side while slowed. A robot beyond
-        the ball in the corridor does not count: it is contested, not walked round."""
+    def _walk_round(self, b: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The body's walk round robots ahead (`nao_wbc.avoidance`), for the centres of the stepping robots (b, r):
+        (K,) the share of its forward step each takes (in quarters, none with a robot's centre `avoid_gap_m` ahead
+        in the corridor) and (K,) its side step this tick [m, left +], away from that robot's side while slowed.
+        A robot beyond the ball in the corridor does not count: it is contested, not walked round."""
         # the body slows over LOOK_AHEAD_M - STOP_M in SPEED_LEVELS steps and takes no step in the last one, so a
         # walker stops with the other's centre `avoid_gap_m` ahead when its slowing starts `band` farther in
         band = (avoidance.LOOK_AHEAD_M - avoidance.STOP_M) / avoidance.SPEED_LEVELS
@@ -296,20 +298,24 @@ class TacticalWorld:
         # the body sees the other robot's body points: they reach half its width round its centre
         reach = self.calibration.robot_radius_m
         half_width = avoidance.CORRIDOR_HALF_WIDTH_M + reach
-        x, y = self._xy[..., 0], self._xy[..., 1]
-        fx, fy = self._facing[..., 0], self._facing[..., 1]
+        xs, ys = self._xy[..., 0].ravel(), self._xy[..., 1].ravel()
+        row = b * self._xy.shape[1]
+        x, y = xs.take(row + r), ys.take(row + r)
+        fx, fy = self._facing[b, r, 0], self._facing[b, r, 1]
 
         def ahead(px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             dx, dy = px - x, py - y
             return dx * fx + dy * fy, dy * fx - dx * fy
 
-        bx, by = ahead(self._ball_xy[:, :1], self._ball_xy[:, 1:])
+        bx, by = ahead(self._ball_xy[b, 0], self._ball_xy[b, 1])
         ball_ahead = (bx > 0.0) & (np.abs(by) < avoidance.CORRIDOR_HALF_WIDTH_M)
         limit = np.where(ball_ahead, np.minimum(bx + reach, look), look)
         near_x, near_y = np.full(x.shape, np.inf), np.zeros(x.shape)
-        for k in range(self._others.shape[1]):
-            ax, ay = ahead(x[:, self._others[:, k]], y[:, self._others[:, k]])
-            nearer = stepping & (ax > 0.0) & (np.abs(ay) < half_width) & (ax < limit) & (ax < near_x)
+        others = self._others[r]
+        for k in range(others.shape[1]):
+            other = row + others[:, k]
+            ax, ay = ahead(xs.take(other), ys.take(other))
+            nearer = (ax > 0.0) & (np.abs(ay) < half_width) & (ax < limit) & (ax < near_x)
             near_x, near_y = np.where(nearer, ax, near_x), np.where(nearer, ay, near_y)
         free = np.clip((near_x - start) / (look - start), 0.0, 1.0)
         free = np.floor(free * avoidance.SPEED_LEVELS) / avoidance.SPEED_LEVELS
@@ -321,25 +327,27 @@ class TacticalWorld:
         start the kick. A walk-up is committed until then, or until it gives up as the body's does: the ball out
         of reach, moved away since the last tick, or not lined up in time (the robot stands that tick)."""
         c = self.calibration
-        told = free & ((a == _SHOOT) | (a == _PASS))
-        going = self._walk_up_kind != _NO_WALK_UP
-        ball_all = np.broadcast_to(self._ball_xy[:, None, :], self._xy.shape)
-        gave_up = going & ((np.hypot(*(ball_all - self._walk_up_ball).transpose(2, 0, 1)) > _APPROACH.ball_moved_m)
-                           | (self._walk_up_ticks >= self._walk_up_timeout_ticks))
-        told &= ~gave_up & (np.hypot(*(ball_all - self._xy).transpose(2, 0, 1)) <= c.walk_up_reach_m)
-        self._walk_up_kind = np.where(told, a, _NO_WALK_UP).astype(np.int8)
-        self._walk_up_ticks = np.where(told, self._walk_up_ticks + 1, 0)
-        if not told.any():
+        b, r = np.nonzero(free & ((a == _SHOOT) | (a == _PASS)))
+        ball, xy = self._ball_xy[b], self._xy[b, r]
+        going = self._walk_up_kind[b, r] != _NO_WALK_UP
+        gave_up = going & ((np.hypot(*(ball - self._walk_up_ball[b, r]).T) > _APPROACH.ball_moved_m)
+                           | (self._walk_up_ticks[b, r] >= self._walk_up_timeout_ticks))
+        keep = ~gave_up & (np.hypot(*(ball - xy).T) <= c.walk_up_reach_m)
+        b, r, ball, xy = b[keep], r[keep], ball[keep], xy[keep]
+        ticks = self._walk_up_ticks[b, r] + 1
+        self._walk_up_kind.fill(_NO_WALK_UP)
+        self._walk_up_ticks.fill(0)
+        if not b.size:
             return
-        self._walk_up_ball[told] = ball_all[told]
-        b, r = np.nonzero(told)
-        ball, xy, facing = self._ball_xy[b], self._xy[b, r], self._facing[b, r]
+        self._walk_up_kind[b, r], self._walk_up_ticks[b, r] = a[b, r], ticks
+        self._walk_up_ball[b, r] = ball
+        facing = self._facing[b, r]
         target, strength = kick_targets(self._xy[b], r, ball, self.field, self._kick_rule, a[b, r] == _PASS)
         target = within_kick_cone(ball, target, facing)
         line = target - ball
         length = np.hypot(line[:, 0], line[:, 1])
         u = np.where((length > 1e-9)[:, None], line / np.maximum(length, 1e-9)[:, None], facing)
-        xy_next = self._walked_round(told, b, r, _step_toward(xy, self._walk_up_waypoint(xy, ball, u),
+        xy_next = self._walked_round(b, r, _step_toward(xy, self._walk_up_waypoint(xy, ball, u),
                                                               self._approach_step_m))
         facing_next, error = _turn_toward(facing, u, self._approach_turn_rad)
         pose = ball - u * self._kick_pose_gap_m
@@ -446,9 +454,8 @@ class TacticalWorld:
         """(M, R, 2) the ball's launch velocity in the matches `rows` if each robot kicked it now [m/s], drawn in
         the kicked (M,) ones only; a team's spread draws from its own stream (`seed`)."""
         cal = self.calibration
-        needed = np.zeros(self.num_matches, dtype=bool)
-        needed[rows[kicked]] = True
-        noise = self._team_draws(needed, lambda rng, n: rng.standard_normal((2, n)), (2,))[:, rows]
+        noise = np.zeros((2, len(rows), 2 * self.team_size))
+        noise[:, kicked] = self._team_draws(rows[kicked], lambda rng, n: rng.standard_normal((2, n)), (2,))
         ratio = np.maximum(0.0, cal.kick_roll_ratio + cal.kick_roll_ratio_std * noise[0])
         roll_m = np.minimum(self._kick_strength_m[rows], cal.strongest_kick_m) * ratio
         speed = np.sqrt(2.0 * cal.ball_rolling_decel_mps2 * roll_m)  # rolls roll_m at the constant deceleration
@@ -536,14 +543,14 @@ class TacticalWorld:
         self._ball_xy[rows] += self._sum_over_robots(depth[..., None] * n)
         self._ball_v[rows] += self._sum_over_robots(impulse[..., None] * n)
 
-    def _team_draws(self, needed: np.ndarray, draw, lead: tuple[int, ...]) -> np.ndarray:
-        """(*lead, B, R) draws, in the needed (B,) matches from both teams' streams (draw(rng, N) -> (*lead, N)),
-        zero elsewhere: a match's streams move only on its own events."""
+    def _team_draws(self, rows: np.ndarray, draw, lead: tuple[int, ...]) -> np.ndarray:
+        """(*lead, M, R) draws in the matches `rows` (M,), from both teams' streams (draw(rng, N) -> (*lead, N)):
+        a match's streams move only on its own events."""
         n = self.team_size
-        out = np.zeros((*lead, self.num_matches, 2 * n))
-        for b in np.flatnonzero(needed):
+        out = np.zeros((*lead, len(rows), 2 * n))
+        for k, b in enumerate(rows):
             for t, rng in enumerate(self.team_rng[b]):
-                out[..., b, t * n:(t + 1) * n] = draw(rng, n)
+                out[..., k, t * n:(t + 1) * n] = draw(rng, n)
         return out
 
     def _sum_over_robots(self, per_robot: np.ndarray) -> np.ndarray:
@@ -567,27 +574,29 @@ class TacticalWorld:
         """Who falls this tick, each with its chance (B, R); those that do lie for their get-up and draw their
         next fall's budget (from the team's stream, in the matches with a fall only)."""
         if self._fall_budget is None:
-            self._fall_budget = self._team_draws(np.ones(self.num_matches, dtype=bool),
+            self._fall_budget = self._team_draws(np.arange(self.num_matches),
                                                  lambda rng, n: rng.standard_exponential(n), ())
         self._fall_budget -= -np.log1p(-np.minimum(chance, 1.0 - 1e-12))
         fell = (chance > 0.0) & (self._fall_budget <= 0.0)
-        if fell.any():
-            self._down_left[fell] = self._getup_ticks(fell)[fell]
+        rows = np.flatnonzero(fell.any(axis=1))
+        if rows.size:
+            down = fell[rows]
+            self._down_left[rows] = np.where(down, self._getup_ticks(rows), self._down_left[rows])
             self._kick_left[fell] = 0
             self._walk_up_kind[fell] = _NO_WALK_UP
-            budget = self._team_draws(fell.any(axis=1), lambda rng, n: rng.standard_exponential(n), ())
-            self._fall_budget[fell] = budget[fell]
+            budget = self._team_draws(rows, lambda rng, n: rng.standard_exponential(n), ())
+            self._fall_budget[rows] = np.where(down, budget, self._fall_budget[rows])
         return fell
 
-    def _getup_ticks(self, fell: np.ndarray) -> np.ndarray:
-        """(B, R) ticks each robot that fell (B, R) lies and gets up: get-up tries of drawn length until one
-        succeeds, or until the calibrated number failed and the referee stands it up (drawn from the team's
-        stream in the matches with a fall only)."""
+    def _getup_ticks(self, rows: np.ndarray) -> np.ndarray:
+        """(M, R) ticks each robot of the matches `rows` (M,) with a fall would lie and get up: get-up tries of
+        drawn length until one succeeds, or until the calibrated number failed and the referee stands it up
+        (drawn from the team's stream)."""
         c = self.calibration
         tries = int(c.getup_tries)
-        draws = self._team_draws(fell.any(axis=1), lambda rng, n: np.concatenate(
+        draws = self._team_draws(rows, lambda rng, n: np.concatenate(
             [rng.standard_normal((tries, n)), rng.random((tries, n))]), (2 * tries,))
-        try_s = np.maximum(self.tick_s, c.getup_try_s + c.getup_try_std_s * draws[:tries])  # (tries, B, R)
+        try_s = np.maximum(self.tick_s, c.getup_try_s + c.getup_try_std_s * draws[:tries])  # (tries, M, R)
         failed = draws[tries:] < c.getup_failure_chance
         made = np.cumprod(np.concatenate([np.ones_like(failed[:1]), failed[:-1]]), axis=0)  # the tries before failed
         seconds = (try_s * made).sum(axis=0)

@@ -310,7 +310,7 @@ def test_get_up_times_are_drawn_with_their_spread():
 
     cal = replace(CAL, getup_try_s=4.0, getup_try_std_s=1.0, getup_failure_chance=0.5, getup_tries=3)
     w = TacticalWorld(400, 1, calibration=cal, seed=0)
-    ticks = w._getup_ticks(np.ones((400, 2), bool)) * w.tick_s
+    ticks = w._getup_ticks(np.arange(400)) * w.tick_s
     assert len(np.unique(ticks)) > 10  # drawn, not one figure
     # expected tries 1 + 0.5 + 0.25 = 1.75 of 4 s each
     assert ticks.mean() == pytest.approx(1.75 * 4.0, rel=0.1)
