@@ -20,7 +20,11 @@ weights below, PPO learned to stand at the ball and keep it):
 - pass_completed = TrainingReward.pass_completed to each robot of a team on the tick a teammate receives its
   pass, and -pass_intercepted on the tick an opponent takes it (the events of `envs.stats`, so the reward
   counts exactly the passes the results table counts). Both are 0 unless a run asks for them
-  (`python -m tactics.train --pass-reward R --interception-penalty P`).
+  (`python -m tactics.train --pass-reward R --interception-penalty P`);
+- possession = TrainingReward.possession_per_tick to each robot of a team on every tick it controls the ball
+  (`envs.possession`), and minus it on every tick the opponent does: keeping the ball is worth something of its
+  own, so a long kick that hands it over costs what a pass that keeps it does not. 0 unless a run asks for it
+  (`--possession-reward W`).
 ball_progress is the difference of a potential (Ng et al. 1999); ball_reach favours going to the ball over
 holding a position away from it. The statistics and every result are the env's, never this reward. (Trials:
 a ball_reach that also counted the ball's motion taught robots to stand at the ball and never kick it.)
@@ -80,6 +84,8 @@ class TrainingReward:
     """reward to the whole team when a teammate receives its pass (envs.stats' definition)"""
     pass_intercepted: float = 0.0
     """penalty to the whole team when an opponent takes its pass"""
+    possession_per_tick: float = 0.0
+    """reward to the whole team each tick it controls the ball, and penalty each tick the opponent does"""
 
 
 def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
@@ -89,6 +95,14 @@ def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str
     lost = tick.pass_intercepted_from[:, None] == slot_team[None]
     return {"pass_completed": (weights.pass_completed * done).reshape(-1),
             "pass_intercepted": (-weights.pass_intercepted * lost).reshape(-1)}
+
+
+def possession_terms(tick, slot_team: np.ndarray, team_size: int, weights: TrainingReward) -> dict[str, np.ndarray]:
+    """(B * L,) possession for the slots (slot_team as in `pass_terms`): +w while the slot's team controls the
+    ball, -w while the other does, 0 while nobody does; read from r_control, which is positive exactly then."""
+    holds = tick.terms["control"][:, [0, team_size]] > 0.0  # (B, 2): each team controls the ball
+    own, other = holds[:, slot_team], holds[:, 1 - slot_team]
+    return {"possession": (weights.possession_per_tick * (own.astype(float) - other)).reshape(-1)}
 
 
 def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
@@ -195,7 +209,10 @@ class FeatureVecEnv(VecEnvWrapper):
         per_slot = self.learners_per_match
         restarted = np.repeat((tick.scorer >= 0) | tick.out_of_play, per_slot)
         shaping = shaping_terms(prev, last, restarted, self.reward_weights)
-        shaping.update(pass_terms(tick, np.arange(per_slot) // self.match.team_size, self.reward_weights))
+        slot_team = np.arange(per_slot) // self.match.team_size
+        shaping.update(pass_terms(tick, slot_team, self.reward_weights))
+        if self.reward_weights.possession_per_tick:
+            shaping.update(possession_terms(tick, slot_team, self.match.team_size, self.reward_weights))
         self.last_terms = {f"r_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.terms.items()}
         self.last_terms.update({f"shaped_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.composite_parts.items()})
         self.last_terms.update(shaping)

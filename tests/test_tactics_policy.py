@@ -17,7 +17,7 @@ from tactics.features import FEATURE_SIZE, robot_features
 from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_ANGLES_RAD, option_encoding, option_following
 from tactics.policy import HierarchicalPolicy, load_policy, policy_from_checkpoint
-from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, shaping_terms
+from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, possession_terms, shaping_terms
 
 
 def _one_robot_obs(me_xy, heading_rad, ball_xy, team_size: int = 4) -> np.ndarray:
@@ -104,6 +104,16 @@ def test_pass_reward_goes_to_the_passing_team_and_the_penalty_to_the_intercepted
     terms = pass_terms(tick, np.array([0, 0, 1, 1]), w)  # self-play: 2 blue, then 2 red slots per match
     assert terms["pass_completed"].tolist() == [0.5, 0.5, 0, 0, 0, 0, 0.5, 0.5, 0, 0, 0, 0]
     assert terms["pass_intercepted"].tolist() == [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -0.25, -0.25]
+
+
+def test_possession_reward_goes_to_the_team_on_the_ball_and_the_penalty_to_the_other():
+    # r_control of 2 v 2 matches: blue holds the ball, red holds it, nobody does
+    control = np.array([[0.5, 0.5, 0.0, 0.0], [0.0, 0.0, 0.45, 0.45], [0.0, 0.0, 0.0, 0.0]])
+    tick = SimpleNamespace(terms={"control": control})
+    w = TrainingReward(possession_per_tick=0.01)
+    terms = possession_terms(tick, np.array([0, 0, 1, 1]), 2, w)  # self-play: 2 blue, then 2 red slots per match
+    assert terms["possession"].tolist() == [0.01, 0.01, -0.01, -0.01, -0.01, -0.01, 0.01, 0.01, 0, 0, 0, 0]
+    assert possession_terms(tick, np.array([0, 0]), 2, w)["possession"].tolist() == [0.01, 0.01, -0.01, -0.01, 0, 0]
 
 
 def test_hierarchical_policy_holds_options_for_delta_ticks_and_resets():
