@@ -30,9 +30,9 @@ from scipy import stats as scipy_stats
 
 from envs import make_match
 from envs.actions import Action
-from envs.pettingzoo_env import opponent_act
 from envs.scripted import SCRIPTED_TEAMS
 from tactics.cli import parse_into, require
+from tactics.match_loop import reset_policies, team_primitives
 
 FIGURES = ("goal_difference", "possession", "ball_advance_m", "passes_completed")
 BRANCHES = {"own": None, "pass": int(Action.PASS), "shoot": int(Action.SHOOT)}
@@ -66,14 +66,6 @@ class PassValueArgs:
             require(getattr(self, name) > 0, name, "a positive number of seconds", getattr(self, name))
 
 
-def _act(obs: np.ndarray, blue, red, n: int) -> np.ndarray:
-    b = obs.shape[0]
-    primitives = np.empty((b, 2 * n), dtype=np.int64)
-    primitives[:, :n] = opponent_act(blue, obs[:, :n].reshape(b * n, -1)).reshape(b, n)
-    primitives[:, n:] = opponent_act(red, obs[:, n:].reshape(b * n, -1)).reshape(b, n)
-    return primitives
-
-
 def play_branch(match, obs: np.ndarray, blue, red, ticks: int, holder: np.ndarray | None,
                 command: int | None) -> dict[str, np.ndarray]:
     """Play `ticks` on from (match, obs) with holder (B,) robot index or -1 told `command` at the first tick
@@ -83,7 +75,7 @@ def play_branch(match, obs: np.ndarray, blue, red, ticks: int, holder: np.ndarra
     passes0 = match.stats.passes_completed[:, 0].copy()
     possession = np.zeros(match.num_matches)
     for t in range(ticks):
-        primitives = _act(obs, blue, red, n)
+        primitives = team_primitives(obs, blue, red, n)
         if t == 0 and command is not None:
             told = holder >= 0
             primitives[rows[told], holder[told]] = command
@@ -114,9 +106,7 @@ def measure(blue, red, matches: int, seed: int, every: int, horizon_s: float, ma
 
     match = make_match("tactical", team_size=4, num_matches=matches, seed=seed, match_length_s=match_length_s)
     obs = match.reset()
-    for policy, offset in ((blue, 0), (red, 1)):
-        if callable(getattr(policy, "reset", None)):
-            policy.reset(seed + offset)
+    reset_policies(blue, red, seed)
     horizon = max(1, round(horizon_s / match.world.tick_s))
     forks = {branch: {f: [] for f in FIGURES} for branch in BRANCHES}
     for t in tqdm(range(match.referee.match_ticks - horizon), desc="pass value", unit="tick", disable=not progress):
@@ -129,7 +119,7 @@ def measure(blue, red, matches: int, seed: int, every: int, horizon_s: float, ma
                     out = play_branch(m, obs.copy(), b, r, horizon, holder, command)
                     for f in FIGURES:
                         forks[branch][f].extend(out[f][rows].tolist())
-        obs = match.step(_act(obs, blue, red, match.team_size)).observation
+        obs = match.step(team_primitives(obs, blue, red, match.team_size)).observation
     return forks
 
 

@@ -9,6 +9,7 @@ from envs import make_match
 from envs.actions import Action
 from envs.scripted import scripted_team
 from tactics import pass_value
+from tactics.match_loop import team_primitives
 
 
 def _placed_match():
@@ -42,11 +43,11 @@ def test_the_own_branch_is_the_match_played_on():
     match = make_match("tactical", team_size=4, num_matches=2, seed=1, match_length_s=60.0)
     obs = match.reset()
     for _ in range(30):
-        obs = match.step(pass_value._act(obs, blue, red, 4)).observation
+        obs = match.step(team_primitives(obs, blue, red, 4)).observation
     fork = copy.deepcopy(match)
     pass_value.play_branch(fork, obs.copy(), blue, red, 20, np.full(2, -1), None)
     for _ in range(20):
-        obs = match.step(pass_value._act(obs, blue, red, 4)).observation
+        obs = match.step(team_primitives(obs, blue, red, 4)).observation
     assert np.array_equal(fork.world.ball_xy_m, match.world.ball_xy_m)
     assert np.array_equal(fork.world.robot_xy_m, match.world.robot_xy_m)
 
