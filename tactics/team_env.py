@@ -24,7 +24,11 @@ weights below, PPO learned to stand at the ball and keep it):
 - possession = TrainingReward.possession_per_tick to each robot of a team on every tick it controls the ball
   (`envs.possession`), and minus it on every tick the opponent does: keeping the ball is worth something of its
   own, so a long kick that hands it over costs what a pass that keeps it does not. 0 unless a run asks for it
-  (`--possession-reward W`).
+  (`--possession-reward W`);
+- turnover = TrainingReward.turnover to each robot of a team on the tick it wins the ball from the other (the
+  team controlling it changes, ticks in which nobody controls it between), and minus it to the team that lost
+  it; a goal and a new match start the count afresh, so scoring is never a loss of the ball, where a per-tick
+  possession reward charges the kick-off that follows a goal. 0 unless a run asks for it (`--turnover-reward T`).
 ball_progress is the difference of a potential (Ng et al. 1999); ball_reach favours going to the ball over
 holding a position away from it. The statistics and every result are the env's, never this reward. (Trials:
 a ball_reach that also counted the ball's motion taught robots to stand at the ball and never kick it.)
@@ -86,6 +90,8 @@ class TrainingReward:
     """penalty to the whole team when an opponent takes its pass"""
     possession_per_tick: float = 0.0
     """reward to the whole team each tick it controls the ball, and penalty each tick the opponent does"""
+    turnover: float = 0.0
+    """reward to the whole team when it wins the ball from the other, and penalty to the team that loses it"""
 
 
 def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
@@ -103,6 +109,24 @@ def possession_terms(tick, slot_team: np.ndarray, team_size: int, weights: Train
     holds = tick.terms["control"][:, [0, team_size]] > 0.0  # (B, 2): each team controls the ball
     own, other = holds[:, slot_team], holds[:, 1 - slot_team]
     return {"possession": (weights.possession_per_tick * (own.astype(float) - other)).reshape(-1)}
+
+
+def holding_team(tick, team_size: int) -> np.ndarray:
+    """(B,) the team controlling the ball this tick, -1 for nobody (read from r_control, as `possession_terms`)."""
+    holds = tick.terms["control"][:, [0, team_size]] > 0.0
+    return np.where(holds[:, 0], 0, np.where(holds[:, 1], 1, -1))
+
+
+def turnover_terms(last_team: np.ndarray, tick, slot_team: np.ndarray, team_size: int,
+                   weights: TrainingReward) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """(B * L,) turnover for the slots, and (B,) the team that last controlled the ball after this tick, from the
+    one before (-1: nobody since the match started or since the last goal)."""
+    now = holding_team(tick, team_size)
+    won = (last_team >= 0) & (now >= 0) & (now != last_team)  # the ball changed teams
+    sign = np.where(now[:, None] == slot_team[None], 1.0, -1.0)
+    last = np.where(now >= 0, now, last_team)
+    last = np.where((tick.scorer >= 0) | tick.full_time, -1, last)
+    return {"turnover": (weights.turnover * won[:, None] * sign).reshape(-1)}, last
 
 
 def shaping_terms(prev_raw: np.ndarray, raw: np.ndarray, restarted: np.ndarray,
@@ -169,9 +193,11 @@ class FeatureVecEnv(VecEnvWrapper):
         self.reward_weights = reward or TrainingReward()
         self.raw_obs: np.ndarray | None = None
         self.last_terms: dict[str, np.ndarray] = {}
+        self._last_team: np.ndarray | None = None  # (B,) the team that last controlled the ball (`turnover_terms`)
 
     def reset(self) -> np.ndarray:
         self.raw_obs = self.venv.reset()
+        self._last_team = None
         return self.observe(self.raw_obs)
 
     def observe(self, raw_obs: np.ndarray) -> np.ndarray:
@@ -213,6 +239,12 @@ class FeatureVecEnv(VecEnvWrapper):
         shaping.update(pass_terms(tick, slot_team, self.reward_weights))
         if self.reward_weights.possession_per_tick:
             shaping.update(possession_terms(tick, slot_team, self.match.team_size, self.reward_weights))
+        if self.reward_weights.turnover:
+            if self._last_team is None:
+                self._last_team = np.full(self.match.num_matches, -1)
+            terms, self._last_team = turnover_terms(self._last_team, tick, slot_team, self.match.team_size,
+                                                    self.reward_weights)
+            shaping.update(terms)
         self.last_terms = {f"r_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.terms.items()}
         self.last_terms.update({f"shaped_{k}": v[:, :per_slot].reshape(-1) for k, v in tick.composite_parts.items()})
         self.last_terms.update(shaping)

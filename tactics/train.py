@@ -74,6 +74,8 @@ class TrainArgs:
     """pay the ball_reach shaping only to the team's robot nearest the ball (tactics.team_env.TrainingReward)"""
     possession_reward: float = TrainingReward.possession_per_tick
     """training reward to the team each tick it controls the ball, penalty each tick the opponent does"""
+    turnover_reward: float = TrainingReward.turnover
+    """training reward to the team that wins the ball from the other, penalty to the team that loses it"""
     warmup_fraction: float = 0.1
     """hierarchy only: share of the steps with uniform options and no high-level learning"""
     log_every: int = 64
@@ -261,7 +263,8 @@ def train(args: TrainArgs) -> Learner:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty,
-                            reach_nearest_only=args.reach_nearest_only, possession_per_tick=args.possession_reward)
+                            reach_nearest_only=args.reach_nearest_only, possession_per_tick=args.possession_reward,
+                            turnover=args.turnover_reward)
     learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden,
                             team_size=args.team_size, reward=reward)
     checkpoint = out / "checkpoint.pt"

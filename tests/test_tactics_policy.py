@@ -17,7 +17,7 @@ from tactics.features import FEATURE_SIZE, robot_features
 from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_ANGLES_RAD, option_encoding, option_following
 from tactics.policy import HierarchicalPolicy, load_policy, policy_from_checkpoint
-from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, possession_terms, shaping_terms
+from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, possession_terms, shaping_terms, turnover_terms
 
 
 def _one_robot_obs(me_xy, heading_rad, ball_xy, team_size: int = 4) -> np.ndarray:
@@ -114,6 +114,26 @@ def test_possession_reward_goes_to_the_team_on_the_ball_and_the_penalty_to_the_o
     terms = possession_terms(tick, np.array([0, 0, 1, 1]), 2, w)  # self-play: 2 blue, then 2 red slots per match
     assert terms["possession"].tolist() == [0.01, 0.01, -0.01, -0.01, -0.01, -0.01, 0.01, 0.01, 0, 0, 0, 0]
     assert possession_terms(tick, np.array([0, 0]), 2, w)["possession"].tolist() == [0.01, 0.01, -0.01, -0.01, 0, 0]
+
+
+def test_a_turnover_pays_the_team_that_wins_the_ball_and_charges_the_one_that_loses_it():
+    def tick(holder_team, scorer=-1):  # 2 v 2, one match
+        control = np.zeros((1, 4))
+        if holder_team >= 0:
+            control[0, 2 * holder_team: 2 * holder_team + 2] = 0.45
+        return SimpleNamespace(terms={"control": control}, scorer=np.array([scorer]), full_time=np.array([False]))
+
+    w, slots = TrainingReward(turnover=0.5), np.array([0, 0])  # two blue slots
+    last = np.array([-1])
+    paid = []
+    for holder, scorer in [(0, -1), (-1, -1), (1, -1), (1, -1), (0, -1), (0, 0), (1, -1)]:
+        terms, last = turnover_terms(last, tick(holder, scorer), slots, 2, w)
+        paid.append(terms["turnover"][0])
+    # blue holds, loose ball, red wins it (-0.5), red keeps it, blue wins it (+0.5), blue scores, red has the
+    # kick-off: a goal is not a loss of the ball
+    assert paid == [0.0, 0.0, -0.5, 0.0, 0.5, 0.0, 0.0]
+    red_view, _ = turnover_terms(np.array([0]), tick(1), np.array([1, 1]), 2, w)
+    assert red_view["turnover"].tolist() == [0.5, 0.5]
 
 
 def test_hierarchical_policy_holds_options_for_delta_ticks_and_resets():
