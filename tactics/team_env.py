@@ -28,7 +28,10 @@ weights below, PPO learned to stand at the ball and keep it):
 - turnover = TrainingReward.turnover to each robot of a team on the tick it wins the ball from the other (the
   team controlling it changes, ticks in which nobody controls it between), and minus it to the team that lost
   it; a goal and a new match start the count afresh, so scoring is never a loss of the ball, where a per-tick
-  possession reward charges the kick-off that follows a goal. 0 unless a run asks for it (`--turnover-reward T`).
+  possession reward charges the kick-off that follows a goal. 0 unless a run asks for it (`--turnover-reward T`);
+- goal_bonus = TrainingReward.goal_bonus to each robot of a team on the tick it scores, minus it on the tick it
+  concedes, on top of the env's r_goal: with a possession reward, a goal must pay more than the ball it hands to
+  the opponent for the kick-off. 0 unless a run asks for it (`--goal-bonus G`).
 ball_progress is the difference of a potential (Ng et al. 1999); ball_reach favours going to the ball over
 holding a position away from it. The statistics and every result are the env's, never this reward. (Trials:
 a ball_reach that also counted the ball's motion taught robots to stand at the ball and never kick it.)
@@ -92,6 +95,8 @@ class TrainingReward:
     """reward to the whole team each tick it controls the ball, and penalty each tick the opponent does"""
     turnover: float = 0.0
     """reward to the whole team when it wins the ball from the other, and penalty to the team that loses it"""
+    goal_bonus: float = 0.0
+    """reward to the whole team when it scores, on top of the env's r_goal, and penalty when it concedes"""
 
 
 def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
@@ -109,6 +114,13 @@ def possession_terms(tick, slot_team: np.ndarray, team_size: int, weights: Train
     holds = tick.terms["control"][:, [0, team_size]] > 0.0  # (B, 2): each team controls the ball
     own, other = holds[:, slot_team], holds[:, 1 - slot_team]
     return {"possession": (weights.possession_per_tick * (own.astype(float) - other)).reshape(-1)}
+
+
+def goal_bonus_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
+    """(B * L,) goal_bonus for the slots (slot_team as in `pass_terms`)."""
+    scored = tick.scorer[:, None] >= 0
+    sign = np.where(tick.scorer[:, None] == slot_team[None], 1.0, -1.0)
+    return {"goal_bonus": (weights.goal_bonus * scored * sign).reshape(-1)}
 
 
 def holding_team(tick, team_size: int) -> np.ndarray:
@@ -239,6 +251,8 @@ class FeatureVecEnv(VecEnvWrapper):
         shaping.update(pass_terms(tick, slot_team, self.reward_weights))
         if self.reward_weights.possession_per_tick:
             shaping.update(possession_terms(tick, slot_team, self.match.team_size, self.reward_weights))
+        if self.reward_weights.goal_bonus:
+            shaping.update(goal_bonus_terms(tick, slot_team, self.reward_weights))
         if self.reward_weights.turnover:
             if self._last_team is None:
                 self._last_team = np.full(self.match.num_matches, -1)

@@ -76,6 +76,8 @@ class TrainArgs:
     """training reward to the team each tick it controls the ball, penalty each tick the opponent does"""
     turnover_reward: float = TrainingReward.turnover
     """training reward to the team that wins the ball from the other, penalty to the team that loses it"""
+    goal_bonus: float = TrainingReward.goal_bonus
+    """training reward to the team for each goal it scores on top of the env's, penalty for each it concedes"""
     warmup_fraction: float = 0.1
     """hierarchy only: share of the steps with uniform options and no high-level learning"""
     log_every: int = 64
@@ -264,7 +266,7 @@ def train(args: TrainArgs) -> Learner:
     out.mkdir(parents=True, exist_ok=True)
     reward = TrainingReward(pass_completed=args.pass_reward, pass_intercepted=args.interception_penalty,
                             reach_nearest_only=args.reach_nearest_only, possession_per_tick=args.possession_reward,
-                            turnover=args.turnover_reward)
+                            turnover=args.turnover_reward, goal_bonus=args.goal_bonus)
     learner = build_learner(args.algo, args.opponent, args.seed, args.matches, args.hidden,
                             team_size=args.team_size, reward=reward)
     checkpoint = out / "checkpoint.pt"

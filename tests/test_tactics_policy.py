@@ -17,7 +17,15 @@ from tactics.features import FEATURE_SIZE, robot_features
 from tactics.methods import build_learner, learner_state
 from tactics.options import OPTION_ANGLES_RAD, option_encoding, option_following
 from tactics.policy import HierarchicalPolicy, load_policy, policy_from_checkpoint
-from tactics.team_env import MixedOpponents, TrainingReward, pass_terms, possession_terms, shaping_terms, turnover_terms
+from tactics.team_env import (
+    MixedOpponents,
+    TrainingReward,
+    goal_bonus_terms,
+    pass_terms,
+    possession_terms,
+    shaping_terms,
+    turnover_terms,
+)
 
 
 def _one_robot_obs(me_xy, heading_rad, ball_xy, team_size: int = 4) -> np.ndarray:
@@ -134,6 +142,12 @@ def test_a_turnover_pays_the_team_that_wins_the_ball_and_charges_the_one_that_lo
     assert paid == [0.0, 0.0, -0.5, 0.0, 0.5, 0.0, 0.0]
     red_view, _ = turnover_terms(np.array([0]), tick(1), np.array([1, 1]), 2, w)
     assert red_view["turnover"].tolist() == [0.5, 0.5]
+
+
+def test_the_goal_bonus_goes_to_the_scorers_and_is_charged_to_the_conceding_team():
+    tick = SimpleNamespace(scorer=np.array([0, 1, -1]))
+    terms = goal_bonus_terms(tick, np.array([0, 1]), TrainingReward(goal_bonus=4.0))  # a blue and a red slot
+    assert terms["goal_bonus"].tolist() == [4.0, -4.0, -4.0, 4.0, 0.0, 0.0]
 
 
 def test_hierarchical_policy_holds_options_for_delta_ticks_and_resets():
