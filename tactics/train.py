@@ -18,7 +18,7 @@ import json
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +74,8 @@ class TrainArgs:
     """pay the ball_reach shaping only to the team's robot nearest the ball (tactics.team_env.TrainingReward)"""
     possession_reward: float = TrainingReward.possession_per_tick
     """training reward to the team each tick it controls the ball, penalty each tick the opponent does"""
+    possession_anneal_steps: int = 0
+    """agent-steps over which the possession reward falls linearly to zero, a curriculum (0: held throughout)"""
     turnover_reward: float = TrainingReward.turnover
     """training reward to the team that wins the ball from the other, penalty to the team that loses it"""
     goal_bonus: float = TrainingReward.goal_bonus
@@ -93,6 +95,8 @@ class TrainArgs:
         require(MIN_TEAM_SIZE <= self.team_size <= MAX_TEAM_SIZE, "team_size",
                 f"a whole number from {MIN_TEAM_SIZE} to {MAX_TEAM_SIZE}", self.team_size)
         require(self.eval_every >= 0, "eval_every", ">= 0 (0: no evaluations)", self.eval_every)
+        require(self.possession_anneal_steps >= 0, "possession_anneal_steps", ">= 0 (0: held throughout)",
+                self.possession_anneal_steps)
         require(0.0 <= self.warmup_fraction < 1.0, "warmup_fraction", "in [0, 1)", self.warmup_fraction)
 
 
@@ -142,6 +146,24 @@ class RewardTermLogger(BaseCallback):
             self.logger.record(f"match/training_reward_R{k}", float(training[k]))  # the robot's own
             self.logger.record(f"match/ball_distance_R{k}", float(distances[k]))
         self._robot_totals[:] = 0.0
+
+
+class PossessionSchedule(BaseCallback):
+    """The possession reward's curriculum: from its full weight down to zero, linearly over `steps` agent-steps,
+    so a team that learned to keep the ball early is paid for goals alone by the end."""
+
+    def __init__(self, learner: Learner, steps: int):
+        super().__init__()
+        self.env = learner.env
+        while not hasattr(self.env, "reward_weights") or "reward_weights" not in vars(self.env):
+            self.env = self.env.venv  # the wrapper that computes the training reward
+        self.full, self.steps = self.env.reward_weights.possession_per_tick, steps
+        self.learner = learner
+
+    def _on_step(self) -> bool:
+        share = max(0.0, 1.0 - self.learner.steps / self.steps)
+        self.env.reward_weights = replace(self.env.reward_weights, possession_per_tick=self.full * share)
+        return True
 
 
 class HighLevelTrainer(BaseCallback):
@@ -285,6 +307,8 @@ def train(args: TrainArgs) -> Learner:
                  Checkpointer(learner, checkpoint, args.checkpoint_every, metadata)]
     if args.opponent == "league":
         callbacks.append(LeagueSnapshots(learner, args.checkpoint_every))
+    if args.possession_anneal_steps:
+        callbacks.append(PossessionSchedule(learner, args.possession_anneal_steps))
     if learner.high_level is not None:
         callbacks.append(HighLevelTrainer(learner, int(args.warmup_fraction * args.steps), args.seed))
     if args.eval_every > 0:

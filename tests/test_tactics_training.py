@@ -160,3 +160,15 @@ def test_self_play_makes_every_robot_a_learner(algo):
     if learner.high_level is not None:  # option periods of both teams' 16 robots were collected, 64 ticks' worth
         batch = learner.env.take_batch()
         assert len(batch["option"]) == (1_024 // 16 // learner.delta_ticks) * 16
+
+
+def test_the_possession_reward_falls_to_zero_over_its_curriculum(tmp_path):
+    args = TrainArgs(algo="ppo", opponent="static", steps=4_096, seed=0, out=str(tmp_path / "run"), matches=4,
+                     checkpoint_every=4_096, eval_every=0, progress=False, possession_reward=0.1,
+                     possession_anneal_steps=2_048, log_every=4)
+    learner = train(args)
+    assert learner.env.reward_weights.possession_per_tick == 0.0
+    logged = [row.split(",") for row in (tmp_path / "run" / "tb" / "progress.csv").read_text().splitlines()]
+    column = logged[0].index("reward/possession")
+    paid = [abs(float(row[column])) for row in logged[1:] if row[column]]
+    assert max(paid[:5]) > 0.0 and len(paid) < len(logged) - 1  # paid at the start, not logged once it is zero
