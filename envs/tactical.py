@@ -276,12 +276,13 @@ class TacticalWorld:
         if not k.size:
             return xy_next
         free, side = self._walk_round(b[k], r[k])
-        k, free, side = k[free < 1.0], free[free < 1.0], side[free < 1.0]
+        slowed = free < 1.0
+        k, free, side = k[slowed], free[slowed], side[slowed]
         # the others keep their step to the bit, so a match steps alike in any batch
         xy_next = xy_next.copy()
         fk, start = facing[k], self._xy[b[k], r[k]]
         ahead = fwd[k] * free
-        xy_next[k, 0] = start[:, 0] + ahead * fk[:, 0] + side * -fk[:, 1]
+        xy_next[k, 0] = start[:, 0] + ahead * fk[:, 0] - side * fk[:, 1]
         xy_next[k, 1] = start[:, 1] + ahead * fk[:, 1] + side * fk[:, 0]
         return xy_next
 

@@ -110,10 +110,10 @@ def pass_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str
 
 def possession_terms(tick, slot_team: np.ndarray, team_size: int, weights: TrainingReward) -> dict[str, np.ndarray]:
     """(B * L,) possession for the slots (slot_team as in `pass_terms`): +w while the slot's team controls the
-    ball, -w while the other does, 0 while nobody does; read from r_control, which is positive exactly then."""
-    holds = tick.terms["control"][:, [0, team_size]] > 0.0  # (B, 2): each team controls the ball
-    own, other = holds[:, slot_team], holds[:, 1 - slot_team]
-    return {"possession": (weights.possession_per_tick * (own.astype(float) - other)).reshape(-1)}
+    ball, -w while the other does, 0 while nobody does."""
+    holder = holding_team(tick, team_size)[:, None]
+    sign = np.where(holder == slot_team[None], 1.0, np.where(holder >= 0, -1.0, 0.0))
+    return {"possession": (weights.possession_per_tick * sign).reshape(-1)}
 
 
 def goal_bonus_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> dict[str, np.ndarray]:
@@ -124,7 +124,7 @@ def goal_bonus_terms(tick, slot_team: np.ndarray, weights: TrainingReward) -> di
 
 
 def holding_team(tick, team_size: int) -> np.ndarray:
-    """(B,) the team controlling the ball this tick, -1 for nobody (read from r_control, as `possession_terms`)."""
+    """(B,) the team controlling the ball this tick, -1 for nobody (read from r_control, positive exactly then)."""
     holds = tick.terms["control"][:, [0, team_size]] > 0.0
     return np.where(holds[:, 0], 0, np.where(holds[:, 1], 1, -1))
 

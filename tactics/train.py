@@ -155,7 +155,7 @@ class PossessionSchedule(BaseCallback):
     def __init__(self, learner: Learner, steps: int):
         super().__init__()
         self.env = learner.env
-        while not hasattr(self.env, "reward_weights") or "reward_weights" not in vars(self.env):
+        while "reward_weights" not in vars(self.env):
             self.env = self.env.venv  # the wrapper that computes the training reward
         self.full, self.steps = self.env.reward_weights.possession_per_tick, steps
         self.learner = learner
