@@ -30,9 +30,11 @@ from scipy import stats as scipy_stats
 
 from envs import make_match
 from envs.actions import Action
+from envs.possession import ball_controller, ball_distances_m
 from envs.scripted import SCRIPTED_TEAMS
 from tactics.cli import parse_into, require
 from tactics.match_loop import reset_policies, team_primitives
+from tactics.team_env import holding_team
 
 FIGURES = ("goal_difference", "possession", "ball_advance_m", "passes_completed")
 BRANCHES = {"own": None, "pass": int(Action.PASS), "shoot": int(Action.SHOOT)}
@@ -79,10 +81,9 @@ def play_branch(match, obs: np.ndarray, blue, red, ticks: int, holder: np.ndarra
         if t == 0 and command is not None:
             told = holder >= 0
             primitives[rows[told], holder[told]] = command
-        obs = match.step(primitives).observation
-        controller = match.observe()[2]
-        possession += (controller >= 0) & (controller < n)
-        possession -= controller >= n
+        tick = match.step(primitives)
+        obs, holder_team = tick.observation, holding_team(tick, n)
+        possession += (holder_team == 0).astype(float) - (holder_team == 1)
     score = match.referee.score - score0
     return {"goal_difference": (score[:, 0] - score[:, 1]).astype(float), "possession": possession / ticks,
             "ball_advance_m": match.world.ball_xy_m[:, 0] - ball0,
@@ -91,8 +92,8 @@ def play_branch(match, obs: np.ndarray, blue, red, ticks: int, holder: np.ndarra
 
 def holders(match) -> np.ndarray:
     """(B,) the blue robot that has the ball and is free to act in each match, else -1."""
-    controller = match.observe()[2]
     world, n = match.world, match.team_size
+    controller = ball_controller(ball_distances_m(world.robot_xy_m, world.ball_xy_m), ~world.robot_fallen)
     held = (controller >= 0) & (controller < n)
     free = ~(world.robot_busy | world.robot_fallen)
     ok = held & free[np.arange(match.num_matches), np.maximum(controller, 0)]
